@@ -1,15 +1,26 @@
-//! The `sheen` executable: headless subcommands; without one, help (the desktop app will open here).
+//! The `sheen` executable: without a subcommand (or with `view`) the desktop app; otherwise a headless
+//! subcommand.
 
 use std::process::ExitCode;
 
-use clap::{CommandFactory, Parser};
-use sheen::cli::{run, Cli};
+use clap::Parser;
+use sheen::cli::{run, Cli, Command};
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
-    if cli.command.is_none() {
-        let _ = Cli::command().print_help();
-        return ExitCode::SUCCESS;
+    let view = match &cli.command {
+        None => Some(None),
+        Some(Command::View(args)) => Some(args.mesh.clone()),
+        Some(_) => None,
+    };
+    if let Some(path) = view {
+        return match sheen::app::run(path) {
+            Ok(()) => ExitCode::SUCCESS,
+            Err(e) => {
+                eprintln!("sheen: error: {e}");
+                ExitCode::from(1)
+            }
+        };
     }
     // A panic is a bug, but it must still end as a one-line error with exit code 1, never exit code 101.
     std::panic::set_hook(Box::new(|info| {

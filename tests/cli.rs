@@ -198,10 +198,26 @@ fn info_prints_counts_and_bounds() {
 }
 
 #[test]
-fn no_arguments_prints_help() {
-    let o = sheen(&[]);
+fn help_lists_the_subcommands_and_the_app() {
+    let o = sheen(&["--help"]);
     assert!(o.status.success());
-    assert!(String::from_utf8_lossy(&o.stdout).contains("Usage"));
+    let text = String::from_utf8_lossy(&o.stdout);
+    assert!(text.contains("Usage") && text.contains("view") && text.contains("fair"), "{text}");
+}
+
+#[test]
+fn the_app_without_a_display_fails_with_a_clear_message() {
+    for args in [&[][..], &["view"][..]] {
+        let o = Command::new(env!("CARGO_BIN_EXE_sheen"))
+            .args(args)
+            .env_remove("DISPLAY")
+            .env_remove("WAYLAND_DISPLAY")
+            .output()
+            .expect("run sheen");
+        assert_eq!(o.status.code(), Some(1), "{args:?}");
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert!(err.contains("sheen: error: could not open the window"), "{err}");
+    }
 }
 
 fn write_dent(dir: &Path) -> (PathBuf, PathBuf, PathBuf) {

@@ -16,7 +16,7 @@ use crate::core::light::LightArray;
 #[derive(Debug, Parser)]
 #[command(name = "sheen", version, about, long_about = None)]
 pub struct Cli {
-    /// What to do; without one, help is printed.
+    /// What to do; without one, the desktop app opens on the embedded demo.
     #[command(subcommand)]
     pub command: Option<Command>,
 }
@@ -32,6 +32,15 @@ pub enum Command {
     Fair(fair::FairArgs),
     /// Compute the highlight line model of a mesh for a light array and write it as JSON, OBJ or SVG.
     Lines(lines::LinesArgs),
+    /// Open the desktop app on a mesh (without MESH: on the embedded demo).
+    View(ViewArgs),
+}
+
+/// Arguments of `sheen view`.
+#[derive(Debug, clap::Args)]
+pub struct ViewArgs {
+    /// The mesh to open (.obj, .gltf, .glb, .stl, .ply, .off).
+    pub mesh: Option<PathBuf>,
 }
 
 /// A failure of a subcommand: printed as one line, exit code 1.
@@ -52,7 +61,7 @@ pub fn run(cli: Cli) -> Result<(), CliError> {
         Some(Command::Fair(args)) => fair::run(args),
         Some(Command::Info(args)) => info::run(args),
         Some(Command::Lines(args)) => lines::run(args),
-        None => Ok(()),
+        Some(Command::View(_)) | None => Err(CliError("the desktop app is started by the executable, not by run()".into())),
     }
 }
 

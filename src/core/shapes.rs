@@ -188,3 +188,28 @@ impl Defect {
         }
     }
 }
+
+/// The embedded demo: a car-door-like panel, 3 × 1.6 units, curved in both directions with a crown line,
+/// triangulated irregularly, with a shallow dent and a faint ripple that the highlight lines reveal at once
+/// (and a flat shading barely shows), so a new user can sweep, lasso and fair in the first minute.
+///
+/// `resolution` is the number of samples along the long side (the short side gets 8/15 of it).
+pub fn demo_panel(resolution: usize) -> Result<Mesh, MeshError> {
+    let nx = resolution.max(8);
+    let ny = (nx * 8 / 15).max(5);
+    let dent = Defect::Gauss { amp: 0.006, rho: 0.16 };
+    let ripple = Defect::Ripple { amp: 0.0015, rho: 0.22, k: 28.0 };
+    height_field(nx, ny, (-1.5, 1.5), (-0.8, 0.8), 0.3, 7, move |x, y| {
+        demo_panel_height(x, y) + dent.dz((0.35, 0.1), x, y) + ripple.dz((-0.7, -0.25), x, y)
+    })
+}
+
+/// The smooth surface of [`demo_panel`], without its defects.
+pub fn demo_panel_height(x: f64, y: f64) -> f64 {
+    // A door skin: a gentle barrel across y, a crown line (feature curve) softened into the surface, and
+    // a slight twist along x.
+    let barrel = 0.18 * (1.0 - (y / 0.8).powi(2));
+    let crown = 0.008 * (-((y - 0.3) / 0.15).powi(2)).exp();
+    let sweep = -0.04 * (x / 1.5).powi(2) + 0.015 * x * y;
+    barrel + crown + sweep
+}

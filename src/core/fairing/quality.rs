@@ -71,3 +71,64 @@ pub fn line_deviation(
     }
     Deviation::of(&distances)
 }
+
+/// Distance of the nodes of `model` inside `region` to the target curves of their line, each curve given as
+/// its source index and a dense polyline. Nodes of a line without a target curve are skipped. This is the
+/// app's "deviation from targets" after a fairing.
+pub fn target_deviation(
+    model: &HighlightModel,
+    topology: &Topology,
+    region: &crate::core::fairing::Region,
+    curves: &[(i64, Vec<DVec3>)],
+) -> Deviation {
+    let inside = |site: NodeSite| match site {
+        NodeSite::Vertex(v) => region.contains(v),
+        NodeSite::Edge(e) => {
+            let [a, b] = topology.edges()[e as usize];
+            region.contains_edge(a, b)
+        }
+    };
+    let mut distances = Vec::new();
+    for node in &model.nodes {
+        if !inside(node.site) {
+            continue;
+        }
+        let d = curves
+            .iter()
+            .filter(|(m, _)| *m == node.m)
+            .flat_map(|(_, poly)| poly.windows(2).map(|w| point_segment_distance(node.position, w[0], w[1])))
+            .fold(f64::INFINITY, f64::min);
+        if d.is_finite() {
+            distances.push(d);
+        }
+    }
+    Deviation::of(&distances)
+}
+
+/// The largest angle, in degrees, between the normals of two triangles that share an edge where the region
+/// meets the rest of the mesh (one triangle with every corner in the region, the other without): how sharp
+/// a kink the fairing left at the region's border. Zero when the region has no such edge.
+pub fn boundary_kink_degrees(
+    mesh: &crate::core::Mesh,
+    topology: &Topology,
+    region: &crate::core::fairing::Region,
+) -> f64 {
+    let normal = |t: u32| {
+        let [a, b, c] = mesh.corners(t as usize);
+        crate::core::normals::triangle_cross(a, b, c).normalize_or_zero()
+    };
+    let in_region = |t: u32| mesh.triangles()[t as usize].iter().all(|&v| region.contains(v));
+    let mut worst: f64 = 0.0;
+    for e in 0..topology.edges().len() {
+        let tris = topology.edge_triangles(e);
+        if tris.len() != 2 || in_region(tris[0]) == in_region(tris[1]) {
+            continue;
+        }
+        let (n0, n1) = (normal(tris[0]), normal(tris[1]));
+        if n0 == DVec3::ZERO || n1 == DVec3::ZERO {
+            continue;
+        }
+        worst = worst.max(n0.dot(n1).clamp(-1.0, 1.0).acos().to_degrees());
+    }
+    worst
+}

@@ -49,6 +49,11 @@ pub struct Region {
 }
 
 impl Region {
+    /// The empty region of a mesh with `vertex_count` vertices.
+    pub fn empty(vertex_count: usize) -> Self {
+        Self { inside: vec![false; vertex_count] }
+    }
+
     /// The region made of the given mesh vertices.
     pub fn from_vertices(vertex_count: usize, vertices: &[u32]) -> Result<Self, RegionError> {
         let mut inside = vec![false; vertex_count];

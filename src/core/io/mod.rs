@@ -295,6 +295,13 @@ fn assemble(raw: RawMesh, path: &Path, format: FileFormat, options: LoadOptions)
 }
 
 impl LoadedMesh {
+    /// Wraps a generated mesh (the app's demo) as if it had been loaded from the OBJ file `name`, so that it
+    /// saves like any OBJ input. Nothing is read from or written to disk.
+    pub fn from_generated(mesh: &Mesh, name: &Path) -> Result<LoadedMesh, IoError> {
+        let bytes = obj::write_fresh(mesh.positions(), mesh.triangles());
+        load_from_bytes(&bytes, name, FileFormat::Obj, LoadOptions::default())
+    }
+
     /// Saves `mesh` (this file's mesh with moved vertices, same topology) to `out`, in the format `out`'s
     /// extension names, following the preservation rules of the module documentation.
     ///

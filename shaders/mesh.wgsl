@@ -1,0 +1,115 @@
+// The mesh pass: smooth or flat shading, the per-pixel highlight stripes (method.md eq. 1 evaluated from the
+// interpolated position and normal), the region tint and the displacement colour map.
+//
+// Every position is in model space: world coordinates minus the model's centre, so f32 keeps precision on
+// car bodies measured in millimetres far from the origin.
+
+struct Frame {
+    clip_from_model: mat4x4<f32>,
+    eye_model: vec4<f32>,
+    light_origin_model: vec4<f32>,
+    light_normal: vec4<f32>,
+    light_direction: vec4<f32>,
+    // x: spacing, y: count (0 = unbounded), z: stripe width in pixels, w: stripe count of the second array
+    light_params: vec4<f32>,
+    // x, y: viewport size in pixels, z: line width in pixels, w: point size in pixels
+    viewport: vec4<f32>,
+    // x: flat shading, y: per-pixel highlight stripes, z: displacement colour map, w: region tint
+    flags: vec4<u32>,
+    // x: displacement that maps to the top of the colour map
+    colormap: vec4<f32>,
+};
+
+@group(0) @binding(0) var<uniform> frame: Frame;
+
+struct VertexIn {
+    @location(0) position_model: vec3<f32>,
+    @location(1) normal_model: vec3<f32>,
+    // 0: outside the region, 1: in the region, 2: movable
+    @location(2) region: f32,
+    @location(3) displacement: f32,
+};
+
+struct VertexOut {
+    @builtin(position) position_clip: vec4<f32>,
+    @location(0) position_model: vec3<f32>,
+    @location(1) normal_model: vec3<f32>,
+    @location(2) region: f32,
+    @location(3) displacement: f32,
+};
+
+@vertex
+fn vs_main(v: VertexIn) -> VertexOut {
+    var out: VertexOut;
+    out.position_clip = frame.clip_from_model * vec4<f32>(v.position_model, 1.0);
+    out.position_model = v.position_model;
+    out.normal_model = v.normal_model;
+    out.region = v.region;
+    out.displacement = v.displacement;
+    return out;
+}
+
+// A perceptual blue-to-yellow-to-red ramp for the displacement map.
+fn ramp(t: f32) -> vec3<f32> {
+    let c0 = vec3<f32>(0.23, 0.30, 0.75);
+    let c1 = vec3<f32>(0.87, 0.87, 0.87);
+    let c2 = vec3<f32>(0.71, 0.02, 0.15);
+    let x = clamp(t, 0.0, 1.0);
+    if x < 0.5 {
+        return mix(c0, c1, x * 2.0);
+    }
+    return mix(c1, c2, (x - 0.5) * 2.0);
+}
+
+// Coverage in 0..1 of an anti-aliased stripe centred on every integer of `u`, `width_px` pixels wide.
+fn stripe(u: f32, width_px: f32) -> f32 {
+    let du = max(fwidth(u), 1e-6);
+    let dist_px = abs(fract(u + 0.5) - 0.5) / du;
+    return clamp(0.5 * width_px + 0.5 - dist_px, 0.0, 1.0);
+}
+
+@fragment
+fn fs_main(in: VertexOut, @builtin(front_facing) front: bool) -> @location(0) vec4<f32> {
+    var n = normalize(in.normal_model);
+    if frame.flags.x != 0u {
+        n = normalize(cross(dpdx(in.position_model), dpdy(in.position_model)));
+    }
+    let to_eye = normalize(frame.eye_model.xyz - in.position_model);
+    if dot(n, to_eye) < 0.0 {
+        n = -n;
+    }
+    // A headlight plus a fixed fill light: the shape reads clearly from every direction.
+    let key = normalize(to_eye + vec3<f32>(0.2, 0.3, 0.0));
+    let diffuse = 0.25 + 0.65 * max(dot(n, key), 0.0);
+    let half_vec = normalize(key + to_eye);
+    let specular = 0.25 * pow(max(dot(n, half_vec), 0.0), 48.0);
+    var base = vec3<f32>(0.72, 0.74, 0.78);
+    if !front {
+        base = vec3<f32>(0.55, 0.45, 0.45);
+    }
+    if frame.flags.z != 0u {
+        base = ramp(in.displacement / max(frame.colormap.x, 1e-30));
+    }
+    if frame.flags.w != 0u && in.region > 0.5 {
+        let tint = select(vec3<f32>(1.0, 0.72, 0.35), vec3<f32>(1.0, 0.55, 0.25), in.region > 1.5);
+        base = mix(base, tint, 0.45);
+    }
+    var color = base * diffuse + vec3<f32>(specular);
+
+    if frame.flags.y != 0u {
+        // Eq. 1 with the interpolated (unit) normal: d = ((P − A0) × H) · N / (Z · N).
+        let nn = normalize(in.normal_model);
+        let zn = dot(frame.light_normal.xyz, nn);
+        if abs(zn) > 1e-6 {
+            let d = dot(cross(in.position_model - frame.light_origin_model.xyz, frame.light_direction.xyz), nn) / zn;
+            let u = d / frame.light_params.x;
+            let count = frame.light_params.y;
+            let inside = count <= 0.0 || (u > -0.5 && u < count - 0.5);
+            if inside {
+                let a = stripe(u, frame.light_params.z);
+                color = mix(color, vec3<f32>(0.04, 0.04, 0.05), a);
+            }
+        }
+    }
+    return vec4<f32>(color, 1.0);
+}

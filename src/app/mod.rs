@@ -1,0 +1,47 @@
+//! The desktop app: an eframe window with a wgpu viewport, the light array, region tools, and the fairing
+//! on a background worker. A thin client of [`crate::core`]; drawing goes through [`crate::render`].
+
+mod camera;
+mod document;
+mod fairing_worker;
+mod history;
+mod latest_worker;
+mod light_controls;
+mod loader;
+mod quality_summary;
+mod scene_jobs;
+mod sheen_app;
+mod tools;
+mod ui;
+mod viewport_callback;
+
+use std::path::PathBuf;
+
+pub use camera::{Camera, StandardView, UpAxis};
+pub use document::Document;
+pub use history::{Change, History};
+pub use latest_worker::{LatestWorker, Waker};
+pub use light_controls::{Axis, LightControls};
+pub use quality_summary::QualitySummary;
+pub use scene_jobs::{PreviewResult, SampledTarget};
+pub use sheen_app::{Notice, PendingAction, Prompt, SheenApp, ViewMode};
+pub use tools::{LassoStroke, SelectMode, Tool};
+
+/// The window's options: size, title, and the wgpu renderer.
+pub fn native_options() -> eframe::NativeOptions {
+    eframe::NativeOptions {
+        viewport: egui::ViewportBuilder::default()
+            .with_title("Sheen")
+            .with_inner_size([1280.0, 800.0])
+            .with_min_inner_size([640.0, 400.0])
+            .with_drag_and_drop(true),
+        renderer: eframe::Renderer::Wgpu,
+        ..Default::default()
+    }
+}
+
+/// Opens the window on `path`, or on the embedded demo; returns when the window closes.
+pub fn run(path: Option<PathBuf>) -> Result<(), String> {
+    eframe::run_native("Sheen", native_options(), Box::new(move |cc| Ok(Box::new(SheenApp::new(cc, path)))))
+        .map_err(|e| format!("could not open the window: {e}"))
+}

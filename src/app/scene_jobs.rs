@@ -1,0 +1,187 @@
+//! The two computations that follow the user's edits off the UI thread: the exact highlight polylines for
+//! the current light, and the region preview (movable vertices, crossing runs, the blue target curves).
+
+use std::sync::Arc;
+use std::time::Instant;
+
+use glam::DVec3;
+
+use crate::core::fairing::{self, region, Region};
+use crate::core::{LightArray, Surface};
+use crate::render::{LineData, LineInstance};
+
+/// Colour of the exact highlight polylines.
+pub const HIGHLIGHT_COLOR: [f32; 4] = [0.05, 0.05, 0.06, 1.0];
+/// Colour of the second (crossed) array's polylines.
+pub const CROSSED_COLOR: [f32; 4] = [0.45, 0.10, 0.45, 1.0];
+/// Colour of the target curves (blue, as in the paper).
+pub const TARGET_COLOR: [f32; 4] = [0.15, 0.45, 1.0, 1.0];
+/// Colour of the movable-vertex marks.
+pub const MOVABLE_COLOR: [f32; 4] = [0.95, 0.35, 0.1, 1.0];
+
+/// Extract the highlight lines of `lights` on `surface`.
+pub struct HighlightJob {
+    /// The geometry.
+    pub surface: Arc<Surface>,
+    /// The arrays (the first, and optionally the crossed one).
+    pub lights: Vec<LightArray>,
+    /// The renderer's model origin.
+    pub origin_world: DVec3,
+    /// Identifies the request.
+    pub generation: u64,
+}
+
+/// The polylines of a [`HighlightJob`].
+pub struct HighlightResult {
+    /// The request's generation.
+    pub generation: u64,
+    /// The segments to draw (generation set to the request's).
+    pub lines: Arc<LineData>,
+    /// Nodes and polylines over all arrays.
+    pub nodes: usize,
+    /// Polylines over all arrays.
+    pub polylines: usize,
+    /// Seconds spent extracting.
+    pub seconds: f64,
+    /// Why extraction failed, if it did (for example a light array in the plane of the surface).
+    pub error: Option<String>,
+}
+
+/// Runs a [`HighlightJob`].
+pub fn extract_highlights(job: HighlightJob) -> HighlightResult {
+    let t = Instant::now();
+    let mut instances = Vec::new();
+    let (mut nodes, mut polylines) = (0, 0);
+    let mut error = None;
+    for (k, light) in job.lights.iter().enumerate() {
+        let color = if k == 0 { HIGHLIGHT_COLOR } else { CROSSED_COLOR };
+        match job.surface.highlight_lines(light) {
+            Ok(model) => {
+                nodes += model.nodes.len();
+                polylines += model.polylines.len();
+                instances.reserve(model.segments.len());
+                for s in &model.segments {
+                    let a = model.nodes[s.nodes[0] as usize].position;
+                    let b = model.nodes[s.nodes[1] as usize].position;
+                    instances.push(LineInstance::new(a, b, job.origin_world, color, 1.0));
+                }
+            }
+            Err(e) => error = Some(e.to_string()),
+        }
+    }
+    HighlightResult {
+        generation: job.generation,
+        lines: Arc::new(LineData { generation: job.generation, instances }),
+        nodes,
+        polylines,
+        seconds: t.elapsed().as_secs_f64(),
+        error,
+    }
+}
+
+/// Preview a region: what would move and what the targets are.
+pub struct PreviewJob {
+    /// The geometry.
+    pub surface: Arc<Surface>,
+    /// The region.
+    pub region: Region,
+    /// The arrays.
+    pub lights: Vec<LightArray>,
+    /// The renderer's model origin.
+    pub origin_world: DVec3,
+    /// Identifies the request.
+    pub generation: u64,
+}
+
+/// A target curve sampled densely, for drawing and for the quality summary.
+#[derive(Debug, Clone)]
+pub struct SampledTarget {
+    /// Which array.
+    pub light: usize,
+    /// Source index.
+    pub m: i64,
+    /// Points along the curve from Q0 to Q1.
+    pub points: Vec<DVec3>,
+}
+
+/// The region preview.
+pub struct PreviewResult {
+    /// The request's generation.
+    pub generation: u64,
+    /// Region vertex count.
+    pub region_vertices: usize,
+    /// The movable vertices, or why there are none.
+    pub movable: Result<Arc<Vec<u32>>, String>,
+    /// Runs of highlight lines through the region.
+    pub crossing_runs: usize,
+    /// One line per run without a target.
+    pub untargeted: Vec<String>,
+    /// The target curves.
+    pub targets: Vec<SampledTarget>,
+    /// Blue curves and movable marks to draw.
+    pub lines: Arc<LineData>,
+    /// Why the targets could not be built (the movable set may still exist).
+    pub error: Option<String>,
+}
+
+/// Points per drawn target curve.
+const TARGET_SAMPLES: usize = 48;
+
+/// Runs a [`PreviewJob`].
+pub fn preview_region(job: PreviewJob) -> PreviewResult {
+    let mut result = PreviewResult {
+        generation: job.generation,
+        region_vertices: job.region.len(),
+        movable: Err(String::new()),
+        crossing_runs: 0,
+        untargeted: Vec::new(),
+        targets: Vec::new(),
+        lines: Arc::new(LineData { generation: job.generation, instances: Vec::new() }),
+        error: None,
+    };
+    if job.region.is_empty() {
+        return result;
+    }
+    let movable = match region::movable_vertices(&job.region, job.surface.topology()) {
+        Ok(m) if m.is_empty() => {
+            result.movable = Err("no vertex of the region is three rings from its border: grow the region".into());
+            return result;
+        }
+        Ok(m) => Arc::new(m),
+        Err(e) => {
+            result.movable = Err(e.to_string());
+            return result;
+        }
+    };
+    let mut instances = Vec::new();
+    let positions = job.surface.mesh().positions();
+    for &v in movable.iter() {
+        instances.push(LineInstance::point(positions[v as usize], job.origin_world, MOVABLE_COLOR, 1.0));
+    }
+    result.movable = Ok(movable);
+    if !job.lights.is_empty() {
+        match fairing::prepare(&job.surface, &job.region, &job.lights) {
+            Ok(prepared) => {
+                result.crossing_runs = prepared.targets.len() + prepared.untargeted.len();
+                for u in &prepared.untargeted {
+                    let r = fairing::UntargetedRunReport::from(u);
+                    result.untargeted.push(format!("array {} line {}: {}", r.light + 1, r.m, r.reason));
+                }
+                for t in &prepared.targets {
+                    let points: Vec<DVec3> = (0..=TARGET_SAMPLES)
+                        .map(|i| t.curve.point_at_arc_fraction(i as f64 / TARGET_SAMPLES as f64))
+                        .collect();
+                    for w in points.windows(2) {
+                        instances.push(
+                            LineInstance::new(w[0], w[1], job.origin_world, TARGET_COLOR, 1.5).with_depth_pull(6e-5),
+                        );
+                    }
+                    result.targets.push(SampledTarget { light: t.light, m: t.m, points });
+                }
+            }
+            Err(e) => result.error = Some(e.to_string()),
+        }
+    }
+    result.lines = Arc::new(LineData { generation: job.generation, instances });
+    result
+}

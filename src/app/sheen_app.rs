@@ -1,0 +1,866 @@
+//! The application state and its frame loop: it owns the document, the workers and the view state, and
+//! lays out the panels around the viewport.
+
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+use std::time::Instant;
+
+use glam::DVec3;
+
+use super::camera::{Camera, UpAxis};
+use super::document::Document;
+use super::fairing_worker::{FairingEvent, FairingJob};
+use super::history::{Change, History};
+use super::latest_worker::{LatestWorker, Waker};
+use super::light_controls::{light_segments, Axis, LightControls};
+use super::loader::LoadJob;
+use super::quality_summary::QualitySummary;
+use super::scene_jobs::{
+    extract_highlights, preview_region, HighlightJob, HighlightResult, PreviewJob, PreviewResult, SampledTarget,
+};
+use super::tools::{LassoStroke, SelectMode, Tool};
+use crate::core::fairing::{FairingParams, IterationFigures, Region};
+use crate::core::normals::vertex_normals_of;
+use crate::core::LightArray;
+use crate::render::{DisplaySettings, LineData, LineInstance, MeshData, RegionMark};
+
+/// What the viewport shows on the surface.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+pub enum ViewMode {
+    /// Shading only.
+    Shaded,
+    /// The exact highlight polylines of the core over the shading.
+    Polylines,
+    /// Per-pixel highlight stripes (eq. 1 in the fragment shader).
+    PerPixel,
+}
+
+/// A message shown in the window.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Notice {
+    /// The text.
+    pub text: String,
+    /// An error rather than information.
+    pub is_error: bool,
+}
+
+/// A question the window is waiting for the user to answer.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Prompt {
+    /// Saving would replace the loaded file.
+    ConfirmOverwrite(PathBuf),
+    /// Unsaved changes before `then` happens.
+    UnsavedChanges(PendingAction),
+    /// Type a file name (when no file dialog is available).
+    SavePath(String),
+    /// Type a file name to open.
+    OpenPath(String),
+}
+
+/// What waits for the unsaved-changes prompt.
+#[derive(Debug, Clone, PartialEq)]
+pub enum PendingAction {
+    /// Close the window.
+    Close,
+    /// Open this file.
+    Open(PathBuf),
+    /// Show the open dialog.
+    OpenDialog,
+    /// Open the demo.
+    Demo,
+}
+
+/// A fairing in progress.
+pub(crate) struct RunningFair {
+    pub(crate) job: FairingJob,
+    pub(crate) figures: Vec<IterationFigures>,
+    pub(crate) region: Region,
+    pub(crate) started: Instant,
+}
+
+/// The Sheen window.
+pub struct SheenApp {
+    pub(crate) doc: Option<Document>,
+    pub(crate) camera: Camera,
+    pub(crate) light: LightControls,
+    pub(crate) crossed: bool,
+    pub(crate) view_mode: ViewMode,
+    pub(crate) display: DisplaySettings,
+    pub(crate) show_light_array: bool,
+    pub(crate) show_targets: bool,
+    pub(crate) show_colormap: bool,
+    pub(crate) show_before: bool,
+    pub(crate) tool: Tool,
+    pub(crate) lasso: Option<LassoStroke>,
+    pub(crate) dragging_handle: bool,
+    pub(crate) region: Region,
+    pub(crate) history: History,
+    pub(crate) params: FairingParams,
+    pub(crate) fair: Option<RunningFair>,
+    pub(crate) last_figures: Vec<IterationFigures>,
+    pub(crate) summary: Option<QualitySummary>,
+    pub(crate) highlight_worker: LatestWorker<HighlightJob, HighlightResult>,
+    pub(crate) preview_worker: LatestWorker<PreviewJob, PreviewResult>,
+    pub(crate) loader: Option<LoadJob>,
+    pub(crate) notices: Vec<Notice>,
+    pub(crate) prompt: Option<Prompt>,
+    pub(crate) allow_close: bool,
+    pub(crate) waker: Waker,
+    // What the viewport draws.
+    pub(crate) mesh_data: Arc<MeshData>,
+    pub(crate) mesh_stale: bool,
+    pub(crate) highlight_lines: Arc<LineData>,
+    pub(crate) preview_lines: Arc<LineData>,
+    pub(crate) light_lines: Arc<LineData>,
+    pub(crate) preview_positions: Option<Vec<DVec3>>,
+    pub(crate) generation: u64,
+    pub(crate) highlight_generation: u64,
+    pub(crate) highlight_seconds: f64,
+    pub(crate) highlight_counts: (usize, usize),
+    pub(crate) highlight_error: Option<String>,
+    pub(crate) preview_generation: u64,
+    pub(crate) preview: Option<PreviewResult>,
+    pub(crate) last_light: Option<(LightControls, bool)>,
+    pub(crate) frame_ms: f32,
+    pub(crate) last_frame: Option<Instant>,
+    pub(crate) viewport_size_px: [u32; 2],
+    pub(crate) viewport_rect: egui::Rect,
+    pub(crate) has_gpu: bool,
+}
+
+impl SheenApp {
+    /// Creates the app (for eframe), opening `path` or the demo.
+    pub fn new(cc: &eframe::CreationContext<'_>, path: Option<PathBuf>) -> Self {
+        let has_gpu = match &cc.wgpu_render_state {
+            Some(rs) => {
+                super::viewport_callback::install(rs);
+                true
+            }
+            None => false,
+        };
+        let ctx = cc.egui_ctx.clone();
+        let waker: Waker = Arc::new(move || ctx.request_repaint());
+        let mut app = Self::with_waker(waker);
+        app.has_gpu = has_gpu;
+        match path {
+            Some(p) => app.open(p),
+            None => app.open_demo(),
+        }
+        app
+    }
+
+    /// The app without a window (tests of its logic use it directly).
+    pub fn with_waker(waker: Waker) -> Self {
+        let highlight_worker = LatestWorker::spawn("sheen highlights", Arc::clone(&waker), extract_highlights, |msg| {
+            HighlightResult {
+                generation: 0,
+                lines: Arc::new(LineData::default()),
+                nodes: 0,
+                polylines: 0,
+                seconds: 0.0,
+                error: Some(format!("highlight extraction failed: {msg}")),
+            }
+        });
+        let preview_worker = LatestWorker::spawn("sheen preview", Arc::clone(&waker), preview_region, |msg| {
+            PreviewResult {
+                generation: 0,
+                region_vertices: 0,
+                movable: Err(format!("region preview failed: {msg}")),
+                crossing_runs: 0,
+                untargeted: Vec::new(),
+                targets: Vec::new(),
+                lines: Arc::new(LineData::default()),
+                error: None,
+            }
+        });
+        Self {
+            doc: None,
+            camera: Camera::fitted(DVec3::splat(-1.0), DVec3::splat(1.0), UpAxis::Z),
+            light: LightControls::preset(Axis::Z, Axis::X),
+            crossed: false,
+            view_mode: ViewMode::Polylines,
+            display: DisplaySettings::default(),
+            show_light_array: true,
+            show_targets: true,
+            show_colormap: false,
+            show_before: false,
+            tool: Tool::Navigate,
+            lasso: None,
+            dragging_handle: false,
+            region: Region::empty(0),
+            history: History::default(),
+            params: FairingParams::default(),
+            fair: None,
+            last_figures: Vec::new(),
+            summary: None,
+            highlight_worker,
+            preview_worker,
+            loader: None,
+            notices: Vec::new(),
+            prompt: None,
+            allow_close: false,
+            waker,
+            mesh_data: Arc::new(MeshData::default()),
+            mesh_stale: true,
+            highlight_lines: Arc::new(LineData::default()),
+            preview_lines: Arc::new(LineData::default()),
+            light_lines: Arc::new(LineData::default()),
+            preview_positions: None,
+            generation: 1,
+            highlight_generation: 0,
+            highlight_seconds: 0.0,
+            highlight_counts: (0, 0),
+            highlight_error: None,
+            preview_generation: 0,
+            preview: None,
+            last_light: None,
+            frame_ms: 0.0,
+            last_frame: None,
+            viewport_size_px: [1, 1],
+            viewport_rect: egui::Rect::from_min_size(egui::Pos2::ZERO, egui::vec2(1.0, 1.0)),
+            has_gpu: false,
+        }
+    }
+
+    fn next_generation(&mut self) -> u64 {
+        self.generation += 1;
+        self.generation
+    }
+
+    /// Shows a message in the window.
+    pub(crate) fn notify(&mut self, text: impl Into<String>, is_error: bool) {
+        self.notices.push(Notice { text: text.into(), is_error });
+        if self.notices.len() > 6 {
+            self.notices.remove(0);
+        }
+    }
+
+    // ----- documents -----
+
+    /// Opens the embedded demo.
+    pub fn open_demo(&mut self) {
+        match Document::demo() {
+            Ok(doc) => self.set_document(doc),
+            Err(e) => self.notify(format!("could not build the demo: {e}"), true),
+        }
+    }
+
+    /// Starts loading `path` in the background (the current document stays until it has loaded).
+    pub fn open(&mut self, path: PathBuf) {
+        self.loader = Some(LoadJob::start(path, Arc::clone(&self.waker)));
+    }
+
+    /// Whether a load is in progress.
+    pub fn is_loading(&self) -> bool {
+        self.loader.is_some()
+    }
+
+    fn set_document(&mut self, doc: Document) {
+        if let Some(f) = &self.fair {
+            f.job.cancel();
+        }
+        self.fair = None;
+        let (min, max) = doc.surface.mesh().bounding_box();
+        self.camera = Camera::fitted(min, max, doc.up);
+        let up_axis = match doc.up {
+            UpAxis::Y => Axis::Y,
+            UpAxis::Z => Axis::Z,
+        };
+        self.light = LightControls::preset(up_axis, Axis::X);
+        self.region = Region::empty(doc.surface.mesh().vertex_count());
+        self.history.clear();
+        self.summary = None;
+        self.last_figures.clear();
+        self.preview = None;
+        self.preview_lines = Arc::new(LineData::default());
+        self.preview_positions = None;
+        self.show_before = false;
+        for w in &doc.loaded.warnings {
+            self.notices.push(Notice { text: format!("{}: {w}", doc.name), is_error: false });
+        }
+        let topology_generation = self.next_generation();
+        self.mesh_data = Arc::new(MeshData {
+            generation: topology_generation,
+            topology_generation,
+            origin_world: doc.center,
+            vertices: Vec::new(),
+            indices: MeshData::indices_of(doc.surface.mesh().triangles()),
+        });
+        self.doc = Some(doc);
+        self.mesh_stale = true;
+        self.last_light = None;
+        self.request_preview();
+    }
+
+    /// The open document.
+    pub fn document(&self) -> Option<&Document> {
+        self.doc.as_ref()
+    }
+
+    /// Saves to `path`. Replacing the loaded file needs `overwrite_input` (the window asks first).
+    pub fn save_to(&mut self, path: &Path, overwrite_input: bool) -> Result<(), String> {
+        let Some(doc) = &mut self.doc else { return Err("nothing to save".into()) };
+        if self.fair.is_some() {
+            return Err("wait for the fairing to finish (or cancel it) before saving".into());
+        }
+        let warnings = doc.save(path, overwrite_input)?;
+        let name = path.display().to_string();
+        for w in warnings {
+            self.notify(format!("{name}: {w}"), false);
+        }
+        self.notify(format!("saved {name}"), false);
+        Ok(())
+    }
+
+    /// Save: to the last saved file, else ask for a name.
+    pub(crate) fn save(&mut self) {
+        let Some(doc) = &self.doc else { return };
+        match doc.save_path.clone() {
+            Some(p) if !doc.is_input(&p) => {
+                if let Err(e) = self.save_to(&p, false) {
+                    self.notify(e, true);
+                }
+            }
+            Some(p) => self.prompt = Some(Prompt::ConfirmOverwrite(p)),
+            None => self.save_as(),
+        }
+    }
+
+    /// Save As: a file dialog with `NAME-faired.EXT` proposed.
+    pub(crate) fn save_as(&mut self) {
+        let Some(doc) = &self.doc else { return };
+        let default = doc.default_save_name();
+        let dialog = rfd::FileDialog::new()
+            .set_file_name(default.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default())
+            .add_filter("meshes", &["obj", "gltf", "glb", "stl", "ply", "off"]);
+        let dialog = match default.parent().filter(|p| !p.as_os_str().is_empty()) {
+            Some(dir) => dialog.set_directory(dir),
+            None => dialog,
+        };
+        match dialog.save_file() {
+            Some(path) => self.save_checked(path),
+            None => self.prompt = Some(Prompt::SavePath(default.display().to_string())),
+        }
+    }
+
+    /// Saves to a chosen path, asking before it replaces the input.
+    pub(crate) fn save_checked(&mut self, path: PathBuf) {
+        if self.doc.as_ref().is_some_and(|d| d.is_input(&path)) {
+            self.prompt = Some(Prompt::ConfirmOverwrite(path));
+        } else if let Err(e) = self.save_to(&path, false) {
+            self.notify(e, true);
+        }
+    }
+
+    /// Runs `action`, first asking about unsaved changes.
+    pub(crate) fn guarded(&mut self, action: PendingAction) {
+        if self.doc.as_ref().is_some_and(|d| d.dirty) {
+            self.prompt = Some(Prompt::UnsavedChanges(action));
+        } else {
+            self.perform(action);
+        }
+    }
+
+    pub(crate) fn perform(&mut self, action: PendingAction) {
+        match action {
+            PendingAction::Close => self.allow_close = true,
+            PendingAction::Open(p) => self.open(p),
+            PendingAction::Demo => self.open_demo(),
+            PendingAction::OpenDialog => {
+                let dialog =
+                    rfd::FileDialog::new().add_filter("meshes", &["obj", "gltf", "glb", "stl", "ply", "off"]);
+                match dialog.pick_file() {
+                    Some(p) => self.open(p),
+                    None => self.prompt = Some(Prompt::OpenPath(String::new())),
+                }
+            }
+        }
+    }
+
+    // ----- lights -----
+
+    /// The light arrays in use (the main one, and the crossed one when enabled).
+    pub fn lights(&self) -> Vec<LightArray> {
+        let Some(doc) = &self.doc else { return Vec::new() };
+        let mut lights = Vec::new();
+        match self.light.to_light(doc.center, doc.radius) {
+            Ok(l) => lights.push(l),
+            Err(_) => return lights,
+        }
+        if self.crossed {
+            if let Ok(l) = self.light.crossed().to_light(doc.center, doc.radius) {
+                lights.push(l);
+            }
+        }
+        lights
+    }
+
+    /// The light controls (tests and the panel change them).
+    pub fn light_controls_mut(&mut self) -> &mut LightControls {
+        &mut self.light
+    }
+
+    // ----- region -----
+
+    /// The current region.
+    pub fn region(&self) -> &Region {
+        &self.region
+    }
+
+    /// Replaces the region as one undo step.
+    pub(crate) fn set_region(&mut self, region: Region, label: &str) {
+        if region == self.region {
+            return;
+        }
+        let before = std::mem::replace(&mut self.region, region);
+        self.history.push(Change::Region { label: label.into(), before, after: self.region.clone() });
+        self.request_preview();
+    }
+
+    /// Selects the visible vertices inside `polygon_px` (viewport pixels) with `mode`.
+    pub fn apply_lasso(&mut self, polygon_px: &[egui::Pos2], mode: SelectMode) {
+        let Some(doc) = &self.doc else { return };
+        let [w, h] = self.viewport_size_px;
+        let (wf, hf) = (f64::from(w.max(1)), f64::from(h.max(1)));
+        let polygon_ndc: Vec<glam::DVec2> = polygon_px
+            .iter()
+            .map(|p| glam::DVec2::new(f64::from(p.x) / wf * 2.0 - 1.0, 1.0 - f64::from(p.y) / hf * 2.0))
+            .collect();
+        let clip_from_world = self.camera.clip_from_world(wf / hf);
+        let mesh = doc.surface.mesh();
+        let depth = crate::core::visibility::DepthBuffer::render(
+            mesh.positions(),
+            mesh.triangles(),
+            clip_from_world,
+            w as usize,
+            h as usize,
+        );
+        let positions = mesh.positions();
+        let picked = match Region::from_lasso(positions, clip_from_world, &polygon_ndc, |v| {
+            depth.is_visible(positions[v as usize], 2e-4)
+        }) {
+            Ok(r) => r,
+            Err(e) => {
+                self.notify(e.to_string(), true);
+                return;
+            }
+        };
+        let mut region = self.region.clone();
+        let label = match mode {
+            SelectMode::Replace => {
+                region = picked;
+                "lasso"
+            }
+            SelectMode::Add => {
+                region.combine(&picked, true);
+                "lasso add"
+            }
+            SelectMode::Subtract => {
+                region.combine(&picked, false);
+                "lasso subtract"
+            }
+        };
+        self.set_region(region, label);
+    }
+
+    /// Grows the region by one ring.
+    pub fn grow_region(&mut self) {
+        if let Some(doc) = &self.doc {
+            let mut r = self.region.clone();
+            r.grow(doc.surface.topology());
+            self.set_region(r, "grow");
+        }
+    }
+
+    /// Shrinks the region by one ring.
+    pub fn shrink_region(&mut self) {
+        if let Some(doc) = &self.doc {
+            let mut r = self.region.clone();
+            r.shrink(doc.surface.topology());
+            self.set_region(r, "shrink");
+        }
+    }
+
+    /// Clears the region.
+    pub fn clear_region(&mut self) {
+        if let Some(doc) = &self.doc {
+            let empty = Region::empty(doc.surface.mesh().vertex_count());
+            self.set_region(empty, "clear region");
+        }
+    }
+
+    /// The latest region preview, if it matches the current region.
+    pub fn preview(&self) -> Option<&PreviewResult> {
+        self.preview.as_ref().filter(|p| p.generation == self.preview_generation)
+    }
+
+    pub(crate) fn request_preview(&mut self) {
+        if self.doc.is_none() {
+            return;
+        }
+        let generation = self.next_generation();
+        let lights = self.lights();
+        let Some(doc) = &self.doc else { return };
+        self.preview_generation = generation;
+        self.preview_worker.request(PreviewJob {
+            surface: Arc::clone(&doc.surface),
+            region: self.region.clone(),
+            lights,
+            origin_world: doc.center,
+            generation,
+        });
+        self.mesh_stale = true;
+    }
+
+    // ----- fairing -----
+
+    /// Starts fairing the region on the worker thread.
+    pub fn start_fair(&mut self) {
+        if self.fair.is_some() {
+            return;
+        }
+        let Some(doc) = &self.doc else { return };
+        if self.region.is_empty() {
+            self.notify("select a region first (lasso tool)", true);
+            return;
+        }
+        let targets: Vec<SampledTarget> = self.preview().map(|p| p.targets.clone()).unwrap_or_default();
+        let job = FairingJob::start(
+            Arc::clone(&doc.surface),
+            self.region.clone(),
+            self.lights(),
+            self.params,
+            targets,
+            Arc::clone(&self.waker),
+        );
+        self.show_before = false;
+        self.fair = Some(RunningFair { job, figures: Vec::new(), region: self.region.clone(), started: Instant::now() });
+    }
+
+    /// Asks the running fairing to stop.
+    pub fn cancel_fair(&mut self) {
+        if let Some(f) = &self.fair {
+            f.job.cancel();
+        }
+    }
+
+    /// Whether a fairing is running.
+    pub fn is_fairing(&self) -> bool {
+        self.fair.is_some()
+    }
+
+    /// The figures of the last finished fairing.
+    pub fn summary(&self) -> Option<&QualitySummary> {
+        self.summary.as_ref()
+    }
+
+    fn poll_fair(&mut self) {
+        let Some(fair) = &mut self.fair else { return };
+        let events = fair.job.poll();
+        let mut finished = None;
+        for event in events {
+            match event {
+                FairingEvent::Iteration { figures, vertices, positions } => {
+                    fair.figures.push(figures);
+                    if let Some(doc) = &self.doc {
+                        let mut all = doc.surface.mesh().positions().to_vec();
+                        for (&v, &p) in vertices.iter().zip(&positions) {
+                            if let Some(slot) = all.get_mut(v as usize) {
+                                *slot = p;
+                            }
+                        }
+                        self.preview_positions = Some(all);
+                        self.mesh_stale = true;
+                    }
+                }
+                other => finished = Some(other),
+            }
+        }
+        let Some(end) = finished else { return };
+        let Some(fair) = self.fair.take() else { return };
+        self.preview_positions = None;
+        self.mesh_stale = true;
+        self.last_figures = fair.figures;
+        match end {
+            FairingEvent::Finished(done) => {
+                let Some(doc) = &mut self.doc else { return };
+                let old = doc.surface.mesh().positions();
+                let new = &done.outcome.positions;
+                let vertices: Vec<u32> =
+                    (0..old.len() as u32).filter(|&v| old[v as usize] != new[v as usize]).collect();
+                let before: Vec<DVec3> = vertices.iter().map(|&v| old[v as usize]).collect();
+                let after: Vec<DVec3> = vertices.iter().map(|&v| new[v as usize]).collect();
+                if let Err(e) = doc.set_vertices(&vertices, &after) {
+                    self.notify(format!("the fairing result was not applied: {e}"), true);
+                    return;
+                }
+                let report = &done.outcome.report;
+                let label = format!(
+                    "fair {} vertices ({} it.{})",
+                    vertices.len(),
+                    report.iterations.len(),
+                    if report.converged { "" } else { ", not converged" }
+                );
+                self.history.push(Change::Geometry { label, vertices, before, after });
+                self.summary = Some(done.summary);
+                if !report.converged {
+                    self.notify(
+                        format!("the fairing did not converge within {} iterations", report.params.max_iterations),
+                        false,
+                    );
+                }
+                if !report.runs_without_target.is_empty() {
+                    self.notify(format!("{} runs had no target", report.runs_without_target.len()), false);
+                }
+                if report.crease_edges > 0 {
+                    self.notify(
+                        format!("the region spans a crease ({} sharp edges): it was smoothed too", report.crease_edges),
+                        false,
+                    );
+                }
+                self.notify(format!("faired in {:.2} s", fair.started.elapsed().as_secs_f64()), false);
+                self.last_light = None;
+                self.request_preview();
+            }
+            FairingEvent::Cancelled => self.notify("fairing cancelled; the mesh is as it was", false),
+            FairingEvent::Failed(msg) => self.notify(msg, true),
+            FairingEvent::Iteration { .. } => {}
+        }
+    }
+
+    // ----- undo -----
+
+    /// Undoes the last change.
+    pub fn undo(&mut self) {
+        if self.fair.is_some() {
+            return;
+        }
+        let Some(change) = self.history.undo().cloned() else { return };
+        self.apply(&change, false);
+    }
+
+    /// Redoes the last undone change.
+    pub fn redo(&mut self) {
+        if self.fair.is_some() {
+            return;
+        }
+        let Some(change) = self.history.redo().cloned() else { return };
+        self.apply(&change, true);
+    }
+
+    /// Undoes or redoes until `done` changes are applied (the history list).
+    pub(crate) fn go_to_history(&mut self, done: usize) {
+        while self.history.done_len() > done && self.history.can_undo() {
+            self.undo();
+        }
+        while self.history.done_len() < done && self.history.can_redo() {
+            self.redo();
+        }
+    }
+
+    fn apply(&mut self, change: &Change, forward: bool) {
+        match change {
+            Change::Geometry { vertices, before, after, .. } => {
+                let Some(doc) = &mut self.doc else { return };
+                let target = if forward { after } else { before };
+                if let Err(e) = doc.set_vertices(vertices, target) {
+                    self.notify(e, true);
+                }
+                self.last_light = None;
+            }
+            Change::Region { before, after, .. } => {
+                self.region = if forward { after.clone() } else { before.clone() };
+            }
+        }
+        self.request_preview();
+    }
+
+    /// The viewport's rectangle in window points (as laid out in the last frame).
+    pub fn viewport_rect(&self) -> egui::Rect {
+        self.viewport_rect
+    }
+
+    /// Where a world point appears in the window, in points (for tests that drive the pointer).
+    pub fn screen_point(&self, p_world: DVec3) -> Option<egui::Pos2> {
+        let r = self.viewport_rect;
+        let size = glam::DVec2::new(f64::from(r.width()), f64::from(r.height()));
+        let p = self.camera.project(p_world, size)?;
+        Some(r.min + egui::vec2(p.x as f32, p.y as f32))
+    }
+
+    /// Whether the highlight polylines for the current light are drawn (not an older result).
+    pub fn highlights_ready(&self) -> bool {
+        self.highlight_lines.generation == self.highlight_generation && self.highlight_generation != 0
+    }
+
+    /// The display mode.
+    pub fn set_view_mode(&mut self, mode: ViewMode) {
+        self.view_mode = mode;
+    }
+
+    /// The fairing parameters (the panel edits them).
+    pub fn params_mut(&mut self) -> &mut FairingParams {
+        &mut self.params
+    }
+
+    /// The camera.
+    pub fn camera_mut(&mut self) -> &mut Camera {
+        &mut self.camera
+    }
+
+    /// The waiting prompt, if any.
+    pub fn prompt(&self) -> Option<&Prompt> {
+        self.prompt.as_ref()
+    }
+
+    /// Messages shown in the window.
+    pub fn notices(&self) -> &[Notice] {
+        &self.notices
+    }
+
+    /// Whether there is a step to undo.
+    pub fn can_undo(&self) -> bool {
+        self.history.can_undo()
+    }
+
+    // ----- per frame -----
+
+    /// Collects worker results and keeps the drawn data up to date; called at the start of every frame.
+    pub fn update_state(&mut self) {
+        if let Some(loader) = &self.loader {
+            if let Some(result) = loader.try_result() {
+                self.loader = None;
+                match result {
+                    Ok(doc) => self.set_document(doc),
+                    Err(e) => self.notify(e, true),
+                }
+            }
+        }
+        self.poll_fair();
+        if let Some(r) = self.highlight_worker.latest() {
+            if r.generation == self.highlight_generation || r.generation == 0 {
+                self.highlight_seconds = r.seconds;
+                self.highlight_counts = (r.nodes, r.polylines);
+                self.highlight_error = r.error;
+                self.highlight_lines = r.lines;
+            } else {
+                // An older result: still better than nothing while the new one computes.
+                self.highlight_lines = r.lines;
+            }
+        }
+        if let Some(p) = self.preview_worker.latest() {
+            if p.generation == self.preview_generation {
+                self.preview_lines = Arc::clone(&p.lines);
+                self.preview = Some(p);
+                self.mesh_stale = true;
+            }
+        }
+        if self.doc.is_none() {
+            return;
+        }
+        let light_key = (self.light, self.crossed);
+        if self.last_light != Some(light_key) {
+            self.last_light = Some(light_key);
+            let lights = self.lights();
+            let generation = self.next_generation();
+            self.highlight_generation = generation;
+            let Some(doc) = &self.doc else { return };
+            self.highlight_worker.request(HighlightJob {
+                surface: Arc::clone(&doc.surface),
+                lights: lights.clone(),
+                origin_world: doc.center,
+                generation,
+            });
+            let mut instances = Vec::new();
+            for (k, light) in lights.iter().enumerate() {
+                let color = if k == 0 { [1.0, 0.85, 0.3, 0.35] } else { [0.85, 0.5, 1.0, 0.35] };
+                for (a, b) in light_segments(light, doc.center, doc.radius) {
+                    instances.push(LineInstance::new(a, b, doc.center, color, 0.5));
+                }
+                if k == 0 {
+                    let h = super::light_controls::handle_point(light, doc.center);
+                    instances.push(LineInstance::point(h, doc.center, [1.0, 0.85, 0.3, 1.0], 3.0));
+                }
+            }
+            self.light_lines = Arc::new(LineData { generation, instances });
+            if !self.region.is_empty() {
+                self.request_preview();
+            }
+        }
+        if self.mesh_stale {
+            self.rebuild_mesh_data();
+        }
+    }
+
+    fn rebuild_mesh_data(&mut self) {
+        self.mesh_stale = false;
+        let Some(doc) = &self.doc else { return };
+        let mesh = doc.surface.mesh();
+        let (positions, normals): (&[DVec3], Vec<DVec3>) = if let Some(p) = &self.preview_positions {
+            (p, vertex_normals_of(p, mesh.triangles()))
+        } else if self.show_before {
+            (&doc.original_positions, vertex_normals_of(&doc.original_positions, mesh.triangles()))
+        } else {
+            (mesh.positions(), doc.surface.normals().to_vec())
+        };
+        let mut marks = vec![RegionMark::Outside; positions.len()];
+        let region = self.fair.as_ref().map_or(&self.region, |f| &f.region);
+        for (mark, &inside) in marks.iter_mut().zip(region.flags()) {
+            if inside {
+                *mark = RegionMark::Region;
+            }
+        }
+        if let Some(Ok(movable)) = self.preview().map(|p| &p.movable) {
+            for &v in movable.iter() {
+                if let Some(m) = marks.get_mut(v as usize) {
+                    *m = RegionMark::Movable;
+                }
+            }
+        }
+        let displacement: Vec<f64> = if self.show_colormap {
+            positions.iter().zip(doc.original_positions.iter()).map(|(a, b)| a.distance(*b)).collect()
+        } else {
+            Vec::new()
+        };
+        let generation = self.generation + 1;
+        self.generation = generation;
+        let vertices = MeshData::vertices_of(positions, &normals, &marks, &displacement, doc.center);
+        let old = Arc::clone(&self.mesh_data);
+        self.mesh_data = Arc::new(MeshData {
+            generation,
+            topology_generation: old.topology_generation,
+            origin_world: doc.center,
+            vertices,
+            indices: old.indices.clone(),
+        });
+    }
+
+    /// The largest displacement from the loaded positions (for the colour map scale).
+    pub(crate) fn max_displacement(&self) -> f64 {
+        let Some(doc) = &self.doc else { return 0.0 };
+        doc.surface
+            .mesh()
+            .positions()
+            .iter()
+            .zip(doc.original_positions.iter())
+            .map(|(a, b)| a.distance(*b))
+            .fold(0.0, f64::max)
+    }
+}
+
+impl eframe::App for SheenApp {
+    fn ui(&mut self, ui: &mut egui::Ui, _frame: &mut eframe::Frame) {
+        let t = Instant::now();
+        if let Some(last) = self.last_frame {
+            let dt = last.elapsed().as_secs_f32() * 1000.0;
+            self.frame_ms = if self.frame_ms == 0.0 { dt } else { 0.9 * self.frame_ms + 0.1 * dt };
+        }
+        self.last_frame = Some(t);
+        self.update_state();
+        self.handle_global_input(ui.ctx());
+        self.show_ui(ui);
+        if self.fair.is_some() || self.loader.is_some() || self.highlight_worker.is_busy() {
+            ui.ctx().request_repaint_after(std::time::Duration::from_millis(50));
+        }
+    }
+}

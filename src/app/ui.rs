@@ -1,0 +1,658 @@
+//! The window's layout: menu bar, side panels, status bar, the viewport and its interaction, and prompts.
+
+use std::sync::Arc;
+
+use egui::{Color32, Pos2, Sense, Stroke, Vec2};
+use glam::DVec2;
+
+use super::camera::{StandardView, UpAxis};
+use super::light_controls::{handle_point, Axis};
+use super::sheen_app::{PendingAction, Prompt, SheenApp, ViewMode};
+use super::tools::{LassoStroke, SelectMode, Tool};
+use super::viewport_callback::ViewportCallback;
+use crate::core::fairing::Method;
+use crate::render::{SceneFrame, Shading};
+
+impl SheenApp {
+    /// Keyboard shortcuts, dropped files and the close request.
+    pub(crate) fn handle_global_input(&mut self, ctx: &egui::Context) {
+        let typing = ctx.egui_wants_keyboard_input();
+        let (undo, redo, save, open, fit, esc, enter, dropped, close) = ctx.input(|i| {
+            let cmd = i.modifiers.command || i.modifiers.ctrl;
+            (
+                cmd && !i.modifiers.shift && i.key_pressed(egui::Key::Z),
+                cmd && (i.modifiers.shift && i.key_pressed(egui::Key::Z) || i.key_pressed(egui::Key::Y)),
+                cmd && i.key_pressed(egui::Key::S),
+                cmd && i.key_pressed(egui::Key::O),
+                !cmd && i.key_pressed(egui::Key::F),
+                i.key_pressed(egui::Key::Escape),
+                i.key_pressed(egui::Key::Enter),
+                i.raw.dropped_files.first().map(|f| f.path().to_path_buf()).filter(|p| !p.as_os_str().is_empty()),
+                i.viewport().close_requested(),
+            )
+        });
+        if !typing {
+            if undo {
+                self.undo();
+            }
+            if redo {
+                self.redo();
+            }
+            if fit {
+                self.fit_view();
+            }
+            if esc {
+                self.lasso = None;
+            }
+            if enter {
+                self.finish_polygon(SelectMode::from_modifiers(ctx.input(|i| i.modifiers)));
+            }
+        }
+        if save {
+            self.save();
+        }
+        if open {
+            self.guarded(PendingAction::OpenDialog);
+        }
+        if let Some(path) = dropped {
+            self.guarded(PendingAction::Open(path));
+        }
+        if close && !self.allow_close {
+            if self.doc.as_ref().is_some_and(|d| d.dirty) {
+                ctx.send_viewport_cmd(egui::ViewportCommand::CancelClose);
+                self.prompt = Some(Prompt::UnsavedChanges(PendingAction::Close));
+            } else {
+                self.allow_close = true;
+            }
+        }
+        if self.allow_close {
+            ctx.send_viewport_cmd(egui::ViewportCommand::Close);
+        }
+    }
+
+    /// Frames the model.
+    pub fn fit_view(&mut self) {
+        if let Some(doc) = &self.doc {
+            let (min, max) = doc.surface.mesh().bounding_box();
+            self.camera.fit(min, max);
+        }
+    }
+
+    fn finish_polygon(&mut self, mode: SelectMode) {
+        if let Some(stroke) = self.lasso.take() {
+            if stroke.tool == Tool::PolygonLasso && stroke.is_closed_shape() {
+                self.apply_lasso(&stroke.points, mode);
+            } else if stroke.tool == Tool::PolygonLasso {
+                self.lasso = Some(stroke);
+            }
+        }
+    }
+
+    /// Lays out the whole window.
+    pub(crate) fn show_ui(&mut self, ui: &mut egui::Ui) {
+        egui::Panel::top("menu").show(ui, |ui| self.menu_bar(ui));
+        egui::Panel::bottom("status").show(ui, |ui| self.status_bar(ui));
+        egui::Panel::left("view").resizable(true).default_size(250.0).show(ui, |ui| {
+            egui::ScrollArea::vertical().show(ui, |ui| self.view_panel(ui));
+        });
+        egui::Panel::right("edit").resizable(true).default_size(280.0).show(ui, |ui| {
+            egui::ScrollArea::vertical().show(ui, |ui| self.edit_panel(ui));
+        });
+        egui::CentralPanel::default().frame(egui::Frame::NONE).show(ui, |ui| self.viewport(ui));
+        self.prompts(ui.ctx());
+    }
+
+    fn menu_bar(&mut self, ui: &mut egui::Ui) {
+        egui::MenuBar::new().ui(ui, |ui| {
+            ui.menu_button("File", |ui| {
+                if ui.button("Open…").clicked() {
+                    self.guarded(PendingAction::OpenDialog);
+                }
+                if ui.button("Open demo").clicked() {
+                    self.guarded(PendingAction::Demo);
+                }
+                ui.separator();
+                let has_doc = self.doc.is_some();
+                if ui.add_enabled(has_doc, egui::Button::new("Save")).clicked() {
+                    self.save();
+                }
+                if ui.add_enabled(has_doc, egui::Button::new("Save As…")).clicked() {
+                    self.save_as();
+                }
+                ui.separator();
+                if ui.button("Quit").clicked() {
+                    self.guarded(PendingAction::Close);
+                }
+            });
+            ui.menu_button("Edit", |ui| {
+                if ui.add_enabled(self.history.can_undo(), egui::Button::new("Undo")).clicked() {
+                    self.undo();
+                }
+                if ui.add_enabled(self.history.can_redo(), egui::Button::new("Redo")).clicked() {
+                    self.redo();
+                }
+            });
+            ui.menu_button("View", |ui| {
+                for (label, view) in [
+                    ("Front", StandardView::Front),
+                    ("Top", StandardView::Top),
+                    ("Side", StandardView::Side),
+                    ("Iso", StandardView::Iso),
+                ] {
+                    if ui.button(label).clicked() {
+                        self.camera.set_view(view);
+                    }
+                }
+                if ui.button("Fit (F)").clicked() {
+                    self.fit_view();
+                }
+                ui.separator();
+                let mut up = self.camera.up;
+                ui.radio_value(&mut up, UpAxis::Z, "Z up");
+                ui.radio_value(&mut up, UpAxis::Y, "Y up");
+                if up != self.camera.up {
+                    self.camera.up = up;
+                    self.camera.set_view(StandardView::Iso);
+                }
+            });
+        });
+    }
+
+    fn status_bar(&mut self, ui: &mut egui::Ui) {
+        ui.horizontal(|ui| {
+            match &self.doc {
+                Some(doc) => {
+                    let mesh = doc.surface.mesh();
+                    ui.label(format!(
+                        "{}{}  ·  {} vertices  ·  {} triangles",
+                        doc.name,
+                        if doc.dirty { " (modified)" } else { "" },
+                        mesh.vertex_count(),
+                        mesh.triangle_count()
+                    ));
+                }
+                None => {
+                    ui.label("no mesh");
+                }
+            }
+            ui.separator();
+            ui.label(format!("frame {:.1} ms", self.frame_ms));
+            ui.separator();
+            ui.label(format!(
+                "highlights {:.1} ms ({} lines)",
+                self.highlight_seconds * 1000.0,
+                self.highlight_counts.1
+            ));
+            ui.separator();
+            let worker = if let Some(f) = &self.fair {
+                if f.job.is_cancelling() {
+                    "fairing: cancelling".to_string()
+                } else {
+                    format!("fairing: iteration {}", f.figures.len())
+                }
+            } else if let Some(l) = &self.loader {
+                let (fraction, phase) = l.progress();
+                format!("loading: {phase} {:.0}%", fraction * 100.0)
+            } else if self.highlight_worker.is_busy() || self.preview_worker.is_busy() {
+                "updating".into()
+            } else {
+                "idle".into()
+            };
+            ui.label(format!("worker {worker}"));
+            if !self.has_gpu {
+                ui.separator();
+                ui.colored_label(Color32::LIGHT_RED, "no GPU renderer");
+            }
+        });
+    }
+
+    fn view_panel(&mut self, ui: &mut egui::Ui) {
+        ui.heading("Display");
+        ui.horizontal(|ui| {
+            ui.selectable_value(&mut self.view_mode, ViewMode::Shaded, "Shaded");
+            ui.selectable_value(&mut self.view_mode, ViewMode::Polylines, "Polylines");
+            ui.selectable_value(&mut self.view_mode, ViewMode::PerPixel, "Per-pixel");
+        });
+        ui.horizontal(|ui| {
+            ui.selectable_value(&mut self.display.shading, Shading::Smooth, "Smooth");
+            ui.selectable_value(&mut self.display.shading, Shading::Flat, "Flat");
+        });
+        ui.checkbox(&mut self.show_light_array, "Show light array");
+        ui.checkbox(&mut self.show_targets, "Show targets and movable vertices");
+        if ui.checkbox(&mut self.show_colormap, "Displacement colour map").changed() {
+            self.mesh_stale = true;
+        }
+        if ui.checkbox(&mut self.display.tint_region, "Tint region").changed() {
+            self.mesh_stale = true;
+        }
+        ui.add(egui::Slider::new(&mut self.display.line_width_px, 1.0..=6.0).text("line width"));
+        ui.add(egui::Slider::new(&mut self.display.stripe_width_px, 1.0..=8.0).text("stripe width"));
+
+        ui.separator();
+        ui.heading("Light array");
+        let before = (self.light, self.crossed);
+        let l = &mut self.light;
+        ui.add(egui::Slider::new(&mut l.sweep, -1.5..=1.5).text("sweep"));
+        ui.add(egui::Slider::new(&mut l.height, 0.05..=5.0).logarithmic(true).text("height"));
+        ui.add(egui::Slider::new(&mut l.rotation_deg, -180.0..=180.0).text("rotate °"));
+        ui.add(egui::Slider::new(&mut l.tilt_deg, -80.0..=80.0).text("tilt °"));
+        ui.add(egui::Slider::new(&mut l.spacing, 0.005..=0.5).logarithmic(true).text("spacing"));
+        ui.add(egui::Slider::new(&mut l.count, 1..=400).text("sources"));
+        ui.horizontal(|ui| {
+            ui.label("plane normal");
+            for a in [Axis::X, Axis::Y, Axis::Z] {
+                ui.selectable_value(&mut l.plane_axis, a, a.name());
+            }
+        });
+        ui.horizontal(|ui| {
+            ui.label("sources along");
+            for a in [Axis::X, Axis::Y, Axis::Z] {
+                ui.add_enabled_ui(a != l.plane_axis, |ui| ui.selectable_value(&mut l.source_axis, a, a.name()));
+            }
+        });
+        ui.checkbox(&mut self.crossed, "Crossed second array");
+        if (self.light, self.crossed) != before && self.region.len() > 0 {
+            self.request_preview();
+        }
+        if let Some(e) = &self.highlight_error {
+            ui.colored_label(Color32::LIGHT_RED, e);
+        }
+    }
+
+    fn edit_panel(&mut self, ui: &mut egui::Ui) {
+        ui.heading("Region");
+        ui.horizontal(|ui| {
+            ui.selectable_value(&mut self.tool, Tool::Navigate, "Navigate");
+            ui.selectable_value(&mut self.tool, Tool::Lasso, "Lasso");
+            ui.selectable_value(&mut self.tool, Tool::PolygonLasso, "Polygon");
+        });
+        ui.label("Shift adds, Ctrl subtracts; right drag orbits in lasso tools.");
+        ui.horizontal(|ui| {
+            if ui.button("Grow").clicked() {
+                self.grow_region();
+            }
+            if ui.button("Shrink").clicked() {
+                self.shrink_region();
+            }
+            if ui.button("Clear").clicked() {
+                self.clear_region();
+            }
+        });
+        if self.region.len() > 0 {
+            match self.preview() {
+                Some(p) => {
+                    ui.label(format!("{} vertices", p.region_vertices));
+                    match &p.movable {
+                        Ok(m) => {
+                            ui.label(format!("{} movable", m.len()));
+                        }
+                        Err(e) => {
+                            ui.colored_label(Color32::LIGHT_RED, format!("no movable vertices: {e}"));
+                        }
+                    }
+                    ui.label(format!("{} crossing lines, {} targets", p.crossing_runs, p.targets.len()));
+                    if !p.untargeted.is_empty() {
+                        ui.colored_label(Color32::YELLOW, format!("{} runs without targets:", p.untargeted.len()));
+                        for u in p.untargeted.iter().take(5) {
+                            ui.small(u);
+                        }
+                    }
+                    if let Some(e) = &p.error {
+                        ui.colored_label(Color32::LIGHT_RED, e);
+                    }
+                }
+                None => {
+                    ui.horizontal(|ui| {
+                        ui.spinner();
+                        ui.label(format!("{} vertices; computing targets…", self.region.len()));
+                    });
+                }
+            }
+        } else {
+            ui.label("No region: pick the Lasso and draw around the irregularity.");
+        }
+
+        ui.separator();
+        ui.heading("Fairing");
+        let running = self.fair.is_some();
+        ui.add_enabled_ui(!running, |ui| {
+            ui.horizontal(|ui| {
+                ui.selectable_value(&mut self.params.method, Method::Highlight, "Highlight lines");
+                ui.selectable_value(&mut self.params.method, Method::Bilaplacian, "Bi-Laplacian");
+            });
+            ui.add(egui::Slider::new(&mut self.params.w_fair, 0.01..=100.0).logarithmic(true).text("w1 (fair)"));
+            ui.add(egui::Slider::new(&mut self.params.w_diff, 0.01..=1000.0).logarithmic(true).text("w2 (lines)"));
+            ui.add(egui::Slider::new(&mut self.params.max_iterations, 1..=200).text("N max"));
+            ui.add(egui::Slider::new(&mut self.params.epsilon, 1e-6..=1e-1).logarithmic(true).text("ε"));
+        });
+        ui.horizontal(|ui| {
+            if running {
+                if ui.button("Cancel").clicked() {
+                    self.cancel_fair();
+                }
+            } else {
+                let ready = self.preview().is_some_and(|p| p.movable.is_ok());
+                if ui.add_enabled(ready, egui::Button::new("Fair")).clicked() {
+                    self.start_fair();
+                }
+            }
+            let mut before = self.show_before;
+            if ui.add_enabled(!running, egui::Checkbox::new(&mut before, "Show before")).changed() {
+                self.show_before = before;
+                self.mesh_stale = true;
+            }
+        });
+        let figures = self.fair.as_ref().map_or(&self.last_figures, |f| &f.figures);
+        if let Some(last) = figures.last() {
+            if running {
+                let n = self.params.max_iterations.max(1);
+                ui.add(egui::ProgressBar::new(figures.len() as f32 / n as f32).text(format!(
+                    "iteration {}  F {:.3e}  max|x|/ē {:.2e}",
+                    last.iteration, last.f, last.max_step
+                )));
+            } else {
+                ui.label(format!(
+                    "{} iterations  F {:.3e}  max|x|/ē {:.2e}",
+                    figures.len(),
+                    last.f,
+                    last.max_step
+                ));
+            }
+            let points: Vec<[f64; 2]> =
+                figures.iter().map(|f| [f.iteration as f64, f.f.max(1e-300).log10()]).collect();
+            egui_plot::Plot::new("convergence")
+                .height(90.0)
+                .allow_drag(false)
+                .allow_zoom(false)
+                .allow_scroll(false)
+                .show_axes([true, true])
+                .y_axis_label("log10 F")
+                .show(ui, |plot| plot.line(egui_plot::Line::new("F", egui_plot::PlotPoints::from(points))));
+        }
+        if let Some(s) = self.summary {
+            ui.label(format!(
+                "deviation from targets: {:.4} s RMS (before {:.4} s), max {:.4} s",
+                s.target_rms_after, s.target_rms_before, s.target_max_after
+            ));
+            ui.label(format!("border kink: {:.2}° (before {:.2}°)", s.kink_after_deg, s.kink_before_deg));
+            ui.label(format!("max displacement: {:.3} ē", s.max_displacement_edges));
+        }
+
+        ui.separator();
+        ui.heading("History");
+        let done: Vec<String> = self.history.done_labels().map(str::to_owned).collect();
+        let undone: Vec<String> = self.history.undone_labels().map(str::to_owned).collect();
+        let mut go_to = None;
+        if ui.selectable_label(done.is_empty(), "(opened)").clicked() {
+            go_to = Some(0);
+        }
+        for (i, label) in done.iter().enumerate() {
+            if ui.selectable_label(i + 1 == done.len(), label).clicked() {
+                go_to = Some(i + 1);
+            }
+        }
+        for (i, label) in undone.iter().enumerate() {
+            if ui.add(egui::Button::selectable(false, egui::RichText::new(label).weak())).clicked() {
+                go_to = Some(done.len() + i + 1);
+            }
+        }
+        if let Some(n) = go_to {
+            self.go_to_history(n);
+        }
+
+        if !self.notices.is_empty() {
+            ui.separator();
+            let mut dismiss = false;
+            for n in self.notices.iter().rev() {
+                let color = if n.is_error { Color32::LIGHT_RED } else { ui.visuals().text_color() };
+                ui.colored_label(color, &n.text);
+            }
+            if ui.small_button("dismiss messages").clicked() {
+                dismiss = true;
+            }
+            if dismiss {
+                self.notices.clear();
+            }
+        }
+    }
+
+    fn viewport(&mut self, ui: &mut egui::Ui) {
+        let rect = ui.max_rect();
+        let response = ui.allocate_rect(rect, Sense::click_and_drag());
+        let ppp = ui.ctx().pixels_per_point();
+        let size_px = [(rect.width() * ppp).round().max(1.0) as u32, (rect.height() * ppp).round().max(1.0) as u32];
+        self.viewport_size_px = [rect.width().max(1.0) as u32, rect.height().max(1.0) as u32];
+        self.viewport_rect = rect;
+        let size = DVec2::new(f64::from(rect.width().max(1.0)), f64::from(rect.height().max(1.0)));
+        let aspect = size.x / size.y;
+        let to_local = |p: Pos2| p - rect.min.to_vec2();
+
+        // Camera and tools.
+        let (modifiers, scroll, pointer) =
+            ui.ctx().input(|i| (i.modifiers, i.smooth_scroll_delta.y, i.pointer.clone()));
+        let delta = response.drag_delta();
+        let delta = DVec2::new(f64::from(delta.x), f64::from(delta.y));
+        let handle_px = self.handle_screen_point(size);
+        if response.drag_started_by(egui::PointerButton::Primary) {
+            let press = pointer.press_origin().map(to_local);
+            self.dragging_handle = self.show_light_array
+                && matches!((press, handle_px), (Some(p), Some(h)) if p.distance(h) < 14.0);
+            if !self.dragging_handle && matches!(self.tool, Tool::Lasso) {
+                self.lasso = Some(LassoStroke { tool: Tool::Lasso, points: press.into_iter().collect() });
+            }
+        }
+        if response.dragged_by(egui::PointerButton::Primary) {
+            if self.dragging_handle {
+                self.drag_handle(delta, size);
+            } else {
+                match self.tool {
+                    Tool::Navigate if modifiers.shift => self.camera.pan(delta, size.y),
+                    Tool::Navigate => self.camera.orbit(delta),
+                    Tool::Lasso => {
+                        if let (Some(stroke), Some(p)) = (&mut self.lasso, pointer.interact_pos()) {
+                            stroke.add_freehand(to_local(p));
+                        }
+                    }
+                    Tool::PolygonLasso => {}
+                }
+            }
+        }
+        if response.drag_stopped_by(egui::PointerButton::Primary) {
+            if !self.dragging_handle && self.tool == Tool::Lasso {
+                if let Some(stroke) = self.lasso.take() {
+                    if stroke.is_closed_shape() {
+                        self.apply_lasso(&stroke.points, SelectMode::from_modifiers(modifiers));
+                    }
+                }
+            }
+            self.dragging_handle = false;
+        }
+        if response.dragged_by(egui::PointerButton::Secondary) {
+            self.camera.orbit(delta);
+        }
+        if response.dragged_by(egui::PointerButton::Middle) {
+            self.camera.pan(delta, size.y);
+        }
+        if self.tool == Tool::PolygonLasso {
+            if response.double_clicked() {
+                self.finish_polygon(SelectMode::from_modifiers(modifiers));
+            } else if response.clicked() {
+                if let Some(p) = response.interact_pointer_pos() {
+                    let stroke =
+                        self.lasso.get_or_insert_with(|| LassoStroke { tool: Tool::PolygonLasso, points: Vec::new() });
+                    stroke.points.push(to_local(p));
+                }
+            }
+        }
+        if response.hovered() && scroll != 0.0 {
+            if let Some(p) = pointer.hover_pos() {
+                let local = to_local(p);
+                let ndc = DVec2::new(
+                    f64::from(local.x) / size.x * 2.0 - 1.0,
+                    1.0 - f64::from(local.y) / size.y * 2.0,
+                );
+                self.camera.zoom_to((-f64::from(scroll) * 0.002).exp(), ndc, aspect);
+            }
+        }
+
+        // The scene.
+        let mut layers = Vec::new();
+        if self.view_mode == ViewMode::Polylines && !self.show_before {
+            layers.push(Arc::clone(&self.highlight_lines));
+        }
+        if self.show_targets && self.fair.is_none() {
+            layers.push(Arc::clone(&self.preview_lines));
+        }
+        if self.show_light_array {
+            layers.push(Arc::clone(&self.light_lines));
+        }
+        let mut display = self.display;
+        display.stripes = self.view_mode == ViewMode::PerPixel;
+        display.colormap_max = self.show_colormap.then(|| self.max_displacement().max(1e-12));
+        let frame = SceneFrame {
+            clip_from_world: self.camera.clip_from_world(aspect),
+            eye_world: self.camera.eye_world(),
+            light: self.lights().first().copied(),
+            display,
+            mesh: self.doc.as_ref().map(|_| Arc::clone(&self.mesh_data)),
+            layers,
+        };
+        if self.has_gpu {
+            ui.painter().add(egui_wgpu::Callback::new_paint_callback(rect, ViewportCallback { frame, size_px }));
+        } else {
+            ui.painter().rect_filled(rect, 0.0, Color32::from_gray(40));
+            ui.painter().text(
+                rect.center(),
+                egui::Align2::CENTER_CENTER,
+                "The viewport needs a wgpu adapter (install mesa-vulkan-drivers for software rendering).",
+                egui::FontId::proportional(14.0),
+                Color32::LIGHT_GRAY,
+            );
+        }
+
+        // Overlays.
+        let painter = ui.painter_at(rect);
+        if let Some(stroke) = &self.lasso {
+            let mut points: Vec<Pos2> = stroke.points.iter().map(|p| *p + rect.min.to_vec2()).collect();
+            if stroke.tool == Tool::PolygonLasso {
+                if let Some(h) = pointer.hover_pos() {
+                    points.push(h);
+                }
+            }
+            if points.len() >= 2 {
+                painter.add(egui::Shape::closed_line(points, Stroke::new(1.5, Color32::from_rgb(255, 220, 80))));
+            }
+        }
+        if let (true, Some(h)) = (self.show_light_array, handle_px) {
+            let c = h + rect.min.to_vec2();
+            painter.circle_stroke(c, 7.0, Stroke::new(2.0, Color32::from_rgb(255, 216, 77)));
+        }
+        if let Some(loader) = &self.loader {
+            let (fraction, phase) = loader.progress();
+            let area = egui::Rect::from_center_size(rect.center(), Vec2::new(300.0, 24.0));
+            ui.put(
+                area,
+                egui::ProgressBar::new(fraction)
+                    .text(format!("{} {}: {phase}", "loading", loader.path.display()))
+                    .animate(true),
+            );
+        }
+    }
+
+    /// The sweep handle in viewport pixels, if it is in front of the camera.
+    fn handle_screen_point(&self, size: DVec2) -> Option<Pos2> {
+        let doc = self.doc.as_ref()?;
+        let light = *self.lights().first()?;
+        let p = self.camera.project(handle_point(&light, doc.center), size)?;
+        Some(Pos2::new(p.x as f32, p.y as f32))
+    }
+
+    /// Sweeps the array by the part of a pointer motion along the array's across direction on screen.
+    fn drag_handle(&mut self, delta_px: DVec2, size: DVec2) {
+        let Some(doc) = &self.doc else { return };
+        let Some(light) = self.lights().first().copied() else { return };
+        let h = handle_point(&light, doc.center);
+        let (Some(a), Some(b)) =
+            (self.camera.project(h, size), self.camera.project(h + light.across() * doc.radius, size))
+        else {
+            return;
+        };
+        let axis = b - a;
+        let len2 = axis.length_squared();
+        if len2 < 1e-6 {
+            return;
+        }
+        // Pixels along the axis → model radii.
+        self.light.sweep = (self.light.sweep + delta_px.dot(axis) / len2).clamp(-3.0, 3.0);
+    }
+
+    fn prompts(&mut self, ctx: &egui::Context) {
+        // Taken out while shown: an action may open a new prompt (Save… → the overwrite question), which
+        // then replaces this one.
+        let Some(prompt) = self.prompt.take() else { return };
+        let mut keep: Option<Prompt> = None;
+        let modal = egui::Modal::new(egui::Id::unique("sheen prompt")).show(ctx, |ui| match prompt {
+            Prompt::ConfirmOverwrite(path) => {
+                ui.label(format!("Replace the original file {}?", path.display()));
+                ui.label("The loaded file will be overwritten with the faired mesh.");
+                ui.horizontal(|ui| {
+                    if ui.button("Replace").clicked() {
+                        if let Err(e) = self.save_to(&path, true) {
+                            self.notify(e, true);
+                        }
+                    } else if !ui.button("Cancel").clicked() {
+                        keep = Some(Prompt::ConfirmOverwrite(path.clone()));
+                    }
+                });
+            }
+            Prompt::UnsavedChanges(action) => {
+                ui.label("The mesh has unsaved changes.");
+                ui.horizontal(|ui| {
+                    if ui.button("Save…").clicked() {
+                        self.save_as();
+                        if self.doc.as_ref().is_some_and(|d| !d.dirty) {
+                            self.perform(action.clone());
+                        }
+                    } else if ui.button("Discard").clicked() {
+                        if let Some(d) = &mut self.doc {
+                            d.dirty = false;
+                        }
+                        self.perform(action.clone());
+                    } else if !ui.button("Cancel").clicked() {
+                        keep = Some(Prompt::UnsavedChanges(action.clone()));
+                    }
+                });
+            }
+            Prompt::SavePath(mut text) => {
+                ui.label("Save as:");
+                let edit = ui.text_edit_singleline(&mut text);
+                let enter = edit.lost_focus() && ui.input(|i| i.key_pressed(egui::Key::Enter));
+                ui.horizontal(|ui| {
+                    if ui.button("Save").clicked() || enter {
+                        self.save_checked(text.clone().into());
+                    } else if !ui.button("Cancel").clicked() {
+                        keep = Some(Prompt::SavePath(text.clone()));
+                    }
+                });
+            }
+            Prompt::OpenPath(mut text) => {
+                ui.label("Open file:");
+                let edit = ui.text_edit_singleline(&mut text);
+                let enter = edit.lost_focus() && ui.input(|i| i.key_pressed(egui::Key::Enter));
+                ui.horizontal(|ui| {
+                    if ui.button("Open").clicked() || enter {
+                        self.open(text.clone().into());
+                    } else if !ui.button("Cancel").clicked() {
+                        keep = Some(Prompt::OpenPath(text.clone()));
+                    }
+                });
+            }
+        });
+        if modal.should_close() {
+            keep = None;
+        }
+        if self.prompt.is_none() {
+            self.prompt = keep;
+        }
+    }
+}

@@ -1,0 +1,271 @@
+//! The desktop app driven like a user, headless, with the real wgpu viewport (lavapipe in CI): start on the
+//! demo, lasso the dent with pointer events, check the region and its targets, fair on the worker, undo,
+//! redo, save and reload; snapshots of the viewport in its three display modes.
+
+use std::time::{Duration, Instant};
+
+use egui::{Modifiers, Pos2};
+use egui_kittest::kittest::Queryable;
+use egui_kittest::{Harness, SnapshotOptions};
+use glam::DVec3;
+use sheen::app::{SheenApp, ViewMode};
+use sheen::core::shapes;
+
+const WINDOW: [f32; 2] = [1280.0, 800.0];
+/// Where the demo panel's dent is (see `shapes::demo_panel`).
+const DENT_XY: (f64, f64) = (0.35, 0.1);
+
+fn harness() -> Harness<'static, SheenApp> {
+    Harness::builder().with_size(WINDOW).wgpu().build_eframe(|cc| SheenApp::new(cc, None))
+}
+
+/// Steps the harness until `done` holds (the workers run on their own threads).
+fn wait_for(h: &mut Harness<'static, SheenApp>, what: &str, done: impl Fn(&SheenApp) -> bool) {
+    let start = Instant::now();
+    loop {
+        h.step();
+        if done(h.state()) {
+            return;
+        }
+        assert!(start.elapsed() < Duration::from_secs(120), "timed out waiting for {what}");
+        std::thread::sleep(Duration::from_millis(5));
+    }
+}
+
+fn ready(h: &mut Harness<'static, SheenApp>) {
+    wait_for(h, "the demo and its highlight lines", |a| a.document().is_some() && a.highlights_ready());
+    // One more frame so the viewport has drawn the lines.
+    h.step();
+}
+
+fn dent_point() -> DVec3 {
+    let (x, y) = DENT_XY;
+    DVec3::new(x, y, shapes::demo_panel_height(x, y))
+}
+
+/// A freehand lasso, as pointer events, around the world-space circle of `radius` about the dent.
+fn lasso_around_dent(h: &mut Harness<'static, SheenApp>, radius: f64, modifiers: Modifiers) {
+    let c = dent_point();
+    let points: Vec<Pos2> = (0..=32)
+        .map(|i| {
+            let a = i as f64 / 32.0 * std::f64::consts::TAU;
+            let (x, y) = (c.x + radius * a.cos(), c.y + radius * a.sin());
+            let p = DVec3::new(x, y, shapes::demo_panel_height(x, y));
+            h.state().screen_point(p).expect("the dent is in view")
+        })
+        .collect();
+    h.get_by_label("Lasso").click();
+    h.step();
+    h.hover_at(points[0]);
+    h.event(egui::Event::ModifiersChanged(modifiers));
+    h.step();
+    h.event(egui::Event::PointerButton {
+        pos: points[0],
+        button: egui::PointerButton::Primary,
+        pressed: true,
+        modifiers,
+    });
+    h.step();
+    for &p in &points[1..] {
+        h.hover_at(p);
+        h.step();
+    }
+    h.event(egui::Event::PointerButton {
+        pos: *points.last().expect("points"),
+        button: egui::PointerButton::Primary,
+        pressed: false,
+        modifiers,
+    });
+    h.step();
+    h.event(egui::Event::ModifiersChanged(Modifiers::NONE));
+    h.remove_cursor();
+    h.step();
+}
+
+fn positions(app: &SheenApp) -> Vec<DVec3> {
+    app.document().expect("a document").surface.mesh().positions().to_vec()
+}
+
+fn wait_for_preview(h: &mut Harness<'static, SheenApp>) {
+    wait_for(h, "the region preview", |a| a.preview().is_some());
+}
+
+#[test]
+fn lasso_fair_undo_redo_save_and_reload_the_demo() {
+    let mut h = harness();
+    ready(&mut h);
+    lasso_around_dent(&mut h, 0.3, Modifiers::NONE);
+    wait_for_preview(&mut h);
+
+    // The region is the visible part of the panel inside the lasso: around the dent, nothing far away.
+    let app = h.state();
+    let region = app.region().vertices();
+    assert!(region.len() > 300, "the lasso selected only {} vertices", region.len());
+    let c = dent_point();
+    let before = positions(app);
+    for &v in &region {
+        let p = before[v as usize];
+        let d = ((p.x - c.x).powi(2) + (p.y - c.y).powi(2)).sqrt();
+        assert!(d < 0.36, "vertex {v} at distance {d} from the dent is outside the lasso");
+    }
+    let preview = app.preview().expect("preview");
+    let movable = preview.movable.as_ref().expect("movable vertices").len();
+    assert!(movable > 50 && movable < region.len(), "movable {movable} of {}", region.len());
+    assert!(preview.crossing_runs >= 5, "crossing runs {}", preview.crossing_runs);
+    assert!(preview.targets.len() >= 5, "targets {}", preview.targets.len());
+    assert!(preview.untargeted.is_empty(), "runs without target: {:?}", preview.untargeted);
+
+    // Fair on the worker; the mesh changes only inside the region.
+    h.get_by_label("Fair").click();
+    h.step();
+    assert!(h.state().is_fairing(), "Fair did not start the worker");
+    wait_for(&mut h, "the fairing", |a| !a.is_fairing());
+    let app = h.state();
+    let after = positions(app);
+    let region_flags = app.region().flags().to_vec();
+    let mut moved = 0;
+    for (v, (a, b)) in before.iter().zip(&after).enumerate() {
+        if a != b {
+            assert!(region_flags[v], "vertex {v} outside the region moved");
+            moved += 1;
+        }
+    }
+    assert!(moved > 50, "only {moved} vertices moved");
+    let summary = *app.summary().expect("a quality summary");
+    assert!(
+        summary.target_rms_after < summary.target_rms_before,
+        "the lines did not approach their targets: {summary:?}"
+    );
+    assert!(app.document().expect("doc").dirty);
+
+    // Undo and redo, from the keyboard.
+    h.key_press_modifiers(Modifiers::COMMAND, egui::Key::Z);
+    h.step();
+    assert_eq!(positions(h.state()), before, "undo must restore the mesh exactly");
+    h.key_press_modifiers(Modifiers::COMMAND | Modifiers::SHIFT, egui::Key::Z);
+    h.step();
+    assert_eq!(positions(h.state()), after, "redo must restore the faired mesh exactly");
+
+    // Save to a new file and reload it through the app.
+    let dir = tempfile::tempdir().expect("tempdir");
+    let out = dir.path().join("demo-faired.obj");
+    h.state_mut().save_to(&out, false).expect("save");
+    assert!(!h.state().document().expect("doc").dirty);
+    h.state_mut().open(out.clone());
+    wait_for(&mut h, "the reload", |a| !a.is_loading());
+    let reloaded = positions(h.state());
+    assert_eq!(reloaded, after, "the saved file must reload bit-identically");
+    assert_eq!(h.state().document().expect("doc").name, "demo-faired.obj");
+}
+
+#[test]
+fn shift_adds_ctrl_subtracts_grow_shrink_and_cancel_keeps_the_mesh() {
+    let mut h = harness();
+    ready(&mut h);
+    lasso_around_dent(&mut h, 0.15, Modifiers::NONE);
+    wait_for_preview(&mut h);
+    let small = h.state().region().len();
+    assert!(small > 30, "{small}");
+    lasso_around_dent(&mut h, 0.3, Modifiers::SHIFT);
+    wait_for_preview(&mut h);
+    let big = h.state().region().len();
+    assert!(big > small, "Shift must add: {small} then {big}");
+    lasso_around_dent(&mut h, 0.15, Modifiers::COMMAND);
+    wait_for_preview(&mut h);
+    let ring = h.state().region().len();
+    assert!(ring < big && ring > 0, "Ctrl must subtract: {big} then {ring}");
+    assert!(!h.state().region().contains(closest_vertex(h.state(), dent_point())), "the centre was subtracted");
+
+    h.get_by_label("Grow").click();
+    h.step();
+    let grown = h.state().region().len();
+    assert!(grown > ring);
+    h.get_by_label("Shrink").click();
+    h.step();
+    assert!(h.state().region().len() < grown);
+    // Region edits are undo steps too.
+    h.key_press_modifiers(Modifiers::COMMAND, egui::Key::Z);
+    h.step();
+    assert_eq!(h.state().region().len(), grown);
+
+    // Cancel: the mesh stays as it was and no history step is added.
+    lasso_around_dent(&mut h, 0.3, Modifiers::NONE);
+    wait_for_preview(&mut h);
+    let before = positions(h.state());
+    h.state_mut().params_mut().max_iterations = 200;
+    h.state_mut().params_mut().epsilon = 1e-12;
+    h.state_mut().start_fair();
+    h.state_mut().cancel_fair();
+    wait_for(&mut h, "the cancelled fairing", |a| !a.is_fairing());
+    assert_eq!(positions(h.state()), before);
+    assert!(!h.state().document().expect("doc").dirty);
+    assert!(h.state().notices().iter().any(|n| n.text.contains("cancelled")), "{:?}", h.state().notices());
+}
+
+fn closest_vertex(app: &SheenApp, p: DVec3) -> u32 {
+    let positions = positions(app);
+    (0..positions.len() as u32)
+        .min_by(|&a, &b| positions[a as usize].distance(p).total_cmp(&positions[b as usize].distance(p)))
+        .expect("vertices")
+}
+
+#[test]
+fn unsaved_changes_are_asked_about_before_opening_another_file() {
+    let mut h = harness();
+    ready(&mut h);
+    lasso_around_dent(&mut h, 0.3, Modifiers::NONE);
+    wait_for_preview(&mut h);
+    h.state_mut().start_fair();
+    wait_for(&mut h, "the fairing", |a| !a.is_fairing());
+    assert!(h.state().document().expect("doc").dirty);
+    h.get_by_label("File").click();
+    h.step();
+    h.step();
+    h.get_by_label("Open demo").click();
+    h.step();
+    assert!(h.state().prompt().is_some(), "opening must ask about the unsaved fairing");
+    h.step();
+    h.get_by_label("Cancel").click();
+    h.step();
+    assert!(h.state().prompt().is_none());
+    assert!(h.state().document().expect("doc").dirty, "cancel keeps the work");
+}
+
+/// Counts pixels of the viewport darker than `level` (highlight lines are near black on grey).
+fn dark_pixels(image: &image::RgbaImage, rect: egui::Rect, level: u8) -> usize {
+    let mut n = 0;
+    for y in rect.min.y as u32..(rect.max.y as u32).min(image.height()) {
+        for x in rect.min.x as u32..(rect.max.x as u32).min(image.width()) {
+            let p = image.get_pixel(x, y);
+            if p[0] < level && p[1] < level && p[2] < level {
+                n += 1;
+            }
+        }
+    }
+    n
+}
+
+#[test]
+fn viewport_snapshots_in_shaded_polyline_and_per_pixel_modes() {
+    let mut h = harness();
+    ready(&mut h);
+    let rect = h.state().viewport_rect();
+    let status = egui::Rect::from_min_max(Pos2::new(0.0, WINDOW[1] - 26.0), Pos2::new(WINDOW[0], WINDOW[1]));
+    let options = SnapshotOptions::new().threshold(1.0).max_failed_pixels(200);
+    let mut dark = Vec::new();
+    for (mode, name) in
+        [(ViewMode::Shaded, "shaded"), (ViewMode::Polylines, "polylines"), (ViewMode::PerPixel, "per_pixel")]
+    {
+        h.state_mut().set_view_mode(mode);
+        h.step();
+        h.step();
+        let image = h.render().expect("render");
+        dark.push(dark_pixels(&image, rect, 40));
+        h.mask(status);
+        h.snapshot_options(format!("viewport_{name}"), &options);
+    }
+    // The viewport really draws: shaded has no line pixels, both highlight modes draw many.
+    assert!(dark[0] < 200, "shaded mode drew {} dark pixels", dark[0]);
+    assert!(dark[1] > 3000, "polyline mode drew only {} dark pixels", dark[1]);
+    assert!(dark[2] > 3000, "per-pixel mode drew only {} dark pixels", dark[2]);
+}
