@@ -49,11 +49,12 @@ fn vs_main(v: VertexIn) -> VertexOut {
     return out;
 }
 
-// A perceptual blue-to-yellow-to-red ramp for the displacement map.
+// The displacement map: the neutral surface colour where nothing moved, through yellow to red at the
+// largest displacement.
 fn ramp(t: f32) -> vec3<f32> {
-    let c0 = vec3<f32>(0.23, 0.30, 0.75);
-    let c1 = vec3<f32>(0.87, 0.87, 0.87);
-    let c2 = vec3<f32>(0.71, 0.02, 0.15);
+    let c0 = vec3<f32>(0.72, 0.74, 0.78);
+    let c1 = vec3<f32>(0.98, 0.80, 0.25);
+    let c2 = vec3<f32>(0.80, 0.08, 0.08);
     let x = clamp(t, 0.0, 1.0);
     if x < 0.5 {
         return mix(c0, c1, x * 2.0);
@@ -90,9 +91,9 @@ fn fs_main(in: VertexOut, @builtin(front_facing) front: bool) -> @location(0) ve
     if frame.flags.z != 0u {
         base = ramp(in.displacement / max(frame.colormap.x, 1e-30));
     }
-    if frame.flags.w != 0u && in.region > 0.5 {
-        let tint = select(vec3<f32>(1.0, 0.72, 0.35), vec3<f32>(1.0, 0.55, 0.25), in.region > 1.5);
-        base = mix(base, tint, 0.45);
+    if frame.flags.w != 0u && frame.flags.z == 0u && in.region > 0.5 {
+        let tint = select(vec3<f32>(1.0, 0.80, 0.45), vec3<f32>(1.0, 0.65, 0.35), in.region > 1.5);
+        base = mix(base, tint, 0.3);
     }
     var color = base * diffuse + vec3<f32>(specular);
 

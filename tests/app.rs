@@ -264,6 +264,22 @@ fn viewport_snapshots_in_shaded_polyline_and_per_pixel_modes() {
         h.mask(status);
         h.snapshot_options(format!("viewport_{name}"), &options);
     }
+    // A region with its movable vertices and blue targets, then the faired result with the colour map.
+    h.state_mut().set_view_mode(ViewMode::Polylines);
+    lasso_around_dent(&mut h, 0.3, Modifiers::NONE);
+    wait_for_preview(&mut h);
+    h.step();
+    h.mask(status);
+    h.snapshot_options("viewport_region_targets", &options);
+    h.get_by_label("Fair").click();
+    wait_for(&mut h, "the fairing", |a| !a.is_fairing());
+    wait_for(&mut h, "the new lines", |a| a.highlights_ready());
+    h.step();
+    h.get_by_label("Displacement colour map").click();
+    h.step();
+    h.step();
+    h.mask(status);
+    h.snapshot_options("viewport_faired_colormap", &options);
     // The viewport really draws: shaded has no line pixels, both highlight modes draw many.
     assert!(dark[0] < 200, "shaded mode drew {} dark pixels", dark[0]);
     assert!(dark[1] > 3000, "polyline mode drew only {} dark pixels", dark[1]);
