@@ -23,7 +23,7 @@ pub use history::{Change, History};
 pub use latest_worker::{LatestWorker, Waker};
 pub use light_controls::{Axis, LightControls};
 pub use quality_summary::QualitySummary;
-pub use scene_jobs::{PreviewResult, SampledTarget};
+pub use scene_jobs::{extract_highlights, HighlightJob, HighlightResult, PreviewResult, SampledTarget};
 pub use sheen_app::{Notice, PendingAction, Prompt, SheenApp, ViewMode};
 pub use tools::{LassoStroke, SelectMode, Tool};
 
