@@ -1,27 +1,49 @@
 #!/usr/bin/env bash
-# Takes a screenshot of the real Sheen window under Xvfb (software rendering through lavapipe).
+# Screenshots of the real Sheen window under Xvfb (software rendering through lavapipe), driven like a
+# user with xdotool: the demo as it opens, then a lasso around the dent with its blue targets, then the
+# faired result.
 #
-#   scripts/screenshot.sh [OUT.png] [-- sheen arguments...]
+#   scripts/screenshot.sh [OUT_DIR]          (default docs/)
 #
-# Needs: xvfb xauth mesa-vulkan-drivers libvulkan1 imagemagick (see .ci/run). Builds the release binary
-# if it is missing. SHEEN_SCREENSHOT_DELAY (seconds, default 8) is how long the window gets to settle.
+# Writes OUT_DIR/screenshot.png (opened), screenshot-region.png (lasso + targets), screenshot-faired.png.
+# Needs: xvfb xauth mesa-vulkan-drivers libvulkan1 imagemagick xdotool. Builds the release binary if it is
+# missing. The pointer positions assume the default 1280 × 800 window and the demo's default view.
 set -euo pipefail
 cd "$(dirname "$0")/.."
-out="${1:-docs/screenshot.png}"
-shift || true
-[ "${1:-}" = "--" ] && shift
+out="${1:-docs}"
 bin="${SHEEN_BIN:-target/release/sheen}"
 [ -x "$bin" ] || cargo build --release
 export XDG_RUNTIME_DIR="$(mktemp -d)"
 chmod 700 "$XDG_RUNTIME_DIR"
-delay="${SHEEN_SCREENSHOT_DELAY:-8}"
-mkdir -p "$(dirname "$out")"
-xvfb-run -a -s "-screen 0 1280x800x24" bash -c "
-  \"$bin\" $* &
-  app=\$!
-  sleep $delay
-  import -window root \"$out\"
-  kill \$app 2>/dev/null || true
-  wait \$app 2>/dev/null || true
-"
-echo "wrote $out"
+mkdir -p "$out"
+xvfb-run -a -s "-screen 0 1280x800x24" bash -c '
+  set -e
+  "$0" &
+  app=$!
+  sleep 10
+  import -window root "$1/screenshot.png"
+  # The Lasso tool, then a freehand loop around the dent (an ellipse on screen: the panel is seen obliquely).
+  xdotool mousemove 1107 61 click 1
+  sleep 1
+  cx=680; cy=345
+  xdotool mousemove $((cx + 75)) $cy
+  sleep 0.3
+  xdotool mousedown 1
+  for i in $(seq 0 36); do
+    x=$(awk -v c=$cx -v i=$i "BEGIN { printf \"%d\", c + 75 * cos(i / 36 * 6.2832) }")
+    y=$(awk -v c=$cy -v i=$i "BEGIN { printf \"%d\", c + 32 * sin(i / 36 * 6.2832) }")
+    xdotool mousemove $x $y
+    sleep 0.05
+  done
+  xdotool mouseup 1
+  xdotool mousemove 1200 700
+  sleep 4
+  import -window root "$1/screenshot-region.png"
+  # The Fair button sits under the parameters once a region exists.
+  xdotool mousemove 1027 342 click 1
+  sleep 6
+  import -window root "$1/screenshot-faired.png"
+  kill $app 2>/dev/null || true
+  wait $app 2>/dev/null || true
+' "$bin" "$out"
+echo "wrote $out/screenshot.png, $out/screenshot-region.png, $out/screenshot-faired.png"

@@ -17,7 +17,7 @@ pub const CROSSED_COLOR: [f32; 4] = [0.45, 0.10, 0.45, 1.0];
 /// Colour of the target curves (blue, as in the paper).
 pub const TARGET_COLOR: [f32; 4] = [0.15, 0.45, 1.0, 1.0];
 /// Colour of the movable-vertex marks.
-pub const MOVABLE_COLOR: [f32; 4] = [0.95, 0.35, 0.1, 0.7];
+pub const MOVABLE_COLOR: [f32; 4] = [0.95, 0.35, 0.1, 0.55];
 
 /// Extract the highlight lines of `lights` on `surface`.
 pub struct HighlightJob {
@@ -156,7 +156,7 @@ pub fn preview_region(job: PreviewJob) -> PreviewResult {
     let mut instances = Vec::new();
     let positions = job.surface.mesh().positions();
     for &v in movable.iter() {
-        instances.push(LineInstance::point(positions[v as usize], job.origin_world, MOVABLE_COLOR, 0.5));
+        instances.push(LineInstance::point(positions[v as usize], job.origin_world, MOVABLE_COLOR, 0.4));
     }
     result.movable = Ok(movable);
     if !job.lights.is_empty() {

@@ -197,7 +197,7 @@ impl Defect {
 pub fn demo_panel(resolution: usize) -> Result<Mesh, MeshError> {
     let nx = resolution.max(8);
     let ny = (nx * 8 / 15).max(5);
-    let dent = Defect::Gauss { amp: 0.006, rho: 0.16 };
+    let dent = Defect::Gauss { amp: 0.012, rho: 0.16 };
     let ripple = Defect::Ripple { amp: 0.0015, rho: 0.22, k: 28.0 };
     height_field(nx, ny, (-1.5, 1.5), (-0.8, 0.8), 0.3, 7, move |x, y| {
         demo_panel_height(x, y) + dent.dz((0.35, 0.1), x, y) + ripple.dz((-0.7, -0.25), x, y)
