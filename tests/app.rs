@@ -273,12 +273,15 @@ fn viewport_snapshots_in_shaded_polyline_and_per_pixel_modes() {
     h.snapshot_options("viewport_region_targets", &options);
     h.get_by_label("Fair").click();
     wait_for(&mut h, "the fairing", |a| !a.is_fairing());
-    wait_for(&mut h, "the new lines", |a| a.highlights_ready());
+    wait_for(&mut h, "the new lines and preview", |a| a.highlights_ready() && a.preview().is_some());
     h.step();
     h.get_by_label("Displacement colour map").click();
     h.step();
     h.step();
     h.mask(status);
+    // The fairing's wall time is the one figure that changes from run to run.
+    let timing = h.get_by_label_contains("faired in").rect();
+    h.mask(timing);
     h.snapshot_options("viewport_faired_colormap", &options);
     // The viewport really draws: shaded has no line pixels, both highlight modes draw many.
     assert!(dark[0] < 200, "shaded mode drew {} dark pixels", dark[0]);

@@ -782,7 +782,8 @@ impl SheenApp {
                     instances.push(LineInstance::point(h, doc.center, [1.0, 0.85, 0.3, 1.0], 3.0));
                 }
             }
-            self.light_lines = Arc::new(LineData { generation, instances });
+            let light_generation = self.next_generation();
+            self.light_lines = Arc::new(LineData { generation: light_generation, instances });
             if !self.region.is_empty() {
                 self.request_preview();
             }

@@ -251,7 +251,7 @@ impl SheenApp {
             }
         });
         ui.checkbox(&mut self.crossed, "Crossed second array");
-        if (self.light, self.crossed) != before && self.region.len() > 0 {
+        if (self.light, self.crossed) != before && !self.region.is_empty() {
             self.request_preview();
         }
         if let Some(e) = &self.highlight_error {
@@ -278,7 +278,7 @@ impl SheenApp {
                 self.clear_region();
             }
         });
-        if self.region.len() > 0 {
+        if !self.region.is_empty() {
             match self.preview() {
                 Some(p) => {
                     ui.label(format!("{} vertices", p.region_vertices));

@@ -39,8 +39,8 @@ impl LineInstance {
     }
 }
 
-/// A set of segments drawn together, with a generation number: the renderer uploads it again only when the
-/// generation changes.
+/// A set of segments drawn together, with a generation number that identifies its contents: the renderer
+/// keeps one upload per generation, so every distinct `LineData` must carry a distinct generation.
 #[derive(Debug, Clone, Default)]
 pub struct LineData {
     /// Changes whenever `instances` does.

@@ -27,10 +27,8 @@ struct Targets {
 
 /// GPU copy of a line layer.
 struct LineBuffer {
-    generation: u64,
-    buffer: Option<wgpu::Buffer>,
+    buffer: wgpu::Buffer,
     count: u32,
-    capacity: usize,
 }
 
 /// GPU copy of the mesh.
@@ -59,7 +57,10 @@ pub struct SceneRenderer {
     targets: Option<Targets>,
     mesh: Option<MeshBuffers>,
     origin_world: glam::DVec3,
-    lines: Vec<LineBuffer>,
+    /// Uploaded line layers by generation (unique per [`LineData`]), so reordering layers uploads nothing.
+    lines: std::collections::HashMap<u64, LineBuffer>,
+    /// The generations drawn this frame, in order.
+    line_order: Vec<u64>,
 }
 
 fn shader(device: &wgpu::Device, label: &str, source: &str) -> wgpu::ShaderModule {
@@ -238,7 +239,8 @@ impl SceneRenderer {
             targets: None,
             mesh: None,
             origin_world: glam::DVec3::ZERO,
-            lines: Vec::new(),
+            lines: std::collections::HashMap::new(),
+            line_order: Vec::new(),
         }
     }
 
@@ -338,31 +340,24 @@ impl SceneRenderer {
         });
     }
 
-    fn upload_lines(&mut self, device: &wgpu::Device, queue: &wgpu::Queue, layers: &[Arc<LineData>]) {
-        self.lines.resize_with(layers.len(), || LineBuffer { generation: u64::MAX, buffer: None, count: 0, capacity: 0 });
-        for (gpu, data) in self.lines.iter_mut().zip(layers) {
-            if gpu.generation == data.generation && gpu.buffer.is_some() == !data.instances.is_empty() {
-                continue;
-            }
-            gpu.generation = data.generation;
-            gpu.count = data.instances.len() as u32;
+    fn upload_lines(&mut self, device: &wgpu::Device, layers: &[Arc<LineData>]) {
+        self.line_order.clear();
+        for data in layers {
             if data.instances.is_empty() {
                 continue;
             }
-            if gpu.capacity < data.instances.len() || gpu.buffer.is_none() {
-                let capacity = data.instances.len().next_power_of_two();
-                gpu.buffer = Some(device.create_buffer(&wgpu::BufferDescriptor {
+            self.line_order.push(data.generation);
+            self.lines.entry(data.generation).or_insert_with(|| LineBuffer {
+                buffer: device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
                     label: Some("sheen lines"),
-                    size: (capacity * std::mem::size_of::<LineInstance>()) as u64,
-                    usage: wgpu::BufferUsages::VERTEX | wgpu::BufferUsages::COPY_DST,
-                    mapped_at_creation: false,
-                }));
-                gpu.capacity = capacity;
-            }
-            if let Some(buffer) = &gpu.buffer {
-                queue.write_buffer(buffer, 0, bytemuck::cast_slice(&data.instances));
-            }
+                    contents: bytemuck::cast_slice(&data.instances),
+                    usage: wgpu::BufferUsages::VERTEX,
+                }),
+                count: data.instances.len() as u32,
+            });
         }
+        let order = &self.line_order;
+        self.lines.retain(|generation, _| order.contains(generation));
     }
 
     /// Uploads what changed and draws `frame` into the scene texture of `size` pixels (clamped to at least
@@ -382,7 +377,7 @@ impl SceneRenderer {
             Some(mesh) => self.upload_mesh(device, queue, mesh),
             None => self.mesh = None,
         }
-        self.upload_lines(device, queue, &frame.layers);
+        self.upload_lines(device, &frame.layers);
         let uniforms = FrameUniforms::new(frame, self.origin_world, size[0], size[1]);
         queue.write_buffer(&self.uniforms, 0, bytemuck::bytes_of(&uniforms));
         let Some(targets) = &self.targets else { return };
@@ -419,9 +414,9 @@ impl SceneRenderer {
             pass.draw_indexed(0..mesh.index_count, 0, 0..1);
         }
         pass.set_pipeline(&self.line_pipeline);
-        for layer in &self.lines {
-            if let (Some(buffer), true) = (&layer.buffer, layer.count > 0) {
-                pass.set_vertex_buffer(0, buffer.slice(..));
+        for generation in &self.line_order {
+            if let Some(layer) = self.lines.get(generation) {
+                pass.set_vertex_buffer(0, layer.buffer.slice(..));
                 pass.draw(0..6, 0..layer.count);
             }
         }
