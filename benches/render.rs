@@ -35,7 +35,8 @@ fn scene(name: &'static str, resolution: usize) -> Scene {
         vertices,
         indices: MeshData::indices_of(surface.mesh().triangles()),
     });
-    let lines = extract_highlights(HighlightJob { surface, lights: vec![light], origin_world: center, generation: 1 }).lines;
+    let lines =
+        extract_highlights(HighlightJob { surface, lights: vec![light], origin_world: center, generation: 1 }).lines;
     Scene { name, mesh, lines, camera: Camera::fitted(min, max, UpAxis::Z), light }
 }
 
@@ -65,7 +66,8 @@ fn bench(c: &mut Criterion) {
         let tris = s.mesh.indices.len() / 3;
         let mut group = c.benchmark_group(format!("frame_{}_{}k_tris", s.name, tris / 1000));
         group.sample_size(10);
-        for (mode, polylines, stripes) in [("shaded", false, false), ("polylines", true, false), ("per_pixel", false, true)]
+        for (mode, polylines, stripes) in
+            [("shaded", false, false), ("polylines", true, false), ("per_pixel", false, true)]
         {
             let f = frame(&s, polylines, stripes);
             renderer.render(SIZE, &f).expect("first frame");

@@ -288,3 +288,61 @@ fn viewport_snapshots_in_shaded_polyline_and_per_pixel_modes() {
     assert!(dark[1] > 3000, "polyline mode drew only {} dark pixels", dark[1]);
     assert!(dark[2] > 3000, "per-pixel mode drew only {} dark pixels", dark[2]);
 }
+
+#[test]
+fn a_broken_file_is_an_error_in_the_window_and_the_open_mesh_stays() {
+    let mut h = harness();
+    ready(&mut h);
+    let dir = tempfile::tempdir().expect("tempdir");
+    let broken = dir.path().join("broken.obj");
+    std::fs::write(&broken, "v 0 0 0\nv 1 0 nan\nv 0 1 0\nf 1 2 3\n").expect("write");
+    h.state_mut().open(broken);
+    wait_for(&mut h, "the failed load", |a| !a.is_loading());
+    h.step();
+    let app = h.state();
+    assert_eq!(app.document().expect("the demo stays open").name, "demo-panel.obj");
+    let error = app.notices().iter().find(|n| n.is_error).expect("an error notice");
+    assert!(error.text.contains("broken.obj") && error.text.contains("non-finite"), "{}", error.text);
+    // The message is on screen.
+    h.get_by_label_contains("non-finite");
+}
+
+#[test]
+fn saving_over_the_opened_file_needs_a_confirmation() {
+    let mut h = harness();
+    ready(&mut h);
+    let dir = tempfile::tempdir().expect("tempdir");
+    let input = dir.path().join("panel.obj");
+    h.state_mut().save_to(&input, false).expect("save the demo as a file");
+    h.state_mut().open(input.clone());
+    wait_for(&mut h, "loading panel.obj", |a| !a.is_loading() && a.highlights_ready());
+    let original = std::fs::read(&input).expect("read");
+    lasso_around_dent(&mut h, 0.3, Modifiers::NONE);
+    wait_for_preview(&mut h);
+    h.state_mut().start_fair();
+    wait_for(&mut h, "the fairing", |a| !a.is_fairing());
+
+    // Without confirmation the core refuses, and the window asks instead of writing.
+    assert!(h.state_mut().save_to(&input, false).is_err());
+    assert_eq!(std::fs::read(&input).expect("read"), original);
+    h.key_press_modifiers(Modifiers::COMMAND, egui::Key::S);
+    h.step();
+    // First save of a file-backed document: Save As is offered with NAME-faired.EXT; no dialog here, so the
+    // path prompt appears. Point it at the input instead to reach the overwrite question.
+    let prompt = h.state().prompt().cloned();
+    match prompt {
+        Some(sheen::app::Prompt::SavePath(p)) => assert!(p.ends_with("panel-faired.obj"), "{p}"),
+        other => panic!("expected the save-as prompt, got {other:?}"),
+    }
+    h.get_by_label("Cancel").click();
+    h.step();
+    h.state_mut().save_checked(input.clone());
+    h.step();
+    assert!(matches!(h.state().prompt(), Some(sheen::app::Prompt::ConfirmOverwrite(_))));
+    assert_eq!(std::fs::read(&input).expect("read"), original, "nothing is written before the answer");
+    h.step();
+    h.get_by_label("Replace").click();
+    h.step();
+    assert_ne!(std::fs::read(&input).expect("read"), original, "confirmed: the input is replaced");
+    assert!(!h.state().document().expect("doc").dirty);
+}

@@ -93,6 +93,8 @@ impl FairingJob {
                 };
                 Ok::<_, fairing::FairingError>(FinishedFairing { outcome, summary })
             }));
+            // Let go of the surface before reporting, so the UI can update it in place instead of copying it.
+            drop(surface);
             let event = match run {
                 Ok(Ok(outcome)) => FairingEvent::Finished(Box::new(outcome)),
                 Ok(Err(fairing::FairingError::Cancelled)) => FairingEvent::Cancelled,

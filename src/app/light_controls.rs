@@ -78,7 +78,8 @@ impl LightControls {
     pub fn to_light(&self, center: DVec3, radius: f64) -> Result<LightArray, LightError> {
         let radius = if radius.is_finite() && radius > 0.0 { radius } else { 1.0 };
         let z0 = self.plane_axis.vector();
-        let source_axis = if self.source_axis == self.plane_axis { next_axis(self.plane_axis) } else { self.source_axis };
+        let source_axis =
+            if self.source_axis == self.plane_axis { next_axis(self.plane_axis) } else { self.source_axis };
         let h0 = source_axis.vector();
         let h = DQuat::from_axis_angle(z0, self.rotation_deg.to_radians()) * h0;
         let z = DQuat::from_axis_angle(h, self.tilt_deg.to_radians()) * z0;

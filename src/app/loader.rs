@@ -30,10 +30,11 @@ impl LoadJob {
         let (tx, result) = channel();
         let job = Self { path: path.clone(), read: read.clone(), total: total.clone(), phase: phase.clone(), result };
         let spawned = std::thread::Builder::new().name("sheen loader".into()).spawn(move || {
-            let outcome = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
-                load(&path, &read, &total, &phase, &waker)
-            }))
-            .unwrap_or_else(|p| Err(format!("{}: internal error while loading ({})", path.display(), panic_message(p.as_ref()))));
+            let outcome =
+                std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| load(&path, &read, &total, &phase, &waker)))
+                    .unwrap_or_else(|p| {
+                        Err(format!("{}: internal error while loading ({})", path.display(), panic_message(p.as_ref())))
+                    });
             let _ = tx.send(outcome);
             waker();
         });

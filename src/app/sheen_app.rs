@@ -125,6 +125,8 @@ pub struct SheenApp {
     pub(crate) last_frame: Option<Instant>,
     pub(crate) viewport_size_px: [u32; 2],
     pub(crate) viewport_rect: egui::Rect,
+    pub(crate) colormap_max: f64,
+    pub(crate) title: String,
     pub(crate) has_gpu: bool,
 }
 
@@ -151,18 +153,17 @@ impl SheenApp {
 
     /// The app without a window (tests of its logic use it directly).
     pub fn with_waker(waker: Waker) -> Self {
-        let highlight_worker = LatestWorker::spawn("sheen highlights", Arc::clone(&waker), extract_highlights, |msg| {
-            HighlightResult {
+        let highlight_worker =
+            LatestWorker::spawn("sheen highlights", Arc::clone(&waker), extract_highlights, |msg| HighlightResult {
                 generation: 0,
                 lines: Arc::new(LineData::default()),
                 nodes: 0,
                 polylines: 0,
                 seconds: 0.0,
                 error: Some(format!("highlight extraction failed: {msg}")),
-            }
-        });
-        let preview_worker = LatestWorker::spawn("sheen preview", Arc::clone(&waker), preview_region, |msg| {
-            PreviewResult {
+            });
+        let preview_worker =
+            LatestWorker::spawn("sheen preview", Arc::clone(&waker), preview_region, |msg| PreviewResult {
                 generation: 0,
                 region_vertices: 0,
                 movable: Err(format!("region preview failed: {msg}")),
@@ -171,8 +172,7 @@ impl SheenApp {
                 targets: Vec::new(),
                 lines: Arc::new(LineData::default()),
                 error: None,
-            }
-        });
+            });
         Self {
             doc: None,
             camera: Camera::fitted(DVec3::splat(-1.0), DVec3::splat(1.0), UpAxis::Z),
@@ -218,6 +218,8 @@ impl SheenApp {
             last_frame: None,
             viewport_size_px: [1, 1],
             viewport_rect: egui::Rect::from_min_size(egui::Pos2::ZERO, egui::vec2(1.0, 1.0)),
+            colormap_max: 0.0,
+            title: String::new(),
             has_gpu: false,
         }
     }
@@ -343,8 +345,8 @@ impl SheenApp {
         }
     }
 
-    /// Saves to a chosen path, asking before it replaces the input.
-    pub(crate) fn save_checked(&mut self, path: PathBuf) {
+    /// Saves to a path the user chose (a file dialog's answer), asking first if it is the opened file.
+    pub fn save_checked(&mut self, path: PathBuf) {
         if self.doc.as_ref().is_some_and(|d| d.is_input(&path)) {
             self.prompt = Some(Prompt::ConfirmOverwrite(path));
         } else if let Err(e) = self.save_to(&path, false) {
@@ -367,8 +369,7 @@ impl SheenApp {
             PendingAction::Open(p) => self.open(p),
             PendingAction::Demo => self.open_demo(),
             PendingAction::OpenDialog => {
-                let dialog =
-                    rfd::FileDialog::new().add_filter("meshes", &["obj", "gltf", "glb", "stl", "ply", "off"]);
+                let dialog = rfd::FileDialog::new().add_filter("meshes", &["obj", "gltf", "glb", "stl", "ply", "off"]);
                 match dialog.pick_file() {
                     Some(p) => self.open(p),
                     None => self.prompt = Some(Prompt::OpenPath(String::new())),
@@ -534,7 +535,8 @@ impl SheenApp {
             Arc::clone(&self.waker),
         );
         self.show_before = false;
-        self.fair = Some(RunningFair { job, figures: Vec::new(), region: self.region.clone(), started: Instant::now() });
+        self.fair =
+            Some(RunningFair { job, figures: Vec::new(), region: self.region.clone(), started: Instant::now() });
     }
 
     /// Asks the running fairing to stop.
@@ -718,6 +720,17 @@ impl SheenApp {
         &self.notices
     }
 
+    fn update_title(&mut self, ctx: &egui::Context) {
+        let title = match &self.doc {
+            Some(d) => format!("{}{} — Sheen", d.name, if d.dirty { " *" } else { "" }),
+            None => "Sheen".into(),
+        };
+        if self.title != title {
+            ctx.send_viewport_cmd(egui::ViewportCommand::Title(title.clone()));
+            self.title = title;
+        }
+    }
+
     /// Whether there is a step to undo.
     pub fn can_undo(&self) -> bool {
         self.history.can_undo()
@@ -823,6 +836,7 @@ impl SheenApp {
         } else {
             Vec::new()
         };
+        self.colormap_max = displacement.iter().copied().fold(0.0, f64::max);
         let generation = self.generation + 1;
         self.generation = generation;
         let vertices = MeshData::vertices_of(positions, &normals, &marks, &displacement, doc.center);
@@ -836,27 +850,23 @@ impl SheenApp {
         });
     }
 
-    /// The largest displacement from the loaded positions (for the colour map scale).
+    /// The largest displacement from the loaded positions of what is drawn (the colour map's scale).
     pub(crate) fn max_displacement(&self) -> f64 {
-        let Some(doc) = &self.doc else { return 0.0 };
-        doc.surface
-            .mesh()
-            .positions()
-            .iter()
-            .zip(doc.original_positions.iter())
-            .map(|(a, b)| a.distance(*b))
-            .fold(0.0, f64::max)
+        self.colormap_max
     }
 }
 
 impl eframe::App for SheenApp {
-    fn ui(&mut self, ui: &mut egui::Ui, _frame: &mut eframe::Frame) {
+    fn ui(&mut self, ui: &mut egui::Ui, frame: &mut eframe::Frame) {
+        // The previous frame's CPU time as eframe measured it (layout, our callbacks and the submit); between
+        // frames the window idles, so wall time between frames would overstate it.
         let t = Instant::now();
-        if let Some(last) = self.last_frame {
-            let dt = last.elapsed().as_secs_f32() * 1000.0;
-            self.frame_ms = if self.frame_ms == 0.0 { dt } else { 0.9 * self.frame_ms + 0.1 * dt };
+        let previous = frame.info().cpu_usage.map(|s| s * 1000.0);
+        if let Some(ms) = previous.or_else(|| self.last_frame.map(|l| l.elapsed().as_secs_f32() * 1000.0)) {
+            self.frame_ms = if self.frame_ms == 0.0 { ms } else { 0.8 * self.frame_ms + 0.2 * ms };
         }
         self.last_frame = Some(t);
+        self.update_title(ui.ctx());
         self.update_state();
         self.handle_global_input(ui.ctx());
         self.show_ui(ui);

@@ -346,20 +346,16 @@ impl SheenApp {
         if let Some(last) = figures.last() {
             if running {
                 let n = self.params.max_iterations.max(1);
-                ui.add(egui::ProgressBar::new(figures.len() as f32 / n as f32).text(format!(
-                    "iteration {}  F {:.3e}  max|x|/ē {:.2e}",
-                    last.iteration, last.f, last.max_step
-                )));
+                ui.add(
+                    egui::ProgressBar::new(figures.len() as f32 / n as f32).text(format!(
+                        "iteration {}  F {:.3e}  max|x|/ē {:.2e}",
+                        last.iteration, last.f, last.max_step
+                    )),
+                );
             } else {
-                ui.label(format!(
-                    "{} iterations  F {:.3e}  max|x|/ē {:.2e}",
-                    figures.len(),
-                    last.f,
-                    last.max_step
-                ));
+                ui.label(format!("{} iterations  F {:.3e}  max|x|/ē {:.2e}", figures.len(), last.f, last.max_step));
             }
-            let points: Vec<[f64; 2]> =
-                figures.iter().map(|f| [f.iteration as f64, f.f.max(1e-300).log10()]).collect();
+            let points: Vec<[f64; 2]> = figures.iter().map(|f| [f.iteration as f64, f.f.max(1e-300).log10()]).collect();
             egui_plot::Plot::new("convergence")
                 .height(90.0)
                 .allow_drag(false)
@@ -435,8 +431,8 @@ impl SheenApp {
         let handle_px = self.handle_screen_point(size);
         if response.drag_started_by(egui::PointerButton::Primary) {
             let press = pointer.press_origin().map(to_local);
-            self.dragging_handle = self.show_light_array
-                && matches!((press, handle_px), (Some(p), Some(h)) if p.distance(h) < 14.0);
+            self.dragging_handle =
+                self.show_light_array && matches!((press, handle_px), (Some(p), Some(h)) if p.distance(h) < 14.0);
             if !self.dragging_handle && matches!(self.tool, Tool::Lasso) {
                 self.lasso = Some(LassoStroke { tool: Tool::Lasso, points: press.into_iter().collect() });
             }
@@ -487,10 +483,7 @@ impl SheenApp {
         if response.hovered() && scroll != 0.0 {
             if let Some(p) = pointer.hover_pos() {
                 let local = to_local(p);
-                let ndc = DVec2::new(
-                    f64::from(local.x) / size.x * 2.0 - 1.0,
-                    1.0 - f64::from(local.y) / size.y * 2.0,
-                );
+                let ndc = DVec2::new(f64::from(local.x) / size.x * 2.0 - 1.0, 1.0 - f64::from(local.y) / size.y * 2.0);
                 self.camera.zoom_to((-f64::from(scroll) * 0.002).exp(), ndc, aspect);
             }
         }

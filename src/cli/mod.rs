@@ -61,7 +61,9 @@ pub fn run(cli: Cli) -> Result<(), CliError> {
         Some(Command::Fair(args)) => fair::run(args),
         Some(Command::Info(args)) => info::run(args),
         Some(Command::Lines(args)) => lines::run(args),
-        Some(Command::View(_)) | None => Err(CliError("the desktop app is started by the executable, not by run()".into())),
+        Some(Command::View(_)) | None => {
+            Err(CliError("the desktop app is started by the executable, not by run()".into()))
+        }
     }
 }
 

@@ -34,10 +34,9 @@ impl OffscreenRenderer {
             ..Default::default()
         }))
         .map_err(|e| OffscreenError::NoAdapter(e.to_string()))?;
-        let (device, queue) = pollster::block_on(adapter.request_device(&wgpu::DeviceDescriptor {
-            label: Some("sheen offscreen"),
-            ..Default::default()
-        }))
+        let (device, queue) = pollster::block_on(
+            adapter.request_device(&wgpu::DeviceDescriptor { label: Some("sheen offscreen"), ..Default::default() }),
+        )
         .map_err(|e| OffscreenError::Device(e.to_string()))?;
         let sample_count = SceneRenderer::best_sample_count(&adapter);
         let scene = SceneRenderer::new(&device, wgpu::TextureFormat::Rgba8Unorm, sample_count);

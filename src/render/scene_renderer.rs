@@ -246,7 +246,8 @@ impl SceneRenderer {
 
     /// The MSAA level to use on `adapter`: 4 where both scene formats support it, else 1.
     pub fn best_sample_count(adapter: &wgpu::Adapter) -> u32 {
-        let ok = |format: wgpu::TextureFormat| adapter.get_texture_format_features(format).flags.sample_count_supported(4);
+        let ok =
+            |format: wgpu::TextureFormat| adapter.get_texture_format_features(format).flags.sample_count_supported(4);
         if ok(SCENE_FORMAT) && ok(DEPTH_FORMAT) {
             4
         } else {
