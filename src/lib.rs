@@ -6,7 +6,9 @@
 //! - [`app`]: the eframe window, its panels, tools and background workers.
 //! - [`cli`]: the headless `sheen` subcommands, thin clients of [`core`].
 
+#[cfg(feature = "app")]
 pub mod app;
 pub mod cli;
 pub mod core;
+#[cfg(feature = "app")]
 pub mod render;

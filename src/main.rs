@@ -14,7 +14,7 @@ fn main() -> ExitCode {
         Some(_) => None,
     };
     if let Some(path) = view {
-        return match sheen::app::run(path) {
+        return match open_app(path) {
             Ok(()) => ExitCode::SUCCESS,
             Err(e) => {
                 eprintln!("sheen: error: {e}");
@@ -40,4 +40,18 @@ fn main() -> ExitCode {
         }
         Err(_) => ExitCode::from(1),
     }
+}
+
+/// Opens the desktop app (returns when its window closes).
+#[cfg(feature = "app")]
+fn open_app(path: Option<std::path::PathBuf>) -> Result<(), String> {
+    sheen::app::run(path)
+}
+
+/// This build has no app: say so instead of opening nothing.
+#[cfg(not(feature = "app"))]
+fn open_app(_path: Option<std::path::PathBuf>) -> Result<(), String> {
+    Err("this sheen was built without the desktop app (cargo feature `app`); run `sheen --help` for the \
+         headless subcommands"
+        .into())
 }

@@ -5,8 +5,6 @@ use std::path::{Path, PathBuf};
 use std::sync::atomic::AtomicBool;
 
 use clap::{Args, ValueEnum};
-use glam::DVec3;
-use serde::Deserialize;
 
 use super::{check_not_input, load_light, load_mesh, CliError};
 use crate::core::fairing::{fair, FairingParams, Method, Progress, Region};
@@ -59,46 +57,11 @@ pub struct FairArgs {
     pub weld: Option<f64>,
 }
 
-/// The on-disk region description.
-#[derive(Debug, Deserialize)]
-#[serde(deny_unknown_fields)]
-struct RegionJson {
-    #[serde(default)]
-    vertices: Option<Vec<u64>>,
-    #[serde(default)]
-    sphere: Option<SphereJson>,
-}
-
-#[derive(Debug, Deserialize)]
-#[serde(deny_unknown_fields)]
-struct SphereJson {
-    center: [f64; 3],
-    radius: f64,
-}
-
 /// Reads REGION.json and maps it onto the loaded mesh.
 pub(crate) fn load_region(path: &Path, loaded: &LoadedMesh) -> Result<Region, CliError> {
     let fail = |m: String| CliError(format!("{}: {m}", path.display()));
     let text = std::fs::read_to_string(path).map_err(|e| fail(e.to_string()))?;
-    let doc: RegionJson = serde_json::from_str(&text).map_err(|e| fail(e.to_string()))?;
-    let mesh = &loaded.mesh;
-    match (doc.vertices, doc.sphere) {
-        (Some(vertices), None) => {
-            let count = loaded.vertex_of_source.len();
-            let mut mapped = Vec::with_capacity(vertices.len());
-            for v in vertices {
-                let m = usize::try_from(v)
-                    .ok()
-                    .and_then(|i| loaded.vertex_of_source.get(i))
-                    .ok_or_else(|| fail(format!("vertex {v} does not exist (the file has {count} vertices)")))?;
-                mapped.push(*m);
-            }
-            Region::from_vertices(mesh.vertex_count(), &mapped).map_err(|e| fail(e.to_string()))
-        }
-        (None, Some(s)) => Region::from_sphere(mesh.positions(), DVec3::from_array(s.center), s.radius)
-            .map_err(|e| fail(e.to_string())),
-        _ => Err(fail("give exactly one of \"vertices\" or \"sphere\"".into())),
-    }
+    Region::from_json(&text, loaded.mesh.positions(), &loaded.vertex_of_source).map_err(|e| fail(e.to_string()))
 }
 
 /// Runs the fairing and writes the mesh (and the report).

@@ -5,6 +5,7 @@
 pub mod areas;
 pub mod export;
 pub mod fairing;
+pub mod fuzzing;
 pub mod highlight;
 pub mod io;
 pub mod light;

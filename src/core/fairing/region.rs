@@ -42,6 +42,28 @@ pub enum RegionError {
     Invalid(String),
 }
 
+/// The on-disk region description (`REGION.json`): file vertex indices or a sphere.
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RegionJson {
+    /// File vertex indices (see the README's "file vertex indices").
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub vertices: Option<Vec<u64>>,
+    /// The vertices strictly inside a sphere.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub sphere: Option<SphereJson>,
+}
+
+/// A sphere of `REGION.json`.
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SphereJson {
+    /// Centre.
+    pub center: [f64; 3],
+    /// Radius.
+    pub radius: f64,
+}
+
 /// A set of mesh vertices chosen by the user: as a flag per vertex, so membership tests are O(1).
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub struct Region {
@@ -64,6 +86,46 @@ impl Region {
             *slot = true;
         }
         Ok(Self { inside })
+    }
+
+    /// Parses `REGION.json` for a mesh with `positions`, where file vertex `i` is mesh vertex
+    /// `vertex_of_source[i]`.
+    pub fn from_json(text: &str, positions: &[DVec3], vertex_of_source: &[u32]) -> Result<Self, RegionError> {
+        let doc: RegionJson = serde_json::from_str(text).map_err(|e| RegionError::Invalid(e.to_string()))?;
+        Self::from_description(&doc, positions, vertex_of_source)
+    }
+
+    /// The region a parsed `REGION.json` describes (see [`Region::from_json`]).
+    pub fn from_description(
+        doc: &RegionJson,
+        positions: &[DVec3],
+        vertex_of_source: &[u32],
+    ) -> Result<Self, RegionError> {
+        match (&doc.vertices, &doc.sphere) {
+            (Some(vertices), None) => {
+                let count = vertex_of_source.len();
+                let mut mapped = Vec::with_capacity(vertices.len().min(count));
+                for &v in vertices {
+                    let m = usize::try_from(v)
+                        .ok()
+                        .and_then(|i| vertex_of_source.get(i))
+                        .ok_or(RegionError::VertexOutOfRange { index: v, count })?;
+                    mapped.push(*m);
+                }
+                Self::from_vertices(positions.len(), &mapped)
+            }
+            (None, Some(s)) => Self::from_sphere(positions, DVec3::from_array(s.center), s.radius),
+            _ => Err(RegionError::Invalid("give exactly one of \"vertices\" or \"sphere\"".into())),
+        }
+    }
+
+    /// The region as `REGION.json` (file vertex indices, the first file vertex of each welded vertex).
+    pub fn to_description(&self, source_of_vertex: &[u32]) -> RegionJson {
+        let vertices = (0..self.inside.len())
+            .filter(|&v| self.inside[v])
+            .map(|v| u64::from(source_of_vertex.get(v).copied().unwrap_or(v as u32)))
+            .collect();
+        RegionJson { vertices: Some(vertices), sphere: None }
     }
 
     /// The vertices strictly inside a sphere.

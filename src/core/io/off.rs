@@ -86,11 +86,16 @@ impl<'a> Lines<'a> {
 /// Splits off the first `n` whitespace-separated words of `text`; returns them and the trimmed rest.
 fn split_words(text: &str, n: usize) -> (Vec<&str>, &str) {
     let mut words = Vec::with_capacity(n.min(64));
-    let mut rest = text.trim_start();
+    // ASCII whitespace throughout: Unicode's (which `trim_start` uses) also has the vertical tab, and a
+    // mixture left a line of only "\x0b" with no words at all.
+    fn skip(s: &str) -> &str {
+        s.trim_start_matches(|c: char| c.is_ascii_whitespace())
+    }
+    let mut rest = skip(text);
     while words.len() < n && !rest.is_empty() {
         let end = rest.find(|c: char| c.is_ascii_whitespace()).unwrap_or(rest.len());
         words.push(&rest[..end]);
-        rest = rest[end..].trim_start();
+        rest = skip(&rest[end..]);
     }
     (words, rest)
 }
@@ -100,10 +105,13 @@ pub(crate) fn parse(bytes: &[u8]) -> Result<RawMesh, String> {
     let mut lines = Lines { bytes, pos: 0, line: 0, comments: Vec::new(), keep_comments: true };
     let (line, first) = lines.next_line()?.ok_or("not an OFF file: it has no 'OFF' header")?;
     let (words, _) = split_words(first, usize::MAX);
-    let (keyword, mut counts) = if words[0].parse::<f64>().is_ok() {
+    let Some(&first_word) = words.first() else {
+        return Err(format!("line {line}: not an OFF header (expected 'OFF')"));
+    };
+    let (keyword, mut counts) = if first_word.parse::<f64>().is_ok() {
         ("OFF".to_string(), words)
     } else {
-        let keyword = words[0];
+        let keyword = first_word;
         check_keyword(keyword, line)?;
         if words.get(1).is_some_and(|w| w.eq_ignore_ascii_case("binary")) {
             return Err("binary OFF is not supported".into());

@@ -1,0 +1,139 @@
+//! What the fuzz targets run (`fuzz/`), shared with the regression tests that replay what fuzzing found
+//! (`tests/fuzz_regressions.rs`): each function feeds arbitrary bytes through a part of the core and checks
+//! the invariants that must hold whatever the input. A violated invariant panics, which is what the fuzzer
+//! reports; errors are the expected outcome for bad input.
+
+use std::path::Path;
+use std::sync::atomic::AtomicBool;
+
+use glam::DVec3;
+
+use super::fairing::{self, FairingParams, Region};
+use super::io::{self, FileFormat, LoadOptions};
+use super::light::LightArray;
+use super::mesh::Mesh;
+use super::surface::Surface;
+
+/// Loads `data` as a `format` file named `name`; a loaded mesh must be finite and consistent, and must
+/// survive topology, normals and the highlight model.
+pub fn exercise_loader(data: &[u8], format: FileFormat, name: &str) {
+    let Ok(loaded) = io::load_from_bytes(data, Path::new(name), format, LoadOptions::default()) else { return };
+    let mesh = &loaded.mesh;
+    assert!(mesh.positions().iter().all(|p| p.is_finite()), "a loaded mesh has a non-finite coordinate");
+    assert!(mesh.triangle_count() > 0, "a loaded mesh has no triangles");
+    assert_eq!(loaded.source_of_vertex.len(), mesh.vertex_count());
+    assert!(loaded.vertex_of_source.iter().all(|&v| (v as usize) < mesh.vertex_count()));
+    check_surface(mesh.clone());
+}
+
+/// Builds the surface and the highlight lines of a light above the mesh.
+fn check_surface(mesh: Mesh) -> Option<Surface> {
+    // Large meshes cost the fuzzer time without finding more.
+    if mesh.triangle_count() > 20_000 {
+        return None;
+    }
+    let (min, max) = mesh.bounding_box();
+    let surface = Surface::new(mesh);
+    assert!(surface.normals().iter().all(|n| n.is_finite()), "a normal is not finite");
+    let span = (max - min).length();
+    let spacing = if span.is_finite() && span > 0.0 { span / 7.0 } else { 1.0 };
+    let Ok(light) = LightArray::new(0.5 * (min + max) + DVec3::Z * span, DVec3::Z, DVec3::X, spacing, None) else {
+        return Some(surface);
+    };
+    if let Ok(model) = surface.highlight_lines(&light) {
+        assert!(model.nodes.iter().all(|n| n.position.is_finite()), "a highlight node is not finite");
+        let nodes = model.nodes.len() as u32;
+        assert!(model.segments.iter().all(|s| s.nodes[0] < nodes && s.nodes[1] < nodes));
+    }
+    Some(surface)
+}
+
+/// Parses `data` as LIGHT.json and as REGION.json (over a small fixed mesh).
+pub fn exercise_json(data: &[u8]) {
+    let Ok(text) = std::str::from_utf8(data) else { return };
+    if let Ok(light) = LightArray::from_json(text) {
+        assert!(light.spacing() > 0.0 && light.spacing().is_finite());
+        assert!((light.plane_normal().length() - 1.0).abs() < 1e-9);
+        assert!(light.direction().dot(light.plane_normal()).abs() < 1e-6);
+        let back = LightArray::from_json(&serde_json::to_string(&light.to_json()).unwrap_or_default());
+        assert!(back.is_ok(), "a valid light array does not round-trip: {back:?}");
+    }
+    let positions: Vec<DVec3> = (0..16).map(|i| DVec3::new(f64::from(i % 4), f64::from(i / 4), 0.0)).collect();
+    let vertex_of_source: Vec<u32> = (0..16).collect();
+    if let Ok(region) = Region::from_json(text, &positions, &vertex_of_source) {
+        assert_eq!(region.flags().len(), positions.len());
+    }
+}
+
+/// Reads little-endian numbers off the fuzzer's bytes.
+struct Bytes<'a>(&'a [u8]);
+
+impl Bytes<'_> {
+    fn byte(&mut self) -> u8 {
+        match self.0.split_first() {
+            Some((&b, rest)) => {
+                self.0 = rest;
+                b
+            }
+            None => 0,
+        }
+    }
+
+    /// A coordinate in −2 … 2 on a 1/64 grid (exact coincidences are likely, which is what breaks code).
+    fn coordinate(&mut self) -> f64 {
+        f64::from(self.byte() as i8) / 32.0
+    }
+}
+
+/// Builds a small mesh (a height-field grid, then perturbed and partly re-wired by the bytes), a light and a
+/// region from `data`, then runs highlight extraction and a short fairing of both methods.
+pub fn exercise_pipeline(data: &[u8]) {
+    let mut b = Bytes(data);
+    let n = 4 + usize::from(b.byte() % 9);
+    let mut positions = Vec::with_capacity(n * n);
+    for j in 0..n {
+        for i in 0..n {
+            let (x, y) = (i as f64 / (n - 1) as f64, j as f64 / (n - 1) as f64);
+            positions.push(DVec3::new(x + b.coordinate() / 16.0, y + b.coordinate() / 16.0, b.coordinate() / 4.0));
+        }
+    }
+    let mut triangles = Vec::new();
+    for j in 0..n - 1 {
+        for i in 0..n - 1 {
+            let a = (j * n + i) as u32;
+            let (c, d) = (a + n as u32, a + n as u32 + 1);
+            triangles.push([a, a + 1, d]);
+            triangles.push([a, d, c]);
+        }
+    }
+    // Re-wire a few corners: duplicates, folds and non-manifold fans.
+    for _ in 0..usize::from(b.byte() % 4) {
+        let t = usize::from(b.byte()) % triangles.len();
+        let k = usize::from(b.byte() % 3);
+        triangles[t][k] = u32::from(b.byte()) % positions.len() as u32;
+    }
+    let Ok(mesh) = Mesh::new(positions, triangles) else { return };
+    let Some(surface) = check_surface(mesh) else { return };
+    let normal = DVec3::new(b.coordinate(), b.coordinate(), 1.0 + b.coordinate().abs());
+    let direction = DVec3::new(1.0 + b.coordinate(), b.coordinate(), b.coordinate());
+    let spacing = 0.05 + f64::from(b.byte()) / 255.0 * 0.3;
+    let Ok(light) = LightArray::new(DVec3::new(0.5, 0.5, 2.0), normal, direction, spacing, None) else { return };
+    let center = DVec3::new(0.5 + b.coordinate() / 8.0, 0.5 + b.coordinate() / 8.0, 0.0);
+    let radius = 0.2 + f64::from(b.byte()) / 255.0 * 0.6;
+    let flat: Vec<DVec3> = surface.mesh().positions().iter().map(|p| DVec3::new(p.x, p.y, 0.0)).collect();
+    let Ok(region) = Region::from_sphere(&flat, center, radius) else { return };
+    for method in [fairing::Method::Highlight, fairing::Method::Bilaplacian] {
+        let params = FairingParams { method, max_iterations: 3, ..FairingParams::default() };
+        let outcome = fairing::fair(&surface, &region, &[light], &params, &mut |_| {}, &AtomicBool::new(false));
+        if let Ok(outcome) = outcome {
+            let before = surface.mesh().positions();
+            assert_eq!(outcome.positions.len(), before.len());
+            for (v, (p, q)) in outcome.positions.iter().zip(before).enumerate() {
+                assert!(p.is_finite(), "fairing produced a non-finite position at vertex {v}");
+                if !region.contains(v as u32) {
+                    assert!(p == q, "fairing moved vertex {v} outside the region");
+                }
+            }
+        }
+    }
+}
