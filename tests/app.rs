@@ -346,3 +346,45 @@ fn saving_over_the_opened_file_needs_a_confirmation() {
     assert_ne!(std::fs::read(&input).expect("read"), original, "confirmed: the input is replaced");
     assert!(!h.state().document().expect("doc").dirty);
 }
+
+#[test]
+fn unsaved_fairing_is_offered_back_after_a_crash() {
+    let recovery_dir = tempfile::tempdir().expect("tempdir");
+    let recovery = sheen::app::Recovery::new(recovery_dir.path().to_path_buf());
+    let mut h = Harness::builder()
+        .with_size(WINDOW)
+        .wgpu()
+        .build_eframe(|cc| SheenApp::new(cc, None).with_recovery(recovery.clone()));
+    ready(&mut h);
+    lasso_around_dent(&mut h, 0.3, Modifiers::NONE);
+    wait_for_preview(&mut h);
+    h.state_mut().start_fair();
+    wait_for(&mut h, "the fairing", |a| !a.is_fairing());
+    let faired = positions(h.state());
+    let start = Instant::now();
+    while recovery.pending().is_none() {
+        assert!(start.elapsed() < Duration::from_secs(60), "no recovery copy was written");
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    // The "crash": the window goes away without saving or closing.
+    drop(h);
+
+    let mut h = Harness::builder()
+        .with_size(WINDOW)
+        .wgpu()
+        .build_eframe(|cc| SheenApp::new(cc, None).with_recovery(recovery.clone()));
+    h.step();
+    assert!(matches!(h.state().prompt(), Some(sheen::app::Prompt::Recover(_))), "no recovery offered");
+    h.step();
+    h.get_by_label("Recover").click();
+    h.step();
+    wait_for(&mut h, "the recovered mesh", |a| !a.is_loading() && a.document().is_some_and(|d| d.dirty));
+    assert_eq!(positions(h.state()), faired, "the recovered mesh is the faired one");
+    let doc = h.state().document().expect("doc");
+    assert!(doc.name.contains("recovered"), "{}", doc.name);
+    assert!(doc.default_save_name().ends_with("demo-panel-faired.obj"), "{:?}", doc.default_save_name());
+    // Saving the recovered work clears the copy.
+    let out = tempfile::tempdir().expect("tempdir");
+    h.state_mut().save_to(&out.path().join("saved.obj"), false).expect("save");
+    assert!(recovery.pending().is_none());
+}

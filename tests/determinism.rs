@@ -42,8 +42,8 @@ fn run(threads: usize) -> (Vec<[u64; 3]>, Vec<Vec<[u64; 3]>>) {
         let mut all = Vec::new();
         for method in [fairing::Method::Highlight, fairing::Method::Bilaplacian] {
             let params = FairingParams { method, ..FairingParams::default() };
-            let out = fairing::fair(&surface, &region, &lights, &params, &mut |_| {}, &AtomicBool::new(false))
-                .expect("fair");
+            let out =
+                fairing::fair(&surface, &region, &lights, &params, &mut |_| {}, &AtomicBool::new(false)).expect("fair");
             all.extend(bits(&out.positions));
         }
         (all, lines)

@@ -57,3 +57,34 @@ fn seeds_of_every_fuzz_target_pass_their_checks() {
     }
     assert!(count >= 15, "{count} seeds");
 }
+
+#[test]
+fn a_five_vertex_obj_with_a_far_vertex_cannot_make_millions_of_nodes() {
+    // One vertex at x = 222220.5 turns the light (placed by the fuzz check above the bounding box) nearly
+    // perpendicular to a long thin triangle: its edges crossed tens of millions of levels, which took
+    // seconds, before the node budget scaled with the mesh size.
+    use sheen::core::highlight::{node_budget, HighlightError, MAX_NODES};
+    let bytes = include_bytes!("fuzz_cases/obj_far_vertex_near_silhouette_timeout.obj");
+    exercise_loader(bytes, FileFormat::Obj, "t.obj");
+    exercise_loader(include_bytes!("fuzz_cases/obj_slow_unit.obj"), FileFormat::Obj, "s.obj");
+    let loaded =
+        sheen::core::io::load_from_bytes(bytes, std::path::Path::new("t.obj"), FileFormat::Obj, Default::default())
+            .expect("loads");
+    let (min, max) = loaded.mesh.bounding_box();
+    let span = (max - min).length();
+    let light = sheen::core::LightArray::new(
+        0.5 * (min + max) + glam::DVec3::Z * span,
+        glam::DVec3::Z,
+        glam::DVec3::X,
+        span / 7.0,
+        None,
+    )
+    .expect("light");
+    let surface = sheen::core::Surface::new(loaded.mesh);
+    match surface.highlight_lines(&light) {
+        Ok(model) => assert!(model.nodes.len() <= node_budget(surface.mesh().triangle_count())),
+        Err(e) => assert_eq!(e, HighlightError::TooManyNodes { limit: 4_000_000 }),
+    }
+    assert_eq!(node_budget(8), 4_000_000);
+    assert_eq!(node_budget(1_000_000), MAX_NODES);
+}

@@ -34,6 +34,9 @@ pub struct Document {
     pub radius: f64,
     /// Seconds the load took.
     pub load_seconds: f64,
+    /// The file the work belongs to: the loaded file, or for a recovered copy the file it was made from
+    /// (Save As proposes a name next to it).
+    pub source_path: PathBuf,
 }
 
 impl Document {
@@ -44,6 +47,7 @@ impl Document {
             FileFormat::Gltf | FileFormat::Glb => UpAxis::Y,
             _ => UpAxis::Z,
         };
+        let source_path = loaded.path.clone();
         let name = loaded.path.file_name().map_or_else(|| "mesh".into(), |n| n.to_string_lossy().into_owned());
         Self {
             original_positions: Arc::new(surface.mesh().positions().to_vec()),
@@ -57,6 +61,7 @@ impl Document {
             center: 0.5 * (min + max),
             radius: (0.5 * (max - min).length()).max(1e-12),
             load_seconds,
+            source_path,
         }
     }
 
@@ -71,7 +76,7 @@ impl Document {
 
     /// The default name offered by Save As: `NAME-faired.EXT` next to the input.
     pub fn default_save_name(&self) -> PathBuf {
-        let input = &self.loaded.path;
+        let input = &self.source_path;
         let stem = input.file_stem().map_or_else(|| "mesh".into(), |s| s.to_string_lossy().into_owned());
         let ext = input.extension().map_or_else(|| "obj".into(), |s| s.to_string_lossy().into_owned());
         input.with_file_name(format!("{stem}-faired.{ext}"))

@@ -99,3 +99,30 @@ pub fn panic_message(payload: &(dyn std::any::Any + Send)) -> String {
         "unknown panic".into()
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_panicking_job_becomes_a_result_and_the_worker_keeps_working() {
+        let mut worker: LatestWorker<i32, Result<i32, String>> = LatestWorker::spawn(
+            "test",
+            std::sync::Arc::new(|| {}),
+            |x| if x < 0 { panic!("negative input {x}") } else { Ok(x * 2) },
+            Err,
+        );
+        let wait = |w: &mut LatestWorker<i32, Result<i32, String>>| loop {
+            if let Some(r) = w.latest() {
+                return r;
+            }
+            std::thread::sleep(std::time::Duration::from_millis(1));
+        };
+        worker.request(-1);
+        let r = wait(&mut worker);
+        assert!(matches!(&r, Err(m) if m.contains("negative input -1")), "{r:?}");
+        worker.request(21);
+        assert_eq!(wait(&mut worker), Ok(42));
+        assert!(worker.is_running());
+    }
+}

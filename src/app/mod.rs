@@ -9,6 +9,7 @@ mod latest_worker;
 mod light_controls;
 mod loader;
 mod quality_summary;
+mod recovery;
 mod scene_jobs;
 mod sheen_app;
 mod tools;
@@ -23,6 +24,7 @@ pub use history::{Change, History};
 pub use latest_worker::{LatestWorker, Waker};
 pub use light_controls::{Axis, LightControls};
 pub use quality_summary::QualitySummary;
+pub use recovery::{Recovery, RecoveryRecord};
 pub use scene_jobs::{extract_highlights, HighlightJob, HighlightResult, PreviewResult, SampledTarget};
 pub use sheen_app::{Notice, PendingAction, Prompt, SheenApp, ViewMode};
 pub use tools::{LassoStroke, SelectMode, Tool};
@@ -42,6 +44,16 @@ pub fn native_options() -> eframe::NativeOptions {
 
 /// Opens the window on `path`, or on the embedded demo; returns when the window closes.
 pub fn run(path: Option<PathBuf>) -> Result<(), String> {
-    eframe::run_native("Sheen", native_options(), Box::new(move |cc| Ok(Box::new(SheenApp::new(cc, path)))))
-        .map_err(|e| format!("could not open the window: {e}"))
+    eframe::run_native(
+        "Sheen",
+        native_options(),
+        Box::new(move |cc| {
+            let app = SheenApp::new(cc, path);
+            Ok(Box::new(match Recovery::default_dir() {
+                Some(dir) => app.with_recovery(Recovery::new(dir)),
+                None => app,
+            }))
+        }),
+    )
+    .map_err(|e| format!("could not open the window: {e}"))
 }

@@ -15,6 +15,7 @@ use super::latest_worker::{LatestWorker, Waker};
 use super::light_controls::{light_segments, Axis, LightControls};
 use super::loader::LoadJob;
 use super::quality_summary::QualitySummary;
+use super::recovery::{Recovery, RecoveryRecord};
 use super::scene_jobs::{
     extract_highlights, preview_region, HighlightJob, HighlightResult, PreviewJob, PreviewResult, SampledTarget,
 };
@@ -55,6 +56,8 @@ pub enum Prompt {
     SavePath(String),
     /// Type a file name to open.
     OpenPath(String),
+    /// A recovery copy from a session that did not end cleanly.
+    Recover(RecoveryRecord),
 }
 
 /// What waits for the unsaved-changes prompt.
@@ -127,6 +130,8 @@ pub struct SheenApp {
     pub(crate) viewport_rect: egui::Rect,
     pub(crate) colormap_max: f64,
     pub(crate) title: String,
+    pub(crate) recovery: Option<Recovery>,
+    pub(crate) recovering: Option<RecoveryRecord>,
     pub(crate) has_gpu: bool,
 }
 
@@ -149,6 +154,36 @@ impl SheenApp {
             None => app.open_demo(),
         }
         app
+    }
+
+    /// Keeps a recovery copy of unsaved fairing results in `recovery`, and offers the copy a previous
+    /// session left behind.
+    pub fn with_recovery(mut self, recovery: Recovery) -> Self {
+        if let Some(record) = recovery.pending() {
+            self.prompt = Some(Prompt::Recover(record));
+        }
+        self.recovery = Some(recovery);
+        self
+    }
+
+    /// Opens a recovery copy as unsaved work on its original file.
+    pub fn recover(&mut self, record: RecoveryRecord) {
+        self.open(record.copy.clone());
+        self.recovering = Some(record);
+    }
+
+    pub(crate) fn write_recovery(&self) {
+        if let (Some(recovery), Some(doc)) = (&self.recovery, &self.doc) {
+            if doc.dirty {
+                recovery.write(Arc::clone(&doc.loaded), doc.surface.mesh().clone());
+            }
+        }
+    }
+
+    pub(crate) fn clear_recovery(&self) {
+        if let Some(recovery) = &self.recovery {
+            recovery.clear();
+        }
     }
 
     /// The app without a window (tests of its logic use it directly).
@@ -220,6 +255,8 @@ impl SheenApp {
             viewport_rect: egui::Rect::from_min_size(egui::Pos2::ZERO, egui::vec2(1.0, 1.0)),
             colormap_max: 0.0,
             title: String::new(),
+            recovery: None,
+            recovering: None,
             has_gpu: false,
         }
     }
@@ -306,6 +343,9 @@ impl SheenApp {
             return Err("wait for the fairing to finish (or cancel it) before saving".into());
         }
         let warnings = doc.save(path, overwrite_input)?;
+        if let Some(recovery) = &self.recovery {
+            recovery.clear();
+        }
         let name = path.display().to_string();
         for w in warnings {
             self.notify(format!("{name}: {w}"), false);
@@ -365,7 +405,10 @@ impl SheenApp {
 
     pub(crate) fn perform(&mut self, action: PendingAction) {
         match action {
-            PendingAction::Close => self.allow_close = true,
+            PendingAction::Close => {
+                self.clear_recovery();
+                self.allow_close = true;
+            }
             PendingAction::Open(p) => self.open(p),
             PendingAction::Demo => self.open_demo(),
             PendingAction::OpenDialog => {
@@ -605,6 +648,7 @@ impl SheenApp {
                 );
                 self.history.push(Change::Geometry { label, vertices, before, after });
                 self.summary = Some(done.summary);
+                self.write_recovery();
                 if !report.converged {
                     self.notify(
                         format!("the fairing did not converge within {} iterations", report.params.max_iterations),
@@ -669,6 +713,7 @@ impl SheenApp {
                     self.notify(e, true);
                 }
                 self.last_light = None;
+                self.write_recovery();
             }
             Change::Region { before, after, .. } => {
                 self.region = if forward { after.clone() } else { before.clone() };
@@ -744,8 +789,22 @@ impl SheenApp {
             if let Some(result) = loader.try_result() {
                 self.loader = None;
                 match result {
-                    Ok(doc) => self.set_document(doc),
-                    Err(e) => self.notify(e, true),
+                    Ok(mut doc) => {
+                        if let Some(record) = self.recovering.take() {
+                            doc.dirty = true;
+                            doc.source_path = record.input.clone();
+                            doc.name = record
+                                .input
+                                .file_name()
+                                .map_or_else(|| doc.name.clone(), |n| format!("{} (recovered)", n.to_string_lossy()));
+                            self.notify(format!("recovered the unsaved work on {}", record.input.display()), false);
+                        }
+                        self.set_document(doc);
+                    }
+                    Err(e) => {
+                        self.recovering = None;
+                        self.notify(e, true);
+                    }
                 }
             }
         }

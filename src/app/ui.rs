@@ -62,6 +62,7 @@ impl SheenApp {
                 ctx.send_viewport_cmd(egui::ViewportCommand::CancelClose);
                 self.prompt = Some(Prompt::UnsavedChanges(PendingAction::Close));
             } else {
+                self.clear_recovery();
                 self.allow_close = true;
             }
         }
@@ -610,6 +611,7 @@ impl SheenApp {
                         if let Some(d) = &mut self.doc {
                             d.dirty = false;
                         }
+                        self.clear_recovery();
                         self.perform(action.clone());
                     } else if !ui.button("Cancel").clicked() {
                         keep = Some(Prompt::UnsavedChanges(action.clone()));
@@ -625,6 +627,19 @@ impl SheenApp {
                         self.save_checked(text.clone().into());
                     } else if !ui.button("Cancel").clicked() {
                         keep = Some(Prompt::SavePath(text.clone()));
+                    }
+                });
+            }
+            Prompt::Recover(record) => {
+                ui.label("Sheen did not close cleanly last time, and had unsaved work:");
+                ui.label(format!("{}", record.input.display()));
+                ui.horizontal(|ui| {
+                    if ui.button("Recover").clicked() {
+                        self.recover(record.clone());
+                    } else if ui.button("Discard").clicked() {
+                        self.clear_recovery();
+                    } else {
+                        keep = Some(Prompt::Recover(record.clone()));
                     }
                 });
             }

@@ -10,6 +10,6 @@ mod node;
 mod polyline;
 
 pub use field::HighlightField;
-pub use model::{extract, HighlightError, HighlightModel, Segment, MAX_NODES};
+pub use model::{extract, node_budget, HighlightError, HighlightModel, Segment, MAX_NODES};
 pub use node::{Node, NodeSite};
 pub use polyline::Polyline;

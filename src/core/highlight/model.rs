@@ -14,6 +14,13 @@ use crate::core::topology::Topology;
 /// reported as (nearly) parallel to the surface instead of exhausting memory.
 pub const MAX_NODES: usize = 50_000_000;
 
+/// The node budget of a mesh: [`MAX_NODES`] for large meshes, less for small ones, where a few edges
+/// spanning millions of levels can only mean a near-silhouette and must not cost seconds (fuzzing found a
+/// five-vertex OBJ that produced 50 million nodes).
+pub fn node_budget(triangle_count: usize) -> usize {
+    triangle_count.saturating_mul(256).clamp(4_000_000, MAX_NODES)
+}
+
 /// Why no highlight model could be extracted.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum HighlightError {
@@ -150,11 +157,12 @@ pub fn extract(
         .collect();
     let mut block_offsets = Vec::with_capacity(block_totals.len());
     let mut total = 0u64;
+    let budget = node_budget(triangles.len());
     for &t in &block_totals {
         block_offsets.push(total as u32);
         total = total.saturating_add(t);
-        if total > MAX_NODES as u64 {
-            return Err(HighlightError::TooManyNodes { limit: MAX_NODES });
+        if total > budget as u64 {
+            return Err(HighlightError::TooManyNodes { limit: budget });
         }
     }
     edge_node_start[1..].par_chunks_mut(BLOCK).zip(block_offsets.par_iter()).for_each(|(out, &offset)| {
@@ -181,8 +189,8 @@ pub fn extract(
         }
     }
     let vertex_count = nodes.len() as u32;
-    if total as usize + nodes.len() > MAX_NODES {
-        return Err(HighlightError::TooManyNodes { limit: MAX_NODES });
+    if total as usize + nodes.len() > budget {
+        return Err(HighlightError::TooManyNodes { limit: budget });
     }
     // Pass 2: the edge nodes (eq. 4 in units of s), block by block in parallel and concatenated in edge
     // order, so the result is the same as a sequential pass.
