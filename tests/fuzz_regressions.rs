@@ -67,6 +67,9 @@ fn a_five_vertex_obj_with_a_far_vertex_cannot_make_millions_of_nodes() {
     let bytes = include_bytes!("fuzz_cases/obj_far_vertex_near_silhouette_timeout.obj");
     exercise_loader(bytes, FileFormat::Obj, "t.obj");
     exercise_loader(include_bytes!("fuzz_cases/obj_slow_unit.obj"), FileFormat::Obj, "s.obj");
+    // The same blow-up through a GLB triangle strip (the fuzz target's first byte picks GLB).
+    let glb = include_bytes!("fuzz_cases/gltf_strip_near_silhouette_timeout.bin");
+    exercise_loader(&glb[1..], FileFormat::Glb, "t.glb");
     let loaded =
         sheen::core::io::load_from_bytes(bytes, std::path::Path::new("t.obj"), FileFormat::Obj, Default::default())
             .expect("loads");

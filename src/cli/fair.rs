@@ -127,7 +127,8 @@ pub fn run(args: FairArgs) -> Result<(), CliError> {
     for r in &outcome.report.runs_without_target {
         eprintln!("sheen: warning: light {} line m={} has no target inside the region ({})", r.light, r.m, r.reason);
     }
-    let mut faired = loaded.mesh.clone();
+    // The topology and normals are not needed for saving: let them go before the save's own buffers exist.
+    let mut faired = surface.into_mesh();
     faired.set_positions(outcome.positions).map_err(|e| CliError(e.to_string()))?;
     let report_bytes = match &args.report {
         Some(path) => {

@@ -23,14 +23,15 @@ pub struct InfoArgs {
 /// Prints the mesh statistics.
 pub fn run(args: InfoArgs) -> Result<(), CliError> {
     let loaded = load_mesh(&args.mesh, args.weld)?;
-    let surface = Surface::new(loaded.mesh.clone());
+    let format = loaded.format;
+    let surface = Surface::new(loaded.into_mesh());
     let topo = surface.topology();
     let (lo, hi) = surface.mesh().bounding_box();
     let mean = surface.mean_edge_length();
     if args.json {
         let doc = serde_json::json!({
             "file": args.mesh.display().to_string(),
-            "format": loaded.format.name(),
+            "format": format.name(),
             "vertices": surface.mesh().vertex_count(),
             "triangles": surface.mesh().triangle_count(),
             "edges": topo.edges().len(),
@@ -42,7 +43,7 @@ pub fn run(args: InfoArgs) -> Result<(), CliError> {
         println!("{doc}");
     } else {
         println!("file: {}", args.mesh.display());
-        println!("format: {}", loaded.format.name());
+        println!("format: {}", format.name());
         println!("vertices: {}", surface.mesh().vertex_count());
         println!("triangles: {}", surface.mesh().triangle_count());
         println!("edges: {}", topo.edges().len());

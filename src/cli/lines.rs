@@ -48,8 +48,9 @@ pub fn run(args: LinesArgs) -> Result<(), CliError> {
     };
     check_not_input(&args.out, &[&args.mesh, &args.light])?;
     let light = load_light(&args.light)?;
-    let loaded = load_mesh(&args.mesh, args.weld)?;
-    let surface = Surface::new(loaded.mesh.clone());
+    let mut loaded = load_mesh(&args.mesh, args.weld)?;
+    let source_of_vertex = std::mem::take(&mut loaded.source_of_vertex);
+    let surface = Surface::new(loaded.into_mesh());
     let model = surface.highlight_lines(&light).map_err(|e| CliError(format!("{}: {e}", args.mesh.display())))?;
     if model.nodes.is_empty() {
         eprintln!(
@@ -59,7 +60,7 @@ pub fn run(args: LinesArgs) -> Result<(), CliError> {
         );
     }
     let bytes = match format {
-        LinesFormat::Json => export::model_to_json(&model, surface.topology(), &loaded.source_of_vertex),
+        LinesFormat::Json => export::model_to_json(&model, surface.topology(), &source_of_vertex),
         LinesFormat::Obj => export::model_to_obj(&model),
         LinesFormat::Svg => export::model_to_svg(&model, &light),
     };

@@ -27,6 +27,11 @@ impl Surface {
         Self { mesh, topology, normals }
     }
 
+    /// The mesh, dropping the derived data (to free its memory when only the mesh is needed any more).
+    pub fn into_mesh(self) -> Mesh {
+        self.mesh
+    }
+
     /// The mesh.
     pub fn mesh(&self) -> &Mesh {
         &self.mesh

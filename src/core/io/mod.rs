@@ -295,6 +295,12 @@ fn assemble(raw: RawMesh, path: &Path, format: FileFormat, options: LoadOptions)
 }
 
 impl LoadedMesh {
+    /// The mesh, with everything kept only for saving dropped (the file's bytes and layout): for commands
+    /// that never write the mesh back, so a large file does not stay in memory twice.
+    pub fn into_mesh(self) -> Mesh {
+        self.mesh
+    }
+
     /// Wraps a generated mesh (the app's demo) as if it had been loaded from the OBJ file `name`, so that it
     /// saves like any OBJ input. Nothing is read from or written to disk.
     pub fn from_generated(mesh: &Mesh, name: &Path) -> Result<LoadedMesh, IoError> {
@@ -341,18 +347,23 @@ impl LoadedMesh {
         let source_count = self.vertex_of_source.len();
         let old = self.mesh.positions();
         let new = mesh.positions();
-        let old_normals = vertex_normals(&self.mesh);
-        let new_normals = vertex_normals(mesh);
+        // Only formats that store normals need them (two full-mesh normal arrays are a large part of a save's
+        // memory on a big OBJ or STL).
+        let wants_normals = matches!(self.backing, Backing::Gltf(_) | Backing::Ply(_) | Backing::Off(_));
+        let (old_normals, new_normals) =
+            if wants_normals { (vertex_normals(&self.mesh), vertex_normals(mesh)) } else { (Vec::new(), Vec::new()) };
         let mut positions = Vec::with_capacity(source_count);
         let mut moved = Vec::with_capacity(source_count);
-        let mut normals = Vec::with_capacity(source_count);
-        let mut normal_changed = Vec::with_capacity(source_count);
+        let mut normals = Vec::with_capacity(if wants_normals { source_count } else { 0 });
+        let mut normal_changed = Vec::with_capacity(if wants_normals { source_count } else { 0 });
         for &v in &self.vertex_of_source {
             let v = v as usize;
             positions.push(new[v]);
             moved.push(!same_bits(old[v], new[v]));
-            normals.push(new_normals[v]);
-            normal_changed.push(!same_bits(old_normals[v], new_normals[v]));
+            if wants_normals {
+                normals.push(new_normals[v]);
+                normal_changed.push(!same_bits(old_normals[v], new_normals[v]));
+            }
         }
         let ctx =
             SaveContext { positions: &positions, moved: &moved, normals: &normals, normal_changed: &normal_changed };
