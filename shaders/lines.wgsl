@@ -1,21 +1,9 @@
 // Screen-space wide segments and point markers: the exact highlight polylines, the blue target curves, the
 // light array and the movable-vertex marks. One instance per segment; six vertices expand it to a quad of the
 // frame's line width (or point size, for a segment whose ends coincide) in pixels, depth-tested with a small
-// pull towards the camera so a line on the surface is not hidden by the surface it lies on.
+// pull towards the camera so a line on the surface is not hidden by the surface it lies on. The uniforms
+// (`struct Frame`) come from frame.wgsl.
 
-struct Frame {
-    clip_from_model: mat4x4<f32>,
-    eye_model: vec4<f32>,
-    light_origin_model: vec4<f32>,
-    light_normal: vec4<f32>,
-    light_direction: vec4<f32>,
-    light_params: vec4<f32>,
-    viewport: vec4<f32>,
-    flags: vec4<u32>,
-    colormap: vec4<f32>,
-};
-
-@group(0) @binding(0) var<uniform> frame: Frame;
 
 struct SegmentIn {
     @location(0) a_model: vec3<f32>,

@@ -1,26 +1,7 @@
 // The mesh pass: smooth or flat shading, the per-pixel highlight stripes (method.md eq. 1 evaluated from the
 // interpolated position and normal), the region tint and the displacement colour map.
-//
-// Every position is in model space: world coordinates minus the model's centre, so f32 keeps precision on
-// car bodies measured in millimetres far from the origin.
+// The uniforms (`struct Frame`) come from frame.wgsl.
 
-struct Frame {
-    clip_from_model: mat4x4<f32>,
-    eye_model: vec4<f32>,
-    light_origin_model: vec4<f32>,
-    light_normal: vec4<f32>,
-    light_direction: vec4<f32>,
-    // x: spacing, y: count (0 = unbounded), z: stripe width in pixels, w: stripe count of the second array
-    light_params: vec4<f32>,
-    // x, y: viewport size in pixels, z: line width in pixels, w: point size in pixels
-    viewport: vec4<f32>,
-    // x: flat shading, y: per-pixel highlight stripes, z: displacement colour map, w: region tint
-    flags: vec4<u32>,
-    // x: displacement that maps to the top of the colour map
-    colormap: vec4<f32>,
-};
-
-@group(0) @binding(0) var<uniform> frame: Frame;
 
 struct VertexIn {
     @location(0) position_model: vec3<f32>,

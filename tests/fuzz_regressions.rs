@@ -14,8 +14,7 @@ fn off_header_line_of_only_a_vertical_tab_is_an_error_not_an_index_panic() {
         FileFormat::Off,
         Default::default(),
     )
-    .err()
-    .expect("an error");
+    .expect_err("an error");
     assert!(err.to_string().contains("OFF"), "{err}");
 }
 

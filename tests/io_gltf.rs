@@ -85,7 +85,8 @@ fn scene_bin() -> Vec<u8> {
 /// The scene's JSON text; `buffer` is inserted before the buffer's `byteLength` (a `"uri": ...,` or nothing).
 ///
 /// Two meshes, three nodes (TRS root with a matrix child, and a second root placing the cube again), a
-/// material, extras and an unknown extension, the cube with normals, UVs and tangents, and a quad drawn as
+/// material with a texture, sampler and image, extras and an unknown extension, the cube with normals, UVs
+/// and tangents, and a quad drawn as
 /// a triangle strip plus a points primitive that loading skips.
 fn scene_json(buffer: &str) -> String {
     r#"{
@@ -107,7 +108,10 @@ fn scene_json(buffer: &str) -> String {
       {"attributes": {"POSITION": 5}, "mode": 0}]}
   ],
   "materials": [{"name": "paint", "pbrMetallicRoughness": {"baseColorFactor": [0.8, 0.1, 0.1, 1.0],
-    "metallicFactor": 0.0}, "doubleSided": false}],
+    "metallicFactor": 0.0, "baseColorTexture": {"index": 0, "texCoord": 0}}, "doubleSided": false}],
+  "textures": [{"sampler": 0, "source": 0, "name": "flake"}],
+  "samplers": [{"magFilter": 9729, "minFilter": 9987, "wrapS": 10497, "wrapT": 33648}],
+  "images": [{"name": "flake", "uri": "data:image/png;base64,iVBORw0KGgoAAAANSUhEUgAAAAEAAAABCAYAAAAfFcSJAAAADUlEQVR42mP8z8BQDwAEhQGAhKmMIQAAAABJRU5ErkJggg=="}],
   "accessors": [
     {"bufferView": 0, "byteOffset": 0, "componentType": 5126, "count": 24, "type": "VEC3",
      "min": [-0.5, -0.5, -0.5], "max": [0.5, 0.5, 0.5]},

@@ -618,18 +618,11 @@ impl SheenApp {
                     }
                 });
             }
-            Prompt::SavePath(mut text) => {
-                ui.label("Save as:");
-                let edit = ui.text_edit_singleline(&mut text);
-                let enter = edit.lost_focus() && ui.input(|i| i.key_pressed(egui::Key::Enter));
-                ui.horizontal(|ui| {
-                    if ui.button("Save").clicked() || enter {
-                        self.save_checked(text.clone().into());
-                    } else if !ui.button("Cancel").clicked() {
-                        keep = Some(Prompt::SavePath(text.clone()));
-                    }
-                });
-            }
+            Prompt::SavePath(text) => match path_prompt(ui, "Save as:", "Save", text) {
+                PathAnswer::Chosen(path) => self.save_checked(path.into()),
+                PathAnswer::Editing(text) => keep = Some(Prompt::SavePath(text)),
+                PathAnswer::Cancelled => {}
+            },
             Prompt::Recover(record) => {
                 ui.label("Sheen did not close cleanly last time, and had unsaved work:");
                 ui.label(format!("{}", record.input.display()));
@@ -643,18 +636,11 @@ impl SheenApp {
                     }
                 });
             }
-            Prompt::OpenPath(mut text) => {
-                ui.label("Open file:");
-                let edit = ui.text_edit_singleline(&mut text);
-                let enter = edit.lost_focus() && ui.input(|i| i.key_pressed(egui::Key::Enter));
-                ui.horizontal(|ui| {
-                    if ui.button("Open").clicked() || enter {
-                        self.open(text.clone().into());
-                    } else if !ui.button("Cancel").clicked() {
-                        keep = Some(Prompt::OpenPath(text.clone()));
-                    }
-                });
-            }
+            Prompt::OpenPath(text) => match path_prompt(ui, "Open file:", "Open", text) {
+                PathAnswer::Chosen(path) => self.open(path.into()),
+                PathAnswer::Editing(text) => keep = Some(Prompt::OpenPath(text)),
+                PathAnswer::Cancelled => {}
+            },
         });
         if modal.should_close() {
             keep = None;
@@ -663,4 +649,31 @@ impl SheenApp {
             self.prompt = keep;
         }
     }
+}
+
+/// What a path prompt's frame ended with.
+enum PathAnswer {
+    /// The user confirmed this path.
+    Chosen(String),
+    /// Still typing.
+    Editing(String),
+    /// Cancel was pressed.
+    Cancelled,
+}
+
+/// A path text field with a confirm and a Cancel button (the fallback when no file dialog is available).
+fn path_prompt(ui: &mut egui::Ui, label: &str, confirm: &str, mut text: String) -> PathAnswer {
+    ui.label(label);
+    let edit = ui.text_edit_singleline(&mut text);
+    let enter = edit.lost_focus() && ui.input(|i| i.key_pressed(egui::Key::Enter));
+    ui.horizontal(|ui| {
+        if ui.button(confirm).clicked() || enter {
+            PathAnswer::Chosen(text.clone())
+        } else if ui.button("Cancel").clicked() {
+            PathAnswer::Cancelled
+        } else {
+            PathAnswer::Editing(text.clone())
+        }
+    })
+    .inner
 }

@@ -63,6 +63,49 @@ pub struct SceneRenderer {
     line_order: Vec<u64>,
 }
 
+/// A pipeline of the scene pass: one vertex buffer, depth-tested and depth-writing, into the scene texture.
+fn scene_pipeline(
+    device: &wgpu::Device,
+    layout: &wgpu::PipelineLayout,
+    module: &wgpu::ShaderModule,
+    label: &str,
+    buffer: wgpu::VertexBufferLayout<'_>,
+    blend: Option<wgpu::BlendState>,
+    sample_count: u32,
+) -> wgpu::RenderPipeline {
+    device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+        label: Some(label),
+        layout: Some(layout),
+        vertex: wgpu::VertexState {
+            module,
+            entry_point: Some("vs_main"),
+            compilation_options: Default::default(),
+            buffers: &[Some(buffer)],
+        },
+        primitive: wgpu::PrimitiveState { cull_mode: None, ..Default::default() },
+        depth_stencil: Some(wgpu::DepthStencilState {
+            format: DEPTH_FORMAT,
+            depth_write_enabled: Some(true),
+            depth_compare: Some(wgpu::CompareFunction::LessEqual),
+            stencil: wgpu::StencilState::default(),
+            bias: wgpu::DepthBiasState::default(),
+        }),
+        multisample: wgpu::MultisampleState { count: sample_count, mask: !0, alpha_to_coverage_enabled: false },
+        fragment: Some(wgpu::FragmentState {
+            module,
+            entry_point: Some("fs_main"),
+            compilation_options: Default::default(),
+            targets: &[Some(wgpu::ColorTargetState {
+                format: SCENE_FORMAT,
+                blend,
+                write_mask: wgpu::ColorWrites::ALL,
+            })],
+        }),
+        multiview_mask: None,
+        cache: None,
+    })
+}
+
 fn shader(device: &wgpu::Device, label: &str, source: &str) -> wgpu::ShaderModule {
     device.create_shader_module(wgpu::ShaderModuleDescriptor {
         label: Some(label),
@@ -74,8 +117,17 @@ impl SceneRenderer {
     /// Builds the pipelines. `output_format` is the format of the pass the scene is copied into;
     /// `sample_count` is the MSAA level (1 or 4; see [`SceneRenderer::best_sample_count`]).
     pub fn new(device: &wgpu::Device, output_format: wgpu::TextureFormat, sample_count: u32) -> Self {
-        let mesh_shader = shader(device, "sheen mesh", include_str!("../../shaders/mesh.wgsl"));
-        let line_shader = shader(device, "sheen lines", include_str!("../../shaders/lines.wgsl"));
+        // WGSL has no includes: the frame uniforms are prepended to both scene shaders.
+        let mesh_shader = shader(
+            device,
+            "sheen mesh",
+            concat!(include_str!("../../shaders/frame.wgsl"), include_str!("../../shaders/mesh.wgsl")),
+        );
+        let line_shader = shader(
+            device,
+            "sheen lines",
+            concat!(include_str!("../../shaders/frame.wgsl"), include_str!("../../shaders/lines.wgsl")),
+        );
         let blit_shader = shader(device, "sheen blit", include_str!("../../shaders/blit.wgsl"));
 
         let uniforms = device.create_buffer(&wgpu::BufferDescriptor {
@@ -107,70 +159,34 @@ impl SceneRenderer {
             bind_group_layouts: &[Some(&frame_layout)],
             immediate_size: 0,
         });
-        let depth = |write: bool| wgpu::DepthStencilState {
-            format: DEPTH_FORMAT,
-            depth_write_enabled: Some(write),
-            depth_compare: Some(wgpu::CompareFunction::LessEqual),
-            stencil: wgpu::StencilState::default(),
-            bias: wgpu::DepthBiasState::default(),
-        };
-        let multisample = wgpu::MultisampleState { count: sample_count, mask: !0, alpha_to_coverage_enabled: false };
         let mesh_attributes = wgpu::vertex_attr_array![0 => Float32x3, 1 => Float32x3, 2 => Float32, 3 => Float32];
-        let mesh_pipeline = device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
-            label: Some("sheen mesh"),
-            layout: Some(&scene_layout),
-            vertex: wgpu::VertexState {
-                module: &mesh_shader,
-                entry_point: Some("vs_main"),
-                compilation_options: Default::default(),
-                buffers: &[Some(wgpu::VertexBufferLayout {
-                    array_stride: std::mem::size_of::<MeshVertex>() as u64,
-                    step_mode: wgpu::VertexStepMode::Vertex,
-                    attributes: &mesh_attributes,
-                })],
+        let mesh_pipeline = scene_pipeline(
+            device,
+            &scene_layout,
+            &mesh_shader,
+            "sheen mesh",
+            wgpu::VertexBufferLayout {
+                array_stride: std::mem::size_of::<MeshVertex>() as u64,
+                step_mode: wgpu::VertexStepMode::Vertex,
+                attributes: &mesh_attributes,
             },
-            primitive: wgpu::PrimitiveState { cull_mode: None, ..Default::default() },
-            depth_stencil: Some(depth(true)),
-            multisample,
-            fragment: Some(wgpu::FragmentState {
-                module: &mesh_shader,
-                entry_point: Some("fs_main"),
-                compilation_options: Default::default(),
-                targets: &[Some(SCENE_FORMAT.into())],
-            }),
-            multiview_mask: None,
-            cache: None,
-        });
+            None,
+            sample_count,
+        );
         let line_attributes = wgpu::vertex_attr_array![0 => Float32x3, 1 => Float32x3, 2 => Float32x4, 3 => Float32x2];
-        let line_pipeline = device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
-            label: Some("sheen lines"),
-            layout: Some(&scene_layout),
-            vertex: wgpu::VertexState {
-                module: &line_shader,
-                entry_point: Some("vs_main"),
-                compilation_options: Default::default(),
-                buffers: &[Some(wgpu::VertexBufferLayout {
-                    array_stride: std::mem::size_of::<LineInstance>() as u64,
-                    step_mode: wgpu::VertexStepMode::Instance,
-                    attributes: &line_attributes,
-                })],
+        let line_pipeline = scene_pipeline(
+            device,
+            &scene_layout,
+            &line_shader,
+            "sheen lines",
+            wgpu::VertexBufferLayout {
+                array_stride: std::mem::size_of::<LineInstance>() as u64,
+                step_mode: wgpu::VertexStepMode::Instance,
+                attributes: &line_attributes,
             },
-            primitive: wgpu::PrimitiveState { cull_mode: None, ..Default::default() },
-            depth_stencil: Some(depth(true)),
-            multisample,
-            fragment: Some(wgpu::FragmentState {
-                module: &line_shader,
-                entry_point: Some("fs_main"),
-                compilation_options: Default::default(),
-                targets: &[Some(wgpu::ColorTargetState {
-                    format: SCENE_FORMAT,
-                    blend: Some(wgpu::BlendState::ALPHA_BLENDING),
-                    write_mask: wgpu::ColorWrites::ALL,
-                })],
-            }),
-            multiview_mask: None,
-            cache: None,
-        });
+            Some(wgpu::BlendState::ALPHA_BLENDING),
+            sample_count,
+        );
 
         let blit_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
             label: Some("sheen blit"),
