@@ -8,7 +8,7 @@ use std::sync::Arc;
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion};
 use sheen::app::{extract_highlights, Axis, Camera, HighlightJob, LightControls, UpAxis};
 use sheen::core::{shapes, Surface};
-use sheen::render::{DisplaySettings, LineData, MeshData, OffscreenRenderer, SceneFrame};
+use sheen::render::{DisplaySettings, LineData, MeshData, OffscreenRenderer, SceneFrame, Stripes};
 
 const SIZE: [u32; 2] = [1280, 800];
 
@@ -46,7 +46,10 @@ fn frame(s: &Scene, polylines: bool, stripes: bool) -> SceneFrame {
         clip_from_world: s.camera.clip_from_world(aspect),
         eye_world: s.camera.eye_world(),
         light: Some(s.light),
-        display: DisplaySettings { stripes, ..DisplaySettings::default() },
+        display: DisplaySettings {
+            stripes: if stripes { Stripes::Highlight } else { Stripes::Off },
+            ..DisplaySettings::default()
+        },
         mesh: Some(Arc::clone(&s.mesh)),
         layers: if polylines { vec![Arc::clone(&s.lines)] } else { Vec::new() },
     }

@@ -12,7 +12,8 @@ struct Frame {
     light_params: vec4<f32>,
     // x, y: viewport size in pixels, z: line width in pixels, w: point size in pixels
     viewport: vec4<f32>,
-    // x: flat shading, y: per-pixel highlight stripes, z: displacement colour map, w: region tint
+    // x: flat shading, y: per-pixel stripes (0 none, 1 highlight lines, 2 reflection lines),
+    // z: displacement colour map, w: region tint
     flags: vec4<u32>,
     // x: displacement that maps to the top of the colour map
     colormap: vec4<f32>,

@@ -79,18 +79,37 @@ fn fs_main(in: VertexOut, @builtin(front_facing) front: bool) -> @location(0) ve
     var color = base * diffuse + vec3<f32>(specular);
 
     if frame.flags.y != 0u {
-        // Eq. 1 with the interpolated (unit) normal: d = ((P − A0) × H) · N / (Z · N).
         let nn = normalize(in.normal_model);
-        let zn = dot(frame.light_normal.xyz, nn);
-        if abs(zn) > 1e-6 {
-            let d = dot(cross(in.position_model - frame.light_origin_model.xyz, frame.light_direction.xyz), nn) / zn;
-            let u = d / frame.light_params.x;
-            let count = frame.light_params.y;
-            let inside = count <= 0.0 || (u > -0.5 && u < count - 0.5);
-            if inside {
-                let a = stripe(u, frame.light_params.z);
-                color = mix(color, vec3<f32>(0.04, 0.04, 0.05), a);
+        var u = 0.0;
+        var defined = false;
+        if frame.flags.y == 1u {
+            // Highlight lines, eq. 1 with the interpolated (unit) normal: d = ((P − A0) × H) · N / (Z · N).
+            let zn = dot(frame.light_normal.xyz, nn);
+            if abs(zn) > 1e-6 {
+                let d = dot(cross(in.position_model - frame.light_origin_model.xyz, frame.light_direction.xyz), nn) / zn;
+                u = d / frame.light_params.x;
+                defined = true;
             }
+        } else {
+            // Reflection lines: the view ray reflected at P meets the light plane at X; u is X's distance across
+            // the sources (H × Z) from source 0, in spacings. They move with the eye, as a real reflection does.
+            let view = normalize(in.position_model - frame.eye_model.xyz);
+            let r = reflect(view, nn);
+            let rz = dot(r, frame.light_normal.xyz);
+            if abs(rz) > 1e-6 {
+                let t = dot(frame.light_origin_model.xyz - in.position_model, frame.light_normal.xyz) / rz;
+                if t > 0.0 {
+                    let x = in.position_model + t * r;
+                    let across = cross(frame.light_direction.xyz, frame.light_normal.xyz);
+                    u = dot(x - frame.light_origin_model.xyz, across) / frame.light_params.x;
+                    defined = true;
+                }
+            }
+        }
+        let count = frame.light_params.y;
+        if defined && (count <= 0.0 || (u > -0.5 && u < count - 0.5)) {
+            let a = stripe(u, frame.light_params.z);
+            color = mix(color, vec3<f32>(0.04, 0.04, 0.05), a);
         }
     }
     return vec4<f32>(color, 1.0);

@@ -253,9 +253,12 @@ fn viewport_snapshots_in_shaded_polyline_and_per_pixel_modes() {
     let status = egui::Rect::from_min_max(Pos2::new(0.0, WINDOW[1] - 26.0), Pos2::new(WINDOW[0], WINDOW[1]));
     let options = SnapshotOptions::new().threshold(1.0).max_failed_pixels(200);
     let mut dark = Vec::new();
-    for (mode, name) in
-        [(ViewMode::Shaded, "shaded"), (ViewMode::Polylines, "polylines"), (ViewMode::PerPixel, "per_pixel")]
-    {
+    for (mode, name) in [
+        (ViewMode::Shaded, "shaded"),
+        (ViewMode::Polylines, "polylines"),
+        (ViewMode::PerPixel, "per_pixel"),
+        (ViewMode::Reflection, "reflection"),
+    ] {
         h.state_mut().set_view_mode(mode);
         h.step();
         h.step();
@@ -287,6 +290,7 @@ fn viewport_snapshots_in_shaded_polyline_and_per_pixel_modes() {
     assert!(dark[0] < 200, "shaded mode drew {} dark pixels", dark[0]);
     assert!(dark[1] > 3000, "polyline mode drew only {} dark pixels", dark[1]);
     assert!(dark[2] > 3000, "per-pixel mode drew only {} dark pixels", dark[2]);
+    assert!(dark[3] > 3000, "reflection mode drew only {} dark pixels", dark[3]);
 }
 
 #[test]

@@ -34,6 +34,8 @@ pub enum ViewMode {
     Polylines,
     /// Per-pixel highlight stripes (eq. 1 in the fragment shader).
     PerPixel,
+    /// Per-pixel reflection lines of the light array, seen from the camera.
+    Reflection,
 }
 
 /// A message shown in the window.

@@ -11,7 +11,7 @@ use super::sheen_app::{PendingAction, Prompt, SheenApp, ViewMode};
 use super::tools::{LassoStroke, SelectMode, Tool};
 use super::viewport_callback::ViewportCallback;
 use crate::core::fairing::Method;
-use crate::render::{SceneFrame, Shading};
+use crate::render::{SceneFrame, Shading, Stripes};
 
 impl SheenApp {
     /// Keyboard shortcuts, dropped files and the close request.
@@ -213,6 +213,7 @@ impl SheenApp {
             ui.selectable_value(&mut self.view_mode, ViewMode::Shaded, "Shaded");
             ui.selectable_value(&mut self.view_mode, ViewMode::Polylines, "Polylines");
             ui.selectable_value(&mut self.view_mode, ViewMode::PerPixel, "Per-pixel");
+            ui.selectable_value(&mut self.view_mode, ViewMode::Reflection, "Reflection");
         });
         ui.horizontal(|ui| {
             ui.selectable_value(&mut self.display.shading, Shading::Smooth, "Smooth");
@@ -501,7 +502,11 @@ impl SheenApp {
             layers.push(Arc::clone(&self.light_lines));
         }
         let mut display = self.display;
-        display.stripes = self.view_mode == ViewMode::PerPixel;
+        display.stripes = match self.view_mode {
+            ViewMode::PerPixel => Stripes::Highlight,
+            ViewMode::Reflection => Stripes::Reflection,
+            ViewMode::Shaded | ViewMode::Polylines => Stripes::Off,
+        };
         display.colormap_max = self.show_colormap.then(|| self.max_displacement().max(1e-12));
         let frame = SceneFrame {
             clip_from_world: self.camera.clip_from_world(aspect),

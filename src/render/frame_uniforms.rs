@@ -3,7 +3,7 @@
 use bytemuck::{Pod, Zeroable};
 use glam::{DMat4, DVec3};
 
-use super::scene_frame::{SceneFrame, Shading};
+use super::scene_frame::{SceneFrame, Shading, Stripes};
 
 /// The per-frame constants of `shaders/*.wgsl` (`struct Frame`), in model space (world minus the model
 /// origin), laid out as the shaders expect.
@@ -24,7 +24,8 @@ pub struct FrameUniforms {
     pub light_params: [f32; 4],
     /// Viewport width and height in pixels, line width and point size in pixels.
     pub viewport: [f32; 4],
-    /// Flat shading, per-pixel stripes, displacement colour map, region tint (0 or 1 each).
+    /// Flat shading (0/1), per-pixel stripes (0 none, 1 highlight, 2 reflection), displacement colour map
+    /// (0/1), region tint (0/1).
     pub flags: [u32; 4],
     /// Displacement at the top of the colour map, then unused.
     pub colormap: [f32; 4],
@@ -47,8 +48,13 @@ impl FrameUniforms {
         ]);
         let clip_from_model = depth_fix * frame.clip_from_world * DMat4::from_translation(origin_world);
         let d = &frame.display;
-        let (origin, normal, direction, spacing, count) = match (&frame.light, d.stripes) {
-            (Some(light), true) => (
+        let stripes = match (&frame.light, d.stripes) {
+            (None, _) | (_, Stripes::Off) => 0,
+            (Some(_), Stripes::Highlight) => 1,
+            (Some(_), Stripes::Reflection) => 2,
+        };
+        let (origin, normal, direction, spacing, count) = match &frame.light {
+            Some(light) if stripes != 0 => (
                 light.origin() - origin_world,
                 light.plane_normal(),
                 light.direction(),
@@ -57,7 +63,6 @@ impl FrameUniforms {
             ),
             _ => (DVec3::ZERO, DVec3::Z, DVec3::X, 1.0, 0.0),
         };
-        let stripes = frame.light.is_some() && d.stripes;
         Self {
             clip_from_model: clip_from_model.as_mat4().to_cols_array_2d(),
             eye_model: vec4(frame.eye_world - origin_world),
@@ -68,7 +73,7 @@ impl FrameUniforms {
             viewport: [width as f32, height as f32, d.line_width_px, d.point_size_px],
             flags: [
                 u32::from(d.shading == Shading::Flat),
-                u32::from(stripes),
+                stripes,
                 u32::from(d.colormap_max.is_some()),
                 u32::from(d.tint_region),
             ],

@@ -18,13 +18,25 @@ pub enum Shading {
     Flat,
 }
 
+/// Which lines the fragment shader draws per pixel.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
+pub enum Stripes {
+    /// None.
+    #[default]
+    Off,
+    /// Highlight lines (eq. 1): fixed on the surface, whatever the view.
+    Highlight,
+    /// Reflection lines of the light array as seen from the camera: they move with the eye.
+    Reflection,
+}
+
 /// The display options of the viewport.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct DisplaySettings {
     /// Smooth or flat.
     pub shading: Shading,
-    /// Per-pixel highlight stripes from eq. 1 (needs a light).
-    pub stripes: bool,
+    /// Per-pixel stripes (need a light).
+    pub stripes: Stripes,
     /// Stripe width in pixels.
     pub stripe_width_px: f32,
     /// Colour by displacement, with this displacement at the top of the map.
@@ -43,7 +55,7 @@ impl Default for DisplaySettings {
     fn default() -> Self {
         Self {
             shading: Shading::Smooth,
-            stripes: false,
+            stripes: Stripes::Off,
             stripe_width_px: 2.0,
             colormap_max: None,
             tint_region: true,
