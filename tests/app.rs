@@ -392,3 +392,39 @@ fn unsaved_fairing_is_offered_back_after_a_crash() {
     h.state_mut().save_to(&out.path().join("saved.obj"), false).expect("save");
     assert!(recovery.pending().is_none());
 }
+
+#[test]
+fn a_session_file_brings_back_the_region_lights_parameters_and_view() {
+    let mut h = harness();
+    ready(&mut h);
+    let dir = tempfile::tempdir().expect("tempdir");
+    let mesh = dir.path().join("door.obj");
+    h.state_mut().save_to(&mesh, false).expect("save the demo as a file");
+    h.state_mut().open(mesh.clone());
+    wait_for(&mut h, "door.obj", |a| !a.is_loading() && a.highlights_ready());
+    lasso_around_dent(&mut h, 0.3, Modifiers::NONE);
+    wait_for_preview(&mut h);
+    h.state_mut().light_controls_mut().sweep = 0.37;
+    h.state_mut().light_controls_mut().tilt_deg = 12.0;
+    h.state_mut().params_mut().w_diff = 42.0;
+    h.state_mut().set_view_mode(ViewMode::Reflection);
+    h.step();
+    let region = h.state().region().vertices();
+    let saved = h.state().session().expect("a session");
+    let path = dir.path().join("door.sheen.json");
+    h.state_mut().save_session(&path).expect("save session");
+    let text = std::fs::read_to_string(&path).expect("read");
+    assert!(text.contains("\"mesh\": \"door.obj\""), "{text}");
+
+    let mut h = harness();
+    ready(&mut h);
+    h.state_mut().open_session(&path).expect("open session");
+    wait_for(&mut h, "the session's mesh", |a| !a.is_loading() && a.preview().is_some());
+    let app = h.state();
+    assert_eq!(app.document().expect("doc").name, "door.obj");
+    assert_eq!(app.region().vertices(), region);
+    let again = app.session().expect("session");
+    assert_eq!(again.lights, saved.lights);
+    assert_eq!(again.fairing.w_diff, 42.0);
+    assert_eq!(again.display, saved.display);
+}

@@ -345,3 +345,56 @@ fn fair_errors_write_nothing_and_non_convergence_warns() {
     assert!(String::from_utf8_lossy(&o.stderr).contains("not converged"));
     assert!(out.exists());
 }
+
+#[test]
+fn fair_with_a_session_uses_its_region_lights_and_parameters() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let (obj, light, region) = write_dent(dir.path());
+    let s = |p: &PathBuf| p.to_str().unwrap_or_default().to_string();
+    // The explicit run.
+    let explicit = dir.path().join("explicit.obj");
+    let o = sheen(&[
+        "fair",
+        &s(&obj),
+        "--region",
+        &s(&region),
+        "--light",
+        &s(&light),
+        "--out",
+        &s(&explicit),
+        "--w-diff",
+        "20",
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    // The same through a session file (as the app writes it), with the region as file vertices.
+    let loaded = sheen::core::io::load(&obj, Default::default()).expect("load");
+    let region_set = sheen::core::fairing::Region::from_json(
+        &std::fs::read_to_string(&region).expect("read"),
+        loaded.mesh.positions(),
+        &loaded.vertex_of_source,
+    )
+    .expect("region");
+    let light_json: sheen::core::light::LightArrayJson =
+        serde_json::from_str(&std::fs::read_to_string(&light).expect("read")).expect("light");
+    let session = sheen::core::session::Session {
+        version: sheen::core::session::SESSION_VERSION,
+        mesh: obj.clone(),
+        lights: vec![light_json],
+        region: Some(region_set.to_description(&loaded.source_of_vertex)),
+        fairing: sheen::core::session::SessionFairing::from(&sheen::core::fairing::FairingParams {
+            w_diff: 20.0,
+            ..Default::default()
+        }),
+        display: serde_json::Value::Null,
+    };
+    let session_path = dir.path().join("review.sheen.json");
+    session.save(&session_path).expect("save session");
+    let batch = dir.path().join("batch.obj");
+    let o = sheen(&["fair", &s(&obj), "--session", &s(&session_path), "--out", &s(&batch)]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert_eq!(std::fs::read(&batch).expect("read"), std::fs::read(&explicit).expect("read"));
+    // Without a region from anywhere, a clear error.
+    let o = sheen(&["fair", &s(&obj), "--light", &s(&light), "--out", &s(&dir.path().join("x.obj"))]);
+    assert_eq!(o.status.code(), Some(1));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("--region"));
+}

@@ -26,7 +26,7 @@ pub use light_controls::{Axis, LightControls};
 pub use quality_summary::QualitySummary;
 pub use recovery::{Recovery, RecoveryRecord};
 pub use scene_jobs::{extract_highlights, HighlightJob, HighlightResult, PreviewResult, SampledTarget};
-pub use sheen_app::{Notice, PendingAction, Prompt, SheenApp, ViewMode};
+pub use sheen_app::{DisplayState, Notice, PendingAction, Prompt, SheenApp, ViewMode};
 pub use tools::{LassoStroke, SelectMode, Tool};
 
 /// The window's options: size, title, and the wgpu renderer.

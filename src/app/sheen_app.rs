@@ -22,7 +22,9 @@ use super::scene_jobs::{
 use super::tools::{LassoStroke, SelectMode, Tool};
 use crate::core::fairing::{FairingParams, IterationFigures, Region};
 use crate::core::normals::vertex_normals_of;
+use crate::core::session::{Session, SessionFairing, SESSION_VERSION};
 use crate::core::LightArray;
+
 use crate::render::{DisplaySettings, LineData, LineInstance, MeshData, RegionMark};
 
 /// What the viewport shows on the surface.
@@ -60,6 +62,25 @@ pub enum Prompt {
     OpenPath(String),
     /// A recovery copy from a session that did not end cleanly.
     Recover(RecoveryRecord),
+    /// Type a project file name to save (when no file dialog is available).
+    SaveSessionPath(String),
+    /// Type a project file name to open.
+    OpenSessionPath(String),
+}
+
+/// The app's part of a project file: how the review looked.
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct DisplayState {
+    /// The camera.
+    pub camera: Camera,
+    /// The light array controls.
+    pub light: LightControls,
+    /// The crossed second array.
+    pub crossed: bool,
+    /// Display mode.
+    pub view_mode: ViewMode,
+    /// Smooth or flat.
+    pub shading: crate::render::Shading,
 }
 
 /// What waits for the unsaved-changes prompt.
@@ -134,6 +155,7 @@ pub struct SheenApp {
     pub(crate) title: String,
     pub(crate) recovery: Option<Recovery>,
     pub(crate) recovering: Option<RecoveryRecord>,
+    pub(crate) pending_session: Option<Session>,
     pub(crate) has_gpu: bool,
 }
 
@@ -166,6 +188,70 @@ impl SheenApp {
         }
         self.recovery = Some(recovery);
         self
+    }
+
+    /// The project file of the current review, if a mesh is open.
+    pub fn session(&self) -> Option<Session> {
+        let doc = self.doc.as_ref()?;
+        let display = DisplayState {
+            camera: self.camera,
+            light: self.light,
+            crossed: self.crossed,
+            view_mode: self.view_mode,
+            shading: self.display.shading,
+        };
+        Some(Session {
+            version: SESSION_VERSION,
+            mesh: doc.source_path.clone(),
+            lights: self.lights().iter().map(LightArray::to_json).collect(),
+            region: (!self.region.is_empty()).then(|| self.region.to_description(&doc.loaded.source_of_vertex)),
+            fairing: SessionFairing::from(&self.params),
+            display: serde_json::to_value(display).unwrap_or(serde_json::Value::Null),
+        })
+    }
+
+    /// Saves the project file (`NAME.sheen.json`).
+    pub fn save_session(&mut self, path: &Path) -> Result<(), String> {
+        let session = self.session().ok_or("open a mesh first")?;
+        session.save(path).map_err(|e| e.to_string())?;
+        self.notify(format!("saved the session {}", path.display()), false);
+        Ok(())
+    }
+
+    /// Opens a project file: loads its mesh, then restores its lights, region, parameters and view.
+    pub fn open_session(&mut self, path: &Path) -> Result<(), String> {
+        let session = Session::load(path).map_err(|e| e.to_string())?;
+        let is_demo = !session.mesh.exists() && session.mesh.file_name().is_some_and(|n| n == "demo-panel.obj");
+        if is_demo {
+            self.open_demo();
+            self.pending_session = Some(session);
+            self.apply_pending_session();
+        } else {
+            self.open(session.mesh.clone());
+            self.pending_session = Some(session);
+        }
+        Ok(())
+    }
+
+    fn apply_pending_session(&mut self) {
+        let Some(session) = self.pending_session.take() else { return };
+        let Some(doc) = &self.doc else { return };
+        self.params = session.fairing.params();
+        if let Ok(display) = serde_json::from_value::<DisplayState>(session.display.clone()) {
+            self.camera = display.camera;
+            self.light = display.light;
+            self.crossed = display.crossed;
+            self.view_mode = display.view_mode;
+            self.display.shading = display.shading;
+        }
+        if let Some(r) = &session.region {
+            match Region::from_description(r, doc.surface.mesh().positions(), &doc.loaded.vertex_of_source) {
+                Ok(region) => self.set_region(region, "session region"),
+                Err(e) => self.notify(format!("the session's region does not fit this mesh: {e}"), true),
+            }
+        }
+        self.last_light = None;
+        self.request_preview();
     }
 
     /// Opens a recovery copy as unsaved work on its original file.
@@ -259,6 +345,7 @@ impl SheenApp {
             title: String::new(),
             recovery: None,
             recovering: None,
+            pending_session: None,
             has_gpu: false,
         }
     }
@@ -802,9 +889,11 @@ impl SheenApp {
                             self.notify(format!("recovered the unsaved work on {}", record.input.display()), false);
                         }
                         self.set_document(doc);
+                        self.apply_pending_session();
                     }
                     Err(e) => {
                         self.recovering = None;
+                        self.pending_session = None;
                         self.notify(e, true);
                     }
                 }

@@ -121,6 +121,36 @@ impl SheenApp {
                     self.save_as();
                 }
                 ui.separator();
+                if ui.button("Open session…").clicked() {
+                    let picked = rfd::FileDialog::new().add_filter("Sheen session", &["json"]).pick_file();
+                    match picked {
+                        Some(p) => {
+                            if let Err(e) = self.open_session(&p) {
+                                self.notify(e, true);
+                            }
+                        }
+                        None => self.prompt = Some(Prompt::OpenSessionPath(String::new())),
+                    }
+                }
+                if ui.add_enabled(has_doc, egui::Button::new("Save session…")).clicked() {
+                    let name = self.doc.as_ref().map_or_else(String::new, |d| {
+                        let stem = d
+                            .source_path
+                            .file_stem()
+                            .map_or_else(|| "review".into(), |s| s.to_string_lossy().into_owned());
+                        format!("{stem}.sheen.json")
+                    });
+                    match rfd::FileDialog::new().set_file_name(&name).add_filter("Sheen session", &["json"]).save_file()
+                    {
+                        Some(p) => {
+                            if let Err(e) = self.save_session(&p) {
+                                self.notify(e, true);
+                            }
+                        }
+                        None => self.prompt = Some(Prompt::SaveSessionPath(name)),
+                    }
+                }
+                ui.separator();
                 if ui.button("Quit").clicked() {
                     self.guarded(PendingAction::Close);
                 }
@@ -641,6 +671,24 @@ impl SheenApp {
                     }
                 });
             }
+            Prompt::SaveSessionPath(text) => match path_prompt(ui, "Save session as:", "Save", text) {
+                PathAnswer::Chosen(path) => {
+                    if let Err(e) = self.save_session(std::path::Path::new(&path)) {
+                        self.notify(e, true);
+                    }
+                }
+                PathAnswer::Editing(text) => keep = Some(Prompt::SaveSessionPath(text)),
+                PathAnswer::Cancelled => {}
+            },
+            Prompt::OpenSessionPath(text) => match path_prompt(ui, "Open session:", "Open", text) {
+                PathAnswer::Chosen(path) => {
+                    if let Err(e) = self.open_session(std::path::Path::new(&path)) {
+                        self.notify(e, true);
+                    }
+                }
+                PathAnswer::Editing(text) => keep = Some(Prompt::OpenSessionPath(text)),
+                PathAnswer::Cancelled => {}
+            },
             Prompt::OpenPath(text) => match path_prompt(ui, "Open file:", "Open", text) {
                 PathAnswer::Chosen(path) => self.open(path.into()),
                 PathAnswer::Editing(text) => keep = Some(Prompt::OpenPath(text)),

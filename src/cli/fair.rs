@@ -9,6 +9,7 @@ use clap::{Args, ValueEnum};
 use super::{check_not_input, load_light, load_mesh, CliError};
 use crate::core::fairing::{fair, FairingParams, Method, Progress, Region};
 use crate::core::io::{write_files_atomically, LoadedMesh, OutputFile, SaveOptions};
+use crate::core::session::Session;
 use crate::core::surface::Surface;
 
 /// The fairing methods, as named on the command line.
@@ -26,17 +27,22 @@ pub struct FairArgs {
     /// The mesh file (.obj, .gltf, .glb, .stl, .ply, .off).
     pub mesh: PathBuf,
     /// The region: {"vertices":[file vertex indices]} or {"sphere":{"center":[x,y,z],"radius":r}}.
+    /// Required unless --session gives one.
     #[arg(long, value_name = "REGION.json")]
-    pub region: PathBuf,
+    pub region: Option<PathBuf>,
+    /// A project file saved by the app (NAME.sheen.json): its region, light arrays and fairing parameters
+    /// are used where no flag gives them (the mesh is MESH, so a revised mesh can be re-run).
+    #[arg(long, value_name = "SESSION.sheen.json")]
+    pub session: Option<PathBuf>,
     /// A light array (repeat for several, e.g. crossed arrays).
     #[arg(long, value_name = "LIGHT.json")]
     pub light: Vec<PathBuf>,
     /// Output mesh; its extension picks the format (the input's own format keeps everything else intact).
     #[arg(long, value_name = "OUT")]
     pub out: PathBuf,
-    /// Fairing method.
-    #[arg(long, value_enum, default_value = "highlight")]
-    pub method: MethodArg,
+    /// Fairing method [default: highlight, or the session's].
+    #[arg(long, value_enum)]
+    pub method: Option<MethodArg>,
     /// Weight w1 of the fairness energy (dimensionless).
     #[arg(long = "w-fair", value_name = "W1")]
     pub w_fair: Option<f64>,
@@ -66,7 +72,9 @@ pub(crate) fn load_region(path: &Path, loaded: &LoadedMesh) -> Result<Region, Cl
 
 /// Runs the fairing and writes the mesh (and the report).
 pub fn run(args: FairArgs) -> Result<(), CliError> {
-    let mut inputs = vec![&args.mesh, &args.region];
+    let mut inputs = vec![&args.mesh];
+    inputs.extend(args.region.iter());
+    inputs.extend(args.session.iter());
     inputs.extend(args.light.iter());
     check_not_input(&args.out, &inputs)?;
     if let Some(report) = &args.report {
@@ -75,14 +83,16 @@ pub fn run(args: FairArgs) -> Result<(), CliError> {
             return Err(CliError(format!("{}: the report and the mesh need different files", report.display())));
         }
     }
-    let method = match args.method {
-        MethodArg::Highlight => Method::Highlight,
-        MethodArg::Bilaplacian => Method::Bilaplacian,
+    let session = match &args.session {
+        Some(path) => Some((path, Session::load(path).map_err(|e| CliError(e.to_string()))?)),
+        None => None,
     };
-    if method == Method::Highlight && args.light.is_empty() {
-        return Err(CliError("the highlight method needs --light LIGHT.json".into()));
-    }
-    let defaults = FairingParams::default();
+    let defaults = session.as_ref().map_or_else(FairingParams::default, |(_, s)| s.fairing.params());
+    let method = match args.method {
+        Some(MethodArg::Highlight) => Method::Highlight,
+        Some(MethodArg::Bilaplacian) => Method::Bilaplacian,
+        None => defaults.method,
+    };
     let params = FairingParams {
         method,
         w_fair: args.w_fair.unwrap_or(defaults.w_fair),
@@ -91,9 +101,29 @@ pub fn run(args: FairArgs) -> Result<(), CliError> {
         epsilon: args.epsilon.unwrap_or(defaults.epsilon),
         ..defaults
     };
-    let lights = args.light.iter().map(|p| load_light(p)).collect::<Result<Vec<_>, _>>()?;
+    let lights = match (&session, args.light.is_empty()) {
+        (Some((path, s)), true) => s.light_arrays().map_err(|e| CliError(format!("{}: {e}", path.display())))?,
+        _ => args.light.iter().map(|p| load_light(p)).collect::<Result<Vec<_>, _>>()?,
+    };
+    if method == Method::Highlight && lights.is_empty() {
+        return Err(CliError("the highlight method needs --light LIGHT.json (or a --session with lights)".into()));
+    }
     let loaded = load_mesh(&args.mesh, args.weld)?;
-    let region = load_region(&args.region, &loaded)?;
+    // Fairing errors concern the region: name the file it came from.
+    let region_source: &Path = match (&args.region, &session) {
+        (Some(p), _) => p,
+        (None, Some((p, _))) => p,
+        (None, None) => &args.mesh,
+    };
+    let region = match (&args.region, &session) {
+        (Some(path), _) => load_region(path, &loaded)?,
+        (None, Some((path, s))) => match &s.region {
+            Some(r) => Region::from_description(r, loaded.mesh.positions(), &loaded.vertex_of_source)
+                .map_err(|e| CliError(format!("{}: {e}", path.display())))?,
+            None => return Err(CliError(format!("{}: the session has no region; give --region", path.display()))),
+        },
+        (None, None) => return Err(CliError("give --region REGION.json (or a --session with a region)".into())),
+    };
     let surface = Surface::new(loaded.mesh.clone());
     let bar = if std::io::stderr().is_terminal() {
         let bar = indicatif::ProgressBar::new(params.max_iterations as u64);
@@ -113,7 +143,7 @@ pub fn run(args: FairArgs) -> Result<(), CliError> {
     };
     let cancel = AtomicBool::new(false);
     let outcome = fair(&surface, &region, &lights, &params, &mut on_progress, &cancel)
-        .map_err(|e| CliError(format!("{}: {e}", args.region.display())))?;
+        .map_err(|e| CliError(format!("{}: {e}", region_source.display())))?;
     if let Some(bar) = &bar {
         bar.finish_and_clear();
     }

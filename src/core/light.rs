@@ -41,7 +41,7 @@ pub struct LightArray {
 }
 
 /// The on-disk form of a light array (`LIGHT.json`).
-#[derive(Debug, Clone, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct LightArrayJson {
     /// A point on source 0.

@@ -13,6 +13,7 @@ pub mod mesh;
 pub mod normals;
 pub mod ogh;
 pub mod qp;
+pub mod session;
 pub mod shapes;
 pub mod surface;
 pub mod topology;
