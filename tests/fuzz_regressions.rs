@@ -69,6 +69,8 @@ fn a_five_vertex_obj_with_a_far_vertex_cannot_make_millions_of_nodes() {
     // The same blow-up through a GLB triangle strip (the fuzz target's first byte picks GLB).
     let glb = include_bytes!("fuzz_cases/gltf_strip_near_silhouette_timeout.bin");
     exercise_loader(&glb[1..], FileFormat::Glb, "t.glb");
+    // And through an NOFF file with one vertex lifted to z = 56666.
+    exercise_loader(include_bytes!("fuzz_cases/off_near_silhouette_timeout.off"), FileFormat::Off, "t.off");
     let loaded =
         sheen::core::io::load_from_bytes(bytes, std::path::Path::new("t.obj"), FileFormat::Obj, Default::default())
             .expect("loads");
@@ -85,8 +87,8 @@ fn a_five_vertex_obj_with_a_far_vertex_cannot_make_millions_of_nodes() {
     let surface = sheen::core::Surface::new(loaded.mesh);
     match surface.highlight_lines(&light) {
         Ok(model) => assert!(model.nodes.len() <= node_budget(surface.mesh().triangle_count())),
-        Err(e) => assert_eq!(e, HighlightError::TooManyNodes { limit: 4_000_000 }),
+        Err(e) => assert_eq!(e, HighlightError::TooManyNodes { limit: 1_000_000 }),
     }
-    assert_eq!(node_budget(8), 4_000_000);
+    assert_eq!(node_budget(8), 1_000_000);
     assert_eq!(node_budget(1_000_000), MAX_NODES);
 }

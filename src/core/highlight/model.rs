@@ -18,7 +18,7 @@ pub const MAX_NODES: usize = 50_000_000;
 /// spanning millions of levels can only mean a near-silhouette and must not cost seconds (fuzzing found a
 /// five-vertex OBJ that produced 50 million nodes).
 pub fn node_budget(triangle_count: usize) -> usize {
-    triangle_count.saturating_mul(256).clamp(4_000_000, MAX_NODES)
+    triangle_count.saturating_mul(256).clamp(1_000_000, MAX_NODES)
 }
 
 /// Why no highlight model could be extracted.
