@@ -137,6 +137,17 @@ fn lasso_fair_undo_redo_save_and_reload_the_demo() {
         "the lines did not approach their targets: {summary:?}"
     );
     assert!(app.document().expect("doc").dirty);
+    assert!(summary.willmore_after < summary.willmore_before, "fairing must lower the bending: {summary:?}");
+
+    // The quality report for a design review.
+    let report_dir = tempfile::tempdir().expect("tempdir");
+    let files = h.state_mut().export_report(report_dir.path()).expect("report");
+    let json: serde_json::Value = serde_json::from_slice(&std::fs::read(&files[0]).expect("read")).expect("json");
+    assert!(json["summary"]["willmore_after"].is_f64() && json["summary"]["kink_after_deg"].is_f64(), "{json}");
+    assert!(json["iterations"].as_array().is_some_and(|i| !i.is_empty()));
+    let csv = std::fs::read_to_string(&files[1]).expect("read");
+    assert_eq!(csv.lines().count(), 2);
+    assert!(csv.starts_with("target_rms_before_s,"), "{csv}");
 
     // Undo and redo, from the keyboard.
     h.key_press_modifiers(Modifiers::COMMAND, egui::Key::Z);

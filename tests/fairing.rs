@@ -246,3 +246,19 @@ fn a_region_spanning_a_crease_is_reported() {
     let smooth = run(&dent_case(40, 1.0), &FairingParams::default()).expect("fair");
     assert_eq!(smooth.report.crease_edges, 0);
 }
+
+#[test]
+fn willmore_energy_of_a_unit_sphere_is_four_pi_and_scale_invariant() {
+    use sheen::core::fairing::quality::willmore_energy;
+    for r in [1.0, 1000.0] {
+        let mesh = shapes::uv_sphere(DVec3::ZERO, r, 60, 120).expect("sphere");
+        let surface = Surface::new(mesh);
+        let all = Region::from_vertices(
+            surface.mesh().vertex_count(),
+            &(0..surface.mesh().vertex_count() as u32).collect::<Vec<_>>(),
+        )
+        .expect("region");
+        let w = willmore_energy(surface.mesh(), surface.topology(), &all);
+        assert!((w / (4.0 * std::f64::consts::PI) - 1.0).abs() < 0.02, "radius {r}: W = {w}");
+    }
+}

@@ -1,7 +1,7 @@
 //! The figures shown after a fairing: how close the lines came to their targets, how sharp the region's
 //! border is, and how far the surface moved.
 
-use crate::core::fairing::quality::{boundary_kink_degrees, target_deviation};
+use crate::core::fairing::quality::{boundary_kink_degrees, target_deviation, willmore_energy};
 use crate::core::fairing::Region;
 use crate::core::{LightArray, Surface};
 
@@ -22,6 +22,10 @@ pub struct QualitySummary {
     pub kink_after_deg: f64,
     /// Largest vertex displacement, in mean edge lengths of the region.
     pub max_displacement_edges: f64,
+    /// Willmore energy (∑ H²·A) of the region before.
+    pub willmore_before: f64,
+    /// The same after.
+    pub willmore_after: f64,
 }
 
 impl QualitySummary {
@@ -58,6 +62,24 @@ impl QualitySummary {
             kink_before_deg: boundary_kink_degrees(before.mesh(), before.topology(), region),
             kink_after_deg: boundary_kink_degrees(after.mesh(), after.topology(), region),
             max_displacement_edges,
+            willmore_before: willmore_energy(before.mesh(), before.topology(), region),
+            willmore_after: willmore_energy(after.mesh(), after.topology(), region),
         }
+    }
+
+    /// The figures as CSV (one header line, one value line), for a design review's spreadsheet.
+    pub fn to_csv(&self) -> String {
+        format!(
+            "target_rms_before_s,target_rms_after_s,target_max_after_s,kink_before_deg,kink_after_deg,\
+             willmore_before,willmore_after,max_displacement_edges\n{},{},{},{},{},{},{},{}\n",
+            self.target_rms_before,
+            self.target_rms_after,
+            self.target_max_after,
+            self.kink_before_deg,
+            self.kink_after_deg,
+            self.willmore_before,
+            self.willmore_after,
+            self.max_displacement_edges
+        )
     }
 }

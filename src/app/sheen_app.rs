@@ -254,6 +254,33 @@ impl SheenApp {
         self.request_preview();
     }
 
+    /// Writes the last fairing's quality report into `dir`: `NAME-report.json` (the summary, the parameters
+    /// and every iteration's figures) and `NAME-report.csv` (the summary), for a design review.
+    pub fn export_report(&mut self, dir: &Path) -> Result<Vec<PathBuf>, String> {
+        let summary = self.summary.ok_or("fair a region first: the report describes a fairing")?;
+        let stem = self
+            .doc
+            .as_ref()
+            .and_then(|d| d.source_path.file_stem().map(|s| s.to_string_lossy().into_owned()))
+            .unwrap_or_else(|| "sheen".into());
+        let json = serde_json::json!({
+            "mesh": self.doc.as_ref().map(|d| d.source_path.display().to_string()),
+            "summary": summary,
+            "parameters": SessionFairing::from(&self.params),
+            "iterations": self.last_figures,
+        });
+        let json_path = dir.join(format!("{stem}-report.json"));
+        let csv_path = dir.join(format!("{stem}-report.csv"));
+        let text = serde_json::to_string_pretty(&json).map_err(|e| e.to_string())?;
+        crate::core::io::write_files_atomically(&[
+            crate::core::io::OutputFile { path: json_path.clone(), bytes: text.into_bytes() },
+            crate::core::io::OutputFile { path: csv_path.clone(), bytes: summary.to_csv().into_bytes() },
+        ])
+        .map_err(|e| e.to_string())?;
+        self.notify(format!("wrote {} and {}", json_path.display(), csv_path.display()), false);
+        Ok(vec![json_path, csv_path])
+    }
+
     /// Opens a recovery copy as unsaved work on its original file.
     pub fn recover(&mut self, record: RecoveryRecord) {
         self.open(record.copy.clone());

@@ -132,6 +132,17 @@ impl SheenApp {
                         None => self.prompt = Some(Prompt::OpenSessionPath(String::new())),
                     }
                 }
+                if ui.add_enabled(self.summary.is_some(), egui::Button::new("Export quality report…")).clicked() {
+                    let dir = rfd::FileDialog::new().pick_folder();
+                    match dir {
+                        Some(d) => {
+                            if let Err(e) = self.export_report(&d) {
+                                self.notify(e, true);
+                            }
+                        }
+                        None => self.notify("no folder chosen for the report", false),
+                    }
+                }
                 if ui.add_enabled(has_doc, egui::Button::new("Save session…")).clicked() {
                     let name = self.doc.as_ref().map_or_else(String::new, |d| {
                         let stem = d
@@ -404,6 +415,7 @@ impl SheenApp {
             ));
             ui.label(format!("border kink: {:.2}° (before {:.2}°)", s.kink_after_deg, s.kink_before_deg));
             ui.label(format!("max displacement: {:.3} ē", s.max_displacement_edges));
+            ui.label(format!("Willmore energy: {:.4} (before {:.4})", s.willmore_after, s.willmore_before));
         }
 
         ui.separator();

@@ -132,3 +132,27 @@ pub fn boundary_kink_degrees(
     }
     worst
 }
+
+/// The discrete Willmore energy ∑ H²·A over the vertices of `region` off the mesh boundary, with the mean
+/// curvature from the cotangent Laplacian (H = |Δx| / 2) and mixed Voronoi areas: how much the surface bends
+/// there, the fairness a bi-Laplacian fairing minimizes. Dimensionless (invariant under scaling).
+pub fn willmore_energy(mesh: &crate::core::Mesh, topology: &Topology, region: &crate::core::fairing::Region) -> f64 {
+    let p = mesh.positions();
+    let areas = crate::core::areas::mixed_areas(p, mesh.triangles());
+    let weights = crate::core::areas::cotan_weights(p, mesh.triangles(), topology);
+    let mut laplacian = vec![DVec3::ZERO; p.len()];
+    for (e, &[a, b]) in topology.edges().iter().enumerate() {
+        let (a, b) = (a as usize, b as usize);
+        let d = (p[b] - p[a]) * weights[e];
+        laplacian[a] += d;
+        laplacian[b] -= d;
+    }
+    (0..p.len())
+        .filter(|&v| region.contains(v as u32) && !topology.is_boundary_vertex(v) && areas[v] > 0.0)
+        .map(|v| {
+            let delta = laplacian[v] / (2.0 * areas[v]);
+            let h = 0.5 * delta.length();
+            h * h * areas[v]
+        })
+        .sum()
+}
