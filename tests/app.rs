@@ -145,6 +145,12 @@ fn lasso_fair_undo_redo_save_and_reload_the_demo() {
     let json: serde_json::Value = serde_json::from_slice(&std::fs::read(&files[0]).expect("read")).expect("json");
     assert!(json["summary"]["willmore_after"].is_f64() && json["summary"]["kink_after_deg"].is_f64(), "{json}");
     assert!(json["iterations"].as_array().is_some_and(|i| !i.is_empty()));
+    assert_eq!(files.len(), 3, "JSON, CSV and the viewport PNG: {files:?}");
+    let png = image::open(&files[2]).expect("a PNG").to_rgba8();
+    let viewport = h.state().viewport_rect();
+    assert_eq!((png.width(), png.height()), (viewport.width() as u32, viewport.height() as u32));
+    let full = egui::Rect::from_min_size(Pos2::ZERO, viewport.size());
+    assert!(dark_pixels(&png, full, 40) > 3000, "the exported viewport shows no highlight lines");
     let csv = std::fs::read_to_string(&files[1]).expect("read");
     assert_eq!(csv.lines().count(), 2);
     assert!(csv.starts_with("target_rms_before_s,"), "{csv}");

@@ -157,6 +157,8 @@ pub struct SheenApp {
     pub(crate) recovering: Option<RecoveryRecord>,
     pub(crate) pending_session: Option<Session>,
     pub(crate) has_gpu: bool,
+    pub(crate) render_state: Option<egui_wgpu::RenderState>,
+    pub(crate) pixels_per_point: f32,
 }
 
 impl SheenApp {
@@ -173,6 +175,7 @@ impl SheenApp {
         let waker: Waker = Arc::new(move || ctx.request_repaint());
         let mut app = Self::with_waker(waker);
         app.has_gpu = has_gpu;
+        app.render_state = cc.wgpu_render_state.clone();
         match path {
             Some(p) => app.open(p),
             None => app.open_demo(),
@@ -271,14 +274,41 @@ impl SheenApp {
         });
         let json_path = dir.join(format!("{stem}-report.json"));
         let csv_path = dir.join(format!("{stem}-report.csv"));
+        let png_path = dir.join(format!("{stem}-viewport.png"));
         let text = serde_json::to_string_pretty(&json).map_err(|e| e.to_string())?;
-        crate::core::io::write_files_atomically(&[
+        let mut files = vec![
             crate::core::io::OutputFile { path: json_path.clone(), bytes: text.into_bytes() },
             crate::core::io::OutputFile { path: csv_path.clone(), bytes: summary.to_csv().into_bytes() },
-        ])
-        .map_err(|e| e.to_string())?;
-        self.notify(format!("wrote {} and {}", json_path.display(), csv_path.display()), false);
-        Ok(vec![json_path, csv_path])
+        ];
+        match self.viewport_png() {
+            Ok(png) => files.push(crate::core::io::OutputFile { path: png_path, bytes: png }),
+            Err(e) => self.notify(format!("the report has no viewport image: {e}"), false),
+        }
+        crate::core::io::write_files_atomically(&files).map_err(|e| e.to_string())?;
+        let paths: Vec<PathBuf> = files.into_iter().map(|f| f.path).collect();
+        let names: Vec<String> = paths.iter().map(|p| p.display().to_string()).collect();
+        self.notify(format!("wrote {}", names.join(", ")), false);
+        Ok(paths)
+    }
+
+    /// The viewport as it is drawn now, rendered again offscreen at its size in pixels, as PNG bytes.
+    pub fn viewport_png(&self) -> Result<Vec<u8>, String> {
+        let rs = self.render_state.as_ref().ok_or("no GPU renderer")?;
+        let r = self.viewport_rect;
+        let size = [
+            (r.width() * self.pixels_per_point).round().max(1.0) as u32,
+            (r.height() * self.pixels_per_point).round().max(1.0) as u32,
+        ];
+        let frame = self.scene_frame(f64::from(r.width().max(1.0)) / f64::from(r.height().max(1.0)));
+        let sample_count = crate::render::SceneRenderer::best_sample_count(&rs.adapter);
+        let mut scene =
+            crate::render::SceneRenderer::new(&rs.device, egui_wgpu::wgpu::TextureFormat::Rgba8Unorm, sample_count);
+        let pixels = crate::render::render_to_rgba(&rs.device, &rs.queue, &mut scene, size, &frame)
+            .map_err(|e| e.to_string())?;
+        let image = image::RgbaImage::from_raw(size[0], size[1], pixels).ok_or("the image has the wrong size")?;
+        let mut png = Vec::new();
+        image.write_to(&mut std::io::Cursor::new(&mut png), image::ImageFormat::Png).map_err(|e| e.to_string())?;
+        Ok(png)
     }
 
     /// Opens a recovery copy as unsaved work on its original file.
@@ -374,6 +404,8 @@ impl SheenApp {
             recovering: None,
             pending_session: None,
             has_gpu: false,
+            render_state: None,
+            pixels_per_point: 1.0,
         }
     }
 

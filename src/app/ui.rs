@@ -460,6 +460,7 @@ impl SheenApp {
         let rect = ui.max_rect();
         let response = ui.allocate_rect(rect, Sense::click_and_drag());
         let ppp = ui.ctx().pixels_per_point();
+        self.pixels_per_point = ppp;
         let size_px = [(rect.width() * ppp).round().max(1.0) as u32, (rect.height() * ppp).round().max(1.0) as u32];
         self.viewport_size_px = [rect.width().max(1.0) as u32, rect.height().max(1.0) as u32];
         self.viewport_rect = rect;
@@ -532,32 +533,7 @@ impl SheenApp {
             }
         }
 
-        // The scene.
-        let mut layers = Vec::new();
-        if self.view_mode == ViewMode::Polylines && !self.show_before {
-            layers.push(Arc::clone(&self.highlight_lines));
-        }
-        if self.show_targets && self.fair.is_none() {
-            layers.push(Arc::clone(&self.preview_lines));
-        }
-        if self.show_light_array {
-            layers.push(Arc::clone(&self.light_lines));
-        }
-        let mut display = self.display;
-        display.stripes = match self.view_mode {
-            ViewMode::PerPixel => Stripes::Highlight,
-            ViewMode::Reflection => Stripes::Reflection,
-            ViewMode::Shaded | ViewMode::Polylines => Stripes::Off,
-        };
-        display.colormap_max = self.show_colormap.then(|| self.max_displacement().max(1e-12));
-        let frame = SceneFrame {
-            clip_from_world: self.camera.clip_from_world(aspect),
-            eye_world: self.camera.eye_world(),
-            light: self.lights().first().copied(),
-            display,
-            mesh: self.doc.as_ref().map(|_| Arc::clone(&self.mesh_data)),
-            layers,
-        };
+        let frame = self.scene_frame(aspect);
         if self.has_gpu {
             ui.painter().add(egui_wgpu::Callback::new_paint_callback(rect, ViewportCallback { frame, size_px }));
         } else {
@@ -597,6 +573,35 @@ impl SheenApp {
                     .text(format!("{} {}: {phase}", "loading", loader.path.display()))
                     .animate(true),
             );
+        }
+    }
+
+    /// What the viewport draws now, for a viewport of `aspect` = width / height.
+    pub(crate) fn scene_frame(&self, aspect: f64) -> SceneFrame {
+        let mut layers = Vec::new();
+        if self.view_mode == ViewMode::Polylines && !self.show_before {
+            layers.push(Arc::clone(&self.highlight_lines));
+        }
+        if self.show_targets && self.fair.is_none() {
+            layers.push(Arc::clone(&self.preview_lines));
+        }
+        if self.show_light_array {
+            layers.push(Arc::clone(&self.light_lines));
+        }
+        let mut display = self.display;
+        display.stripes = match self.view_mode {
+            ViewMode::PerPixel => Stripes::Highlight,
+            ViewMode::Reflection => Stripes::Reflection,
+            ViewMode::Shaded | ViewMode::Polylines => Stripes::Off,
+        };
+        display.colormap_max = self.show_colormap.then(|| self.max_displacement().max(1e-12));
+        SceneFrame {
+            clip_from_world: self.camera.clip_from_world(aspect),
+            eye_world: self.camera.eye_world(),
+            light: self.lights().first().copied(),
+            display,
+            mesh: self.doc.as_ref().map(|_| Arc::clone(&self.mesh_data)),
+            layers,
         }
     }
 

@@ -16,6 +16,6 @@ mod scene_renderer;
 pub use frame_uniforms::FrameUniforms;
 pub use line_instance::{LineData, LineInstance};
 pub use mesh_data::{MeshData, MeshVertex, RegionMark};
-pub use offscreen::{OffscreenError, OffscreenRenderer};
+pub use offscreen::{render_to_rgba, OffscreenError, OffscreenRenderer};
 pub use scene_frame::{DisplaySettings, SceneFrame, Shading, Stripes};
 pub use scene_renderer::SceneRenderer;
