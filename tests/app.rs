@@ -445,3 +445,62 @@ fn a_session_file_brings_back_the_region_lights_parameters_and_view() {
     assert_eq!(again.fairing.w_diff, 42.0);
     assert_eq!(again.display, saved.display);
 }
+
+/// A brush stroke as pointer events through world points on the panel.
+fn brush_stroke(h: &mut Harness<'static, SheenApp>, from: (f64, f64), to: (f64, f64), modifiers: Modifiers) {
+    let points: Vec<Pos2> = (0..=12)
+        .map(|i| {
+            let t = i as f64 / 12.0;
+            let (x, y) = (from.0 + (to.0 - from.0) * t, from.1 + (to.1 - from.1) * t);
+            h.state().screen_point(DVec3::new(x, y, shapes::demo_panel_height(x, y))).expect("in view")
+        })
+        .collect();
+    h.hover_at(points[0]);
+    h.event(egui::Event::ModifiersChanged(modifiers));
+    h.step();
+    h.event(egui::Event::PointerButton {
+        pos: points[0],
+        button: egui::PointerButton::Primary,
+        pressed: true,
+        modifiers,
+    });
+    h.step();
+    for &p in &points[1..] {
+        h.hover_at(p);
+        h.step();
+    }
+    let last = *points.last().expect("points");
+    h.event(egui::Event::PointerButton { pos: last, button: egui::PointerButton::Primary, pressed: false, modifiers });
+    h.step();
+    h.event(egui::Event::ModifiersChanged(Modifiers::NONE));
+    h.remove_cursor();
+    h.step();
+}
+
+#[test]
+fn the_brush_paints_visible_vertices_erases_with_shift_and_each_stroke_is_one_undo_step() {
+    let mut h = harness();
+    ready(&mut h);
+    h.get_by_label("Brush").click();
+    h.step();
+    *h.state_mut().brush_radius_mut() = 25.0;
+    brush_stroke(&mut h, (0.0, 0.1), (0.7, 0.1), Modifiers::NONE);
+    let painted = h.state().region().vertices();
+    assert!(painted.len() > 200, "the stroke painted only {} vertices", painted.len());
+    // Painted vertices lie along the stroke, none on the far side of the panel.
+    let p = positions(h.state());
+    for &v in &painted {
+        let q = p[v as usize];
+        assert!(q.x > -0.3 && q.x < 1.0 && (q.y - 0.1).abs() < 0.35, "vertex {v} at {q:?} is off the stroke");
+    }
+    brush_stroke(&mut h, (0.35, -0.2), (0.35, 0.4), Modifiers::SHIFT);
+    let erased = h.state().region().vertices();
+    assert!(erased.len() < painted.len() && !erased.is_empty(), "{} then {}", painted.len(), erased.len());
+    assert!(!h.state().region().contains(closest_vertex(h.state(), dent_point())), "the erase stroke crossed the dent");
+    h.key_press_modifiers(Modifiers::COMMAND, egui::Key::Z);
+    h.step();
+    assert_eq!(h.state().region().vertices(), painted, "undo takes back the whole erase stroke");
+    h.key_press_modifiers(Modifiers::COMMAND, egui::Key::Z);
+    h.step();
+    assert!(h.state().region().is_empty(), "undo takes back the whole paint stroke");
+}

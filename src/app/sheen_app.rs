@@ -96,6 +96,14 @@ pub enum PendingAction {
     Demo,
 }
 
+/// A brush stroke in progress: the region before it (the stroke is one undo step) and the depth buffer of
+/// the view it is painted in.
+pub(crate) struct BrushStroke {
+    pub(crate) before: Region,
+    pub(crate) depth: crate::core::visibility::DepthBuffer,
+    pub(crate) erase: bool,
+}
+
 /// A fairing in progress.
 pub(crate) struct RunningFair {
     pub(crate) job: FairingJob,
@@ -156,6 +164,8 @@ pub struct SheenApp {
     pub(crate) recovery: Option<Recovery>,
     pub(crate) recovering: Option<RecoveryRecord>,
     pub(crate) pending_session: Option<Session>,
+    pub(crate) brush_stroke: Option<BrushStroke>,
+    pub(crate) brush_radius_px: f32,
     pub(crate) has_gpu: bool,
     pub(crate) render_state: Option<egui_wgpu::RenderState>,
     pub(crate) pixels_per_point: f32,
@@ -403,6 +413,8 @@ impl SheenApp {
             recovery: None,
             recovering: None,
             pending_session: None,
+            brush_stroke: None,
+            brush_radius_px: 20.0,
             has_gpu: false,
             render_state: None,
             pixels_per_point: 1.0,
@@ -611,29 +623,11 @@ impl SheenApp {
 
     /// Selects the visible vertices inside `polygon_px` (viewport pixels) with `mode`.
     pub fn apply_lasso(&mut self, polygon_px: &[egui::Pos2], mode: SelectMode) {
-        let Some(doc) = &self.doc else { return };
-        let [w, h] = self.viewport_size_px;
-        let (wf, hf) = (f64::from(w.max(1)), f64::from(h.max(1)));
-        let polygon_ndc: Vec<glam::DVec2> = polygon_px
-            .iter()
-            .map(|p| glam::DVec2::new(f64::from(p.x) / wf * 2.0 - 1.0, 1.0 - f64::from(p.y) / hf * 2.0))
-            .collect();
-        let clip_from_world = self.camera.clip_from_world(wf / hf);
-        let mesh = doc.surface.mesh();
-        let depth = crate::core::visibility::DepthBuffer::render(
-            mesh.positions(),
-            mesh.triangles(),
-            clip_from_world,
-            w as usize,
-            h as usize,
-        );
-        let positions = mesh.positions();
-        let picked = match Region::from_lasso(positions, clip_from_world, &polygon_ndc, |v| {
-            depth.is_visible(positions[v as usize], 2e-4)
-        }) {
+        let Some(depth) = self.depth_buffer() else { return };
+        let picked = match self.pick(polygon_px, &depth) {
             Ok(r) => r,
             Err(e) => {
-                self.notify(e.to_string(), true);
+                self.notify(e, true);
                 return;
             }
         };
@@ -653,6 +647,84 @@ impl SheenApp {
             }
         };
         self.set_region(region, label);
+    }
+
+    /// The software depth buffer of the current view (what the lasso and the brush test visibility with).
+    pub(crate) fn depth_buffer(&self) -> Option<crate::core::visibility::DepthBuffer> {
+        let doc = self.doc.as_ref()?;
+        let [w, h] = self.viewport_size_px;
+        let aspect = f64::from(w.max(1)) / f64::from(h.max(1));
+        let mesh = doc.surface.mesh();
+        Some(crate::core::visibility::DepthBuffer::render(
+            mesh.positions(),
+            mesh.triangles(),
+            self.camera.clip_from_world(aspect),
+            w as usize,
+            h as usize,
+        ))
+    }
+
+    /// The visible vertices inside `polygon_px` (viewport points).
+    pub(crate) fn pick(
+        &self,
+        polygon_px: &[egui::Pos2],
+        depth: &crate::core::visibility::DepthBuffer,
+    ) -> Result<Region, String> {
+        let doc = self.doc.as_ref().ok_or("no mesh")?;
+        let [w, h] = self.viewport_size_px;
+        let (wf, hf) = (f64::from(w.max(1)), f64::from(h.max(1)));
+        let polygon_ndc: Vec<glam::DVec2> = polygon_px
+            .iter()
+            .map(|p| glam::DVec2::new(f64::from(p.x) / wf * 2.0 - 1.0, 1.0 - f64::from(p.y) / hf * 2.0))
+            .collect();
+        let positions = doc.surface.mesh().positions();
+        Region::from_lasso(positions, self.camera.clip_from_world(wf / hf), &polygon_ndc, |v| {
+            depth.is_visible(positions[v as usize], 2e-4)
+        })
+        .map_err(|e| e.to_string())
+    }
+
+    /// Starts a brush stroke (painting, or erasing with `erase`) at `center_px` (viewport points).
+    pub fn brush_start(&mut self, center_px: egui::Pos2, erase: bool) {
+        let Some(depth) = self.depth_buffer() else { return };
+        self.brush_stroke = Some(BrushStroke { before: self.region.clone(), depth, erase });
+        self.brush_dab(center_px);
+    }
+
+    /// Paints (or erases) the visible vertices under the brush at `center_px`.
+    pub fn brush_dab(&mut self, center_px: egui::Pos2) {
+        let Some(stroke) = self.brush_stroke.take() else { return };
+        let r = self.brush_radius_px;
+        let circle: Vec<egui::Pos2> = (0..24)
+            .map(|i| {
+                let a = i as f32 / 24.0 * std::f32::consts::TAU;
+                center_px + egui::vec2(r * a.cos(), r * a.sin())
+            })
+            .collect();
+        if let Ok(dab) = self.pick(&circle, &stroke.depth) {
+            self.region.combine(&dab, !stroke.erase);
+            self.mesh_stale = true;
+        }
+        self.brush_stroke = Some(stroke);
+    }
+
+    /// Ends the stroke: one undo step for the whole stroke.
+    pub fn brush_end(&mut self) {
+        let Some(stroke) = self.brush_stroke.take() else { return };
+        if stroke.before != self.region {
+            let label = if stroke.erase { "brush erase" } else { "brush" };
+            self.history.push(Change::Region {
+                label: label.into(),
+                before: stroke.before,
+                after: self.region.clone(),
+            });
+            self.request_preview();
+        }
+    }
+
+    /// The brush radius in points.
+    pub fn brush_radius_mut(&mut self) -> &mut f32 {
+        &mut self.brush_radius_px
     }
 
     /// Grows the region by one ring.

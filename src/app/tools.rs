@@ -11,6 +11,8 @@ pub enum Tool {
     Lasso,
     /// Polygon lasso: click corners, double-click or Enter to close, Esc to cancel.
     PolygonLasso,
+    /// Paint brush: drag to paint visible vertices, Shift to erase, Ctrl+wheel for the radius.
+    Brush,
 }
 
 /// How a lasso combines with the current region.

@@ -308,7 +308,11 @@ impl SheenApp {
             ui.selectable_value(&mut self.tool, Tool::Navigate, "Navigate");
             ui.selectable_value(&mut self.tool, Tool::Lasso, "Lasso");
             ui.selectable_value(&mut self.tool, Tool::PolygonLasso, "Polygon");
+            ui.selectable_value(&mut self.tool, Tool::Brush, "Brush");
         });
+        if self.tool == Tool::Brush {
+            ui.add(egui::Slider::new(&mut self.brush_radius_px, 3.0..=200.0).logarithmic(true).text("brush radius"));
+        }
         ui.label("Shift adds, Ctrl subtracts; right drag orbits in lasso tools.");
         ui.horizontal(|ui| {
             if ui.button("Grow").clicked() {
@@ -481,6 +485,11 @@ impl SheenApp {
             if !self.dragging_handle && matches!(self.tool, Tool::Lasso) {
                 self.lasso = Some(LassoStroke { tool: Tool::Lasso, points: press.into_iter().collect() });
             }
+            if !self.dragging_handle && self.tool == Tool::Brush {
+                if let Some(p) = press {
+                    self.brush_start(p, modifiers.shift);
+                }
+            }
         }
         if response.dragged_by(egui::PointerButton::Primary) {
             if self.dragging_handle {
@@ -495,10 +504,18 @@ impl SheenApp {
                         }
                     }
                     Tool::PolygonLasso => {}
+                    Tool::Brush => {
+                        if let Some(p) = pointer.interact_pos() {
+                            self.brush_dab(to_local(p));
+                        }
+                    }
                 }
             }
         }
         if response.drag_stopped_by(egui::PointerButton::Primary) {
+            if self.tool == Tool::Brush {
+                self.brush_end();
+            }
             if !self.dragging_handle && self.tool == Tool::Lasso {
                 if let Some(stroke) = self.lasso.take() {
                     if stroke.is_closed_shape() {
@@ -525,7 +542,9 @@ impl SheenApp {
                 }
             }
         }
-        if response.hovered() && scroll != 0.0 {
+        if response.hovered() && scroll != 0.0 && self.tool == Tool::Brush && (modifiers.ctrl || modifiers.command) {
+            self.brush_radius_px = (self.brush_radius_px * (f64::from(scroll) * 0.003).exp() as f32).clamp(3.0, 200.0);
+        } else if response.hovered() && scroll != 0.0 {
             if let Some(p) = pointer.hover_pos() {
                 let local = to_local(p);
                 let ndc = DVec2::new(f64::from(local.x) / size.x * 2.0 - 1.0, 1.0 - f64::from(local.y) / size.y * 2.0);
@@ -558,6 +577,14 @@ impl SheenApp {
             }
             if points.len() >= 2 {
                 painter.add(egui::Shape::closed_line(points, Stroke::new(1.5, Color32::from_rgb(255, 220, 80))));
+            }
+        }
+        if self.tool == Tool::Brush {
+            if let Some(p) = pointer.hover_pos() {
+                let erase = modifiers.shift;
+                let color = if erase { Color32::from_rgb(120, 180, 255) } else { Color32::from_rgb(255, 170, 80) };
+                painter.circle_filled(p, self.brush_radius_px, color.gamma_multiply(0.15));
+                painter.circle_stroke(p, self.brush_radius_px, Stroke::new(1.5, color));
             }
         }
         if let (true, Some(h)) = (self.show_light_array, handle_px) {
