@@ -268,7 +268,7 @@ fn viewport_snapshots_in_shaded_polyline_and_per_pixel_modes() {
     ready(&mut h);
     let rect = h.state().viewport_rect();
     let status = egui::Rect::from_min_max(Pos2::new(0.0, WINDOW[1] - 26.0), Pos2::new(WINDOW[0], WINDOW[1]));
-    let options = SnapshotOptions::new().threshold(1.0).max_failed_pixels(200);
+    let options = SnapshotOptions::new().threshold(1.0).max_failed_pixels(50);
     let mut dark = Vec::new();
     for (mode, name) in [
         (ViewMode::Shaded, "shaded"),
