@@ -92,3 +92,20 @@ fn a_five_vertex_obj_with_a_far_vertex_cannot_make_millions_of_nodes() {
     assert_eq!(node_budget(8), 1_000_000);
     assert_eq!(node_budget(1_000_000), MAX_NODES);
 }
+
+#[test]
+fn an_isolated_vertex_inside_the_region_is_not_movable_and_does_not_panic_the_patch() {
+    // Re-wiring left a grid vertex in no triangle, inside the sphere region: its depth to the outside was
+    // "unreachable", so it counted as movable, and cutting the patch indexed past its end.
+    exercise_pipeline(include_bytes!("fuzz_cases/pipeline_isolated_vertex_in_region.bin"));
+    use glam::DVec3;
+    use sheen::core::fairing::{region::movable_vertices, Region};
+    let mesh = sheen::core::shapes::height_field(12, 12, (0.0, 1.0), (0.0, 1.0), 0.0, 1, |_, _| 0.0).expect("grid");
+    let mut positions = mesh.positions().to_vec();
+    positions.push(DVec3::new(0.5, 0.5, 0.0)); // isolated, in the middle of the region
+    let mesh = sheen::core::Mesh::new(positions, mesh.triangles().to_vec()).expect("mesh");
+    let topology = sheen::core::Topology::new(&mesh);
+    let region = Region::from_sphere(mesh.positions(), DVec3::new(0.5, 0.5, 0.0), 0.45).expect("region");
+    let movable = movable_vertices(&region, &topology).expect("movable");
+    assert!(!movable.contains(&(mesh.vertex_count() as u32 - 1)));
+}

@@ -104,7 +104,13 @@ impl Patch {
             &flags.iter().enumerate().filter(|(_, &f)| f).map(|(i, _)| i as u32).collect::<Vec<_>>(),
         )?;
         let rings_out: Vec<u32> = global_of_local.iter().map(|&g| ring_of[g as usize]).collect();
-        let mut movable: Vec<u32> = movable_global.iter().map(|&g| local_of_global[g as usize]).collect();
+        let mut movable = Vec::with_capacity(movable_global.len());
+        for &g in movable_global {
+            match local_of_global.get(g as usize) {
+                Some(&l) if l != u32::MAX => movable.push(l),
+                _ => return Err(RegionError::Invalid(format!("movable vertex {g} has no triangle around it"))),
+            }
+        }
         movable.sort_unstable();
         let mut variable = vec![u32::MAX; global_of_local.len()];
         for (k, &v) in movable.iter().enumerate() {

@@ -267,8 +267,14 @@ pub fn movable_vertices(region: &Region, topology: &Topology) -> Result<Vec<u32>
         return Err(RegionError::NonManifold { count });
     }
     let depth = distance_to_outside(region, topology);
-    let movable: Vec<u32> =
-        (0..n as u32).filter(|&v| depth[v as usize] >= 3 && !topology.is_boundary_vertex(v as usize)).collect();
+    // A vertex of no triangle has no star to fair (and no place in the patch): never movable.
+    let movable: Vec<u32> = (0..n as u32)
+        .filter(|&v| {
+            depth[v as usize] >= 3
+                && !topology.is_boundary_vertex(v as usize)
+                && !topology.vertex_triangles(v as usize).is_empty()
+        })
+        .collect();
     if movable.is_empty() {
         let deepest = depth.iter().copied().filter(|&d| d != u32::MAX).max().unwrap_or(0) as usize;
         return Err(RegionError::NoMovable { rings: 3usize.saturating_sub(deepest).max(1) });
