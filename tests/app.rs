@@ -56,26 +56,22 @@ fn lasso_around_dent(h: &mut Harness<'static, SheenApp>, radius: f64, modifiers:
         .collect();
     h.get_by_label("Lasso").click();
     h.step();
-    h.hover_at(points[0]);
+    drag_through(h, &points, modifiers);
+}
+
+/// A left-button drag through `points` (window points) with `modifiers` held, one frame per point.
+fn drag_through(h: &mut Harness<'static, SheenApp>, points: &[Pos2], modifiers: Modifiers) {
+    let (first, last) = (points[0], *points.last().expect("points"));
+    h.hover_at(first);
     h.event(egui::Event::ModifiersChanged(modifiers));
     h.step();
-    h.event(egui::Event::PointerButton {
-        pos: points[0],
-        button: egui::PointerButton::Primary,
-        pressed: true,
-        modifiers,
-    });
+    h.event(egui::Event::PointerButton { pos: first, button: egui::PointerButton::Primary, pressed: true, modifiers });
     h.step();
     for &p in &points[1..] {
         h.hover_at(p);
         h.step();
     }
-    h.event(egui::Event::PointerButton {
-        pos: *points.last().expect("points"),
-        button: egui::PointerButton::Primary,
-        pressed: false,
-        modifiers,
-    });
+    h.event(egui::Event::PointerButton { pos: last, button: egui::PointerButton::Primary, pressed: false, modifiers });
     h.step();
     h.event(egui::Event::ModifiersChanged(Modifiers::NONE));
     h.remove_cursor();
@@ -455,26 +451,7 @@ fn brush_stroke(h: &mut Harness<'static, SheenApp>, from: (f64, f64), to: (f64, 
             h.state().screen_point(DVec3::new(x, y, shapes::demo_panel_height(x, y))).expect("in view")
         })
         .collect();
-    h.hover_at(points[0]);
-    h.event(egui::Event::ModifiersChanged(modifiers));
-    h.step();
-    h.event(egui::Event::PointerButton {
-        pos: points[0],
-        button: egui::PointerButton::Primary,
-        pressed: true,
-        modifiers,
-    });
-    h.step();
-    for &p in &points[1..] {
-        h.hover_at(p);
-        h.step();
-    }
-    let last = *points.last().expect("points");
-    h.event(egui::Event::PointerButton { pos: last, button: egui::PointerButton::Primary, pressed: false, modifiers });
-    h.step();
-    h.event(egui::Event::ModifiersChanged(Modifiers::NONE));
-    h.remove_cursor();
-    h.step();
+    drag_through(h, &points, modifiers);
 }
 
 #[test]
