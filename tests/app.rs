@@ -78,6 +78,15 @@ fn drag_through(h: &mut Harness<'static, SheenApp>, points: &[Pos2], modifiers: 
     h.step();
 }
 
+/// Saves the demo as `dir/name` and opens that file, so the test works on a file-backed document.
+fn open_demo_as_file(h: &mut Harness<'static, SheenApp>, dir: &std::path::Path, name: &str) -> std::path::PathBuf {
+    let path = dir.join(name);
+    h.state_mut().save_to(&path, false).expect("save the demo as a file");
+    h.state_mut().open(path.clone());
+    wait_for(h, name, |a| !a.is_loading() && a.highlights_ready());
+    path
+}
+
 fn positions(app: &SheenApp) -> Vec<DVec3> {
     app.document().expect("a document").surface.mesh().positions().to_vec()
 }
@@ -329,10 +338,7 @@ fn saving_over_the_opened_file_needs_a_confirmation() {
     let mut h = harness();
     ready(&mut h);
     let dir = tempfile::tempdir().expect("tempdir");
-    let input = dir.path().join("panel.obj");
-    h.state_mut().save_to(&input, false).expect("save the demo as a file");
-    h.state_mut().open(input.clone());
-    wait_for(&mut h, "loading panel.obj", |a| !a.is_loading() && a.highlights_ready());
+    let input = open_demo_as_file(&mut h, dir.path(), "panel.obj");
     let original = std::fs::read(&input).expect("read");
     lasso_around_dent(&mut h, 0.3, Modifiers::NONE);
     wait_for_preview(&mut h);
@@ -411,10 +417,7 @@ fn a_session_file_brings_back_the_region_lights_parameters_and_view() {
     let mut h = harness();
     ready(&mut h);
     let dir = tempfile::tempdir().expect("tempdir");
-    let mesh = dir.path().join("door.obj");
-    h.state_mut().save_to(&mesh, false).expect("save the demo as a file");
-    h.state_mut().open(mesh.clone());
-    wait_for(&mut h, "door.obj", |a| !a.is_loading() && a.highlights_ready());
+    open_demo_as_file(&mut h, dir.path(), "door.obj");
     lasso_around_dent(&mut h, 0.3, Modifiers::NONE);
     wait_for_preview(&mut h);
     h.state_mut().light_controls_mut().sweep = 0.37;
