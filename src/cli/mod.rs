@@ -1,6 +1,7 @@
 //! The headless `sheen` subcommands: argument parsing and thin wrappers over [`crate::core`].
 
 mod bench;
+pub use bench::{builtin_cases, QualityCase};
 mod fair;
 mod info;
 mod lines;

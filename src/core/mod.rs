@@ -8,6 +8,7 @@ pub mod fairing;
 pub mod fuzzing;
 pub mod highlight;
 pub mod io;
+pub mod irregularity;
 pub mod light;
 pub mod mesh;
 pub mod normals;

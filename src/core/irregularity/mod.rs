@@ -1,0 +1,13 @@
+//! The irregularity finder (beyond the paper, which relies on the designer's eye): scores every highlight
+//! line by the variation of its curvature along arc length, lists the worst spots and proposes a region
+//! around one, large enough that fairing can move all of it.
+
+mod score;
+mod smoothing;
+mod spot;
+mod suggest;
+
+pub use score::{score_lines, LineScores, DEFAULT_THRESHOLD, MIN_NODES, NOISE_SCALE, WINDOWS};
+pub use smoothing::{smooth, Ends};
+pub use spot::{find_spots, Spot};
+pub use suggest::{suggest_region, SuggestError, Suggestion};

@@ -1,0 +1,335 @@
+//! The irregularity score of highlight lines: how much each line's curvature varies along its arc length
+//! beyond a smooth trend, relative to the spacing of the lines.
+
+use glam::DVec3;
+use rayon::prelude::*;
+
+use super::smoothing::{smooth, Ends};
+use crate::core::highlight::{HighlightModel, NodeSite, Polyline};
+use crate::core::topology::Topology;
+
+/// The score above which a spot is reported as irregular, calibrated on the quality benchmark (every defect
+/// scores above it, every clean surface below; `tests/irregularity.rs` pins both).
+pub const DEFAULT_THRESHOLD: f64 = 0.1;
+
+/// Smoothing of the line before it is judged, in mean edge lengths of the mesh: removes the kinks and the
+/// zigzag a piecewise linear mesh puts into highlight lines at the scale of its triangles.
+pub const NOISE_SCALE: f64 = 1.5;
+
+/// Lengths of the windows the line is judged over, in line spacings: within each, the curvature of a fair
+/// line varies about linearly (a cubic follows it), and what a cubic cannot follow is the irregularity.
+/// Each is twice the one before: the next one tells the design's share of a window's residual.
+pub const WINDOWS: [f64; 6] = [2.0, 4.0, 8.0, 16.0, 32.0, 64.0];
+
+/// Longest window that judges on its own where the line is too short for the doubled one (near its ends,
+/// on short lines): short enough that a fair line's residual there stays well below the threshold.
+pub const MAX_UNPAIRED_WINDOW: f64 = 8.0;
+
+/// Most the line may turn (radians, in space) across a window for the window to judge it: over a stretch
+/// that bends further a cubic no longer follows even a fair line (a line wrapping round a fender), so only
+/// the shorter windows judge there.
+pub const MAX_WINDOW_TURN: f64 = 0.6;
+
+/// Fewest nodes a polyline needs to be scored.
+pub const MIN_NODES: usize = 8;
+
+/// The score of every highlight node.
+#[derive(Debug, Clone, Default)]
+pub struct LineScores {
+    /// Per node of the model: the irregularity score there (0 on lines too short to judge).
+    pub node_score: Vec<f32>,
+    /// Per node: the spacing of the highlight lines around it, in world units (0 where unknown).
+    pub node_spacing: Vec<f32>,
+    /// Per polyline of the model: its largest node score.
+    pub polyline_score: Vec<f32>,
+}
+
+impl LineScores {
+    /// The largest score of any node (0 for no lines).
+    pub fn max_score(&self) -> f64 {
+        self.node_score.iter().copied().fold(0.0f32, f32::max) as f64
+    }
+}
+
+/// Scores every polyline of `model` (extracted on a mesh with these positions, topology and vertex normals).
+///
+/// At each node the score is `|κ_g − κ̄_g| · d`: the line's geodesic curvature `κ_g` (the bending within the
+/// surface, after smoothing away the mesh's kinks) minus its trend `κ̄_g` over about one line spacing, times
+/// the local spacing `d` of the lines. It has no unit and does not change when the model is scaled or
+/// remeshed finer; a value of 1 means the line bends away from its trend by one radian per line spacing.
+pub fn score_lines(positions: &[DVec3], topology: &Topology, normals: &[DVec3], model: &HighlightModel) -> LineScores {
+    let spacing = node_spacings(positions, topology, model);
+    let edges = topology.edges();
+    let edge_length = if edges.is_empty() {
+        0.0
+    } else {
+        edges.iter().map(|&[a, b]| positions[a as usize].distance(positions[b as usize])).sum::<f64>()
+            / edges.len() as f64
+    };
+    let per_line: Vec<Vec<(u32, f32)>> = model
+        .polylines
+        .par_iter()
+        .map(|line| score_polyline(positions, topology, normals, model, &spacing, edge_length, line))
+        .collect();
+    let mut node_score = vec![0.0f32; model.nodes.len()];
+    let mut polyline_score = vec![0.0f32; model.polylines.len()];
+    for (k, scores) in per_line.iter().enumerate() {
+        for &(n, s) in scores {
+            node_score[n as usize] = node_score[n as usize].max(s);
+            polyline_score[k] = polyline_score[k].max(s);
+        }
+    }
+    LineScores { node_score, node_spacing: spacing.iter().map(|&d| d as f32).collect(), polyline_score }
+}
+
+/// The vertex normal interpolated at a node.
+fn node_normal(positions: &[DVec3], topology: &Topology, normals: &[DVec3], site: NodeSite, p: DVec3) -> DVec3 {
+    match site {
+        NodeSite::Vertex(v) => normals[v as usize],
+        NodeSite::Edge(e) => {
+            let [a, b] = topology.edges()[e as usize];
+            let (pa, pb) = (positions[a as usize], positions[b as usize]);
+            let t = ((p - pa).dot(pb - pa) / (pb - pa).length_squared()).clamp(0.0, 1.0);
+            normals[a as usize].lerp(normals[b as usize], t).normalize_or_zero()
+        }
+    }
+}
+
+/// Spacing of the lines at each edge node: the distance between consecutive levels along its edge, times the
+/// sine of the angle between the edge and the line (taken from the node's neighbours on its polyline).
+/// Vertex nodes and nodes of lines too short get 0.
+fn node_spacings(positions: &[DVec3], topology: &Topology, model: &HighlightModel) -> Vec<f64> {
+    let mut spacing = vec![0.0; model.nodes.len()];
+    let u = &model.field.u;
+    for line in &model.polylines {
+        let n = line.nodes.len();
+        if n < 3 {
+            continue;
+        }
+        for j in 0..n {
+            let node = &model.nodes[line.nodes[j] as usize];
+            let NodeSite::Edge(e) = node.site else { continue };
+            let (prev, next) = match (j, line.closed) {
+                (0, false) => (line.nodes[0], line.nodes[1]),
+                (j, false) if j == n - 1 => (line.nodes[n - 2], line.nodes[n - 1]),
+                (j, _) => (line.nodes[(j + n - 1) % n], line.nodes[(j + 1) % n]),
+            };
+            let tangent = (model.nodes[next as usize].position - model.nodes[prev as usize].position).normalize_or_zero();
+            let [a, b] = topology.edges()[e as usize];
+            let edge = positions[b as usize] - positions[a as usize];
+            let du = (u[b as usize] - u[a as usize]).abs();
+            if du > 0.0 && tangent != DVec3::ZERO {
+                spacing[line.nodes[j] as usize] = edge.length() / du * edge.normalize_or_zero().cross(tangent).length();
+            }
+        }
+    }
+    spacing
+}
+
+/// The median of the positive values, or 0.
+fn positive_median(values: impl Iterator<Item = f64>) -> f64 {
+    let mut v: Vec<f64> = values.filter(|x| *x > 0.0 && x.is_finite()).collect();
+    if v.is_empty() {
+        return 0.0;
+    }
+    let mid = v.len() / 2;
+    *v.select_nth_unstable_by(mid, f64::total_cmp).1
+}
+
+/// Scores of the nodes of one polyline, as `(node, score)`.
+fn score_polyline(
+    positions: &[DVec3],
+    topology: &Topology,
+    normals: &[DVec3],
+    model: &HighlightModel,
+    spacing: &[f64],
+    edge_length: f64,
+    line: &Polyline,
+) -> Vec<(u32, f32)> {
+    let n = line.nodes.len();
+    if n < MIN_NODES {
+        return Vec::new();
+    }
+    let points: Vec<DVec3> = line.nodes.iter().map(|&k| model.nodes[k as usize].position).collect();
+    let node_normals: Vec<DVec3> = line
+        .nodes
+        .iter()
+        .zip(&points)
+        .map(|(&k, &p)| node_normal(positions, topology, normals, model.nodes[k as usize].site, p))
+        .collect();
+    // Arc length at every node (and, for a loop, of the closing segment's end).
+    let segments = if line.closed { n } else { n - 1 };
+    let mut arc = Vec::with_capacity(segments + 1);
+    arc.push(0.0);
+    for j in 0..segments {
+        let step = points[j].distance(points[(j + 1) % n]);
+        arc.push(arc[j] + step);
+    }
+    let length = arc[segments];
+    let d = positive_median(line.nodes.iter().map(|&k| spacing[k as usize]));
+    if !(length > 0.0) || !(d > 0.0) {
+        return Vec::new();
+    }
+    // Local spacing per node, never below the line's median (where the lines spread apart, around a
+    // critical point of the highlight distance, a sharp turn is the field's own, not a wobble).
+    let node_d: Vec<f64> = line.nodes.iter().map(|&k| spacing[k as usize].max(d)).collect();
+    let mean_segment = length / segments as f64;
+    // Resample at a uniform step: the smoothing then works in arc length, not in nodes.
+    let step = (mean_segment / 2.0).min(edge_length / 2.0).max(length * 1e-6);
+    let samples = ((length / step).ceil() as usize).max(2);
+    let step = length / samples as f64;
+    let count = if line.closed { samples } else { samples + 1 };
+    let mut q = Vec::with_capacity(count);
+    let mut qn = Vec::with_capacity(count);
+    let mut qd = Vec::with_capacity(count);
+    let mut j = 0;
+    for k in 0..count {
+        let s = k as f64 * step;
+        while j + 1 < segments && arc[j + 1] < s {
+            j += 1;
+        }
+        let span = arc[j + 1] - arc[j];
+        let t = if span > 0.0 { ((s - arc[j]) / span).clamp(0.0, 1.0) } else { 0.0 };
+        let (a, b) = (j, (j + 1) % n);
+        q.push(points[a].lerp(points[b], t));
+        qn.push(node_normals[a].lerp(node_normals[b], t));
+        let (da, db) = (node_d[a], node_d[b]);
+        qd.push(da + (db - da) * t);
+    }
+    if count < 5 {
+        return Vec::new();
+    }
+    let ends_pos = if line.closed { Ends::Periodic } else { Ends::Odd };
+    let noise_sigma = NOISE_SCALE * edge_length / step;
+    let q = smooth(&q, noise_sigma, ends_pos);
+    let tangent: Vec<DVec3> = (0..count)
+        .map(|i| {
+            let (ia, ic) = if line.closed {
+                ((i + count - 1) % count, (i + 1) % count)
+            } else {
+                (i.saturating_sub(1), (i + 1).min(count - 1))
+            };
+            (q[ic] - q[ia]).normalize_or_zero()
+        })
+        .collect();
+    let side: Vec<DVec3> = (0..count).map(|i| qn[i].cross(tangent[i]).normalize_or_zero()).collect();
+    // Sideways deviation from the local cubic fit, at each window, in spacings; the largest counts.
+    // Signed sideways residual from the local cubic fit at each window (NaN where it cannot judge).
+    let residuals: Vec<Vec<f64>> = WINDOWS
+        .iter()
+        .map(|&window| {
+            let half = (window * d / step / 2.0).round() as usize;
+            let width = 2 * half + 1;
+            if half < 2 || (line.closed && width > count / 2) || (!line.closed && width > count) {
+                return vec![f64::NAN; count];
+            }
+            let fit = cubic_fit(&q, half, line.closed);
+            (0..count)
+                .map(|i| {
+                    let (a, b) = if line.closed {
+                        ((i + count - half) % count, (i + half) % count)
+                    } else {
+                        (i.saturating_sub(half), (i + half).min(count - 1))
+                    };
+                    if tangent[a].dot(tangent[b]) < MAX_WINDOW_TURN.cos() {
+                        return f64::NAN;
+                    }
+                    (q[i] - fit[i]).dot(side[i]) / qd[i]
+                })
+                .collect()
+        })
+        .collect();
+    // A fair line's residual grows with the fourth power of the window (what a cubic misses is its fourth
+    // derivative), a defect's stops growing once the window spans it: what the doubled window predicts for
+    // this one is the design's share, the excess is irregularity.
+    let mut deviation = vec![0.0f64; count];
+    for w in 0..residuals.len() {
+        for i in 0..count {
+            let e = residuals[w][i];
+            let wider = residuals.get(w + 1).map_or(f64::NAN, |r| r[i]);
+            let excess = if wider.is_finite() {
+                e - wider / 16.0
+            } else if WINDOWS[w] <= MAX_UNPAIRED_WINDOW {
+                e
+            } else {
+                f64::NAN
+            };
+            if excess.is_finite() {
+                deviation[i] = deviation[i].max(excess.abs());
+            }
+        }
+    }
+    let sample_score = |s: f64| -> f32 {
+        let k = ((s / step).round() as usize).min(count - 1);
+        deviation[k] as f32
+    };
+    line.nodes.iter().zip(&arc).map(|(&k, &s)| (k, sample_score(s))).collect()
+}
+
+/// The least-squares cubic through the `2·half + 1` samples around each sample, evaluated there (a
+/// Savitzky–Golay filter of degree 3); NaN near the ends of an open line, where the window runs out.
+fn cubic_fit(q: &[DVec3], half: usize, closed: bool) -> Vec<DVec3> {
+    let n = q.len();
+    let m = half as f64;
+    // Centre weights of the degree-3 (= degree-2) filter: (3(3M² + 3M − 1) − 15k²) / ((2M − 1)(2M + 1)(2M + 3)).
+    let norm = (2.0 * m - 1.0) * (2.0 * m + 1.0) * (2.0 * m + 3.0);
+    let weights: Vec<f64> =
+        (0..=half).map(|k| (3.0 * (3.0 * m * m + 3.0 * m - 1.0) - 15.0 * (k * k) as f64) / norm).collect();
+    let centred = |i: usize| -> DVec3 {
+        let mut sum = q[i] * weights[0];
+        for k in 1..=half {
+            let (a, b) = if closed { ((i + n - k) % n, (i + k) % n) } else { (i - k, i + k) };
+            sum += (q[a] + q[b]) * weights[k];
+        }
+        sum
+    };
+    if closed {
+        return (0..n).map(centred).collect();
+    }
+    // Near the ends of an open line the window runs out: no judgement at this width there (NaN).
+    (0..n).map(|i| if i >= half && i + half < n { centred(i) } else { DVec3::NAN }).collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::core::{shapes, LightArray, Surface};
+
+    /// A gently curved panel with an optional sinusoidal bump of amplitude `amp` in the middle.
+    fn panel(amp: f64) -> (Surface, LightArray) {
+        let mesh = shapes::height_field(90, 90, (-1.0, 1.0), (-1.0, 1.0), 0.25, 3, move |x: f64, y: f64| {
+            let r2 = x * x + y * y;
+            0.1 * (1.0 - 0.3 * x * x) + amp * (-(r2 / 0.04)).exp() * (12.0 * x).cos()
+        })
+        .expect("mesh");
+        let light = LightArray::new(DVec3::new(0.0, 0.0, 1.0), DVec3::Z, DVec3::Y, 0.03, None).expect("light");
+        (Surface::new(mesh), light)
+    }
+
+    fn max_score(amp: f64) -> f64 {
+        let (surface, light) = panel(amp);
+        let model = surface.highlight_lines(&light).expect("lines");
+        score_lines(surface.mesh().positions(), surface.topology(), surface.normals(), &model).max_score()
+    }
+
+    #[test]
+    fn fair_lines_score_low_and_a_wobble_scores_in_proportion_to_its_size() {
+        let fair = max_score(0.0);
+        let small = max_score(0.003);
+        let large = max_score(0.006);
+        assert!(fair < 0.2 * DEFAULT_THRESHOLD, "a fair panel scores {fair}");
+        assert!(small > DEFAULT_THRESHOLD, "a small wobble scores {small}");
+        // Linear in the defect's amplitude (the lines' deflection is), within the fair lines' own share.
+        let ratio = large / small;
+        assert!((1.6..2.6).contains(&ratio), "doubling the bump scales the score by {ratio}");
+    }
+
+    #[test]
+    fn short_lines_and_empty_models_score_zero() {
+        let (surface, _) = panel(0.0);
+        let empty = HighlightModel::default();
+        let s = score_lines(surface.mesh().positions(), surface.topology(), surface.normals(), &empty);
+        assert_eq!(s.max_score(), 0.0);
+        assert!(s.node_score.is_empty() && s.polyline_score.is_empty());
+    }
+}
