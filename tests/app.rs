@@ -484,3 +484,96 @@ fn the_brush_paints_visible_vertices_erases_with_shift_and_each_stroke_is_one_un
     h.step();
     assert!(h.state().region().is_empty(), "undo takes back the whole paint stroke");
 }
+
+/// Pixels in `rect` of the heat map's hot colours (orange to red: strong red, little green and blue).
+fn hot_pixels(image: &image::RgbaImage, rect: egui::Rect) -> usize {
+    let mut n = 0;
+    for y in rect.min.y as u32..(rect.max.y as u32).min(image.height()) {
+        for x in rect.min.x as u32..(rect.max.x as u32).min(image.width()) {
+            let p = image.get_pixel(x, y);
+            if p[0] > 180 && p[1] < 140 && p[2] < 80 {
+                n += 1;
+            }
+        }
+    }
+    n
+}
+
+#[test]
+fn find_irregularities_heat_map_suggest_region_and_fair_the_worst_spot() {
+    let mut h = harness();
+    ready(&mut h);
+    let rect = h.state().viewport_rect();
+    let image = h.render().expect("render");
+    let hot_before = hot_pixels(&image, rect);
+    h.get_by_label("Find irregularities").click();
+    wait_for(&mut h, "the line scores", |a| a.irregularities().is_some());
+    h.step();
+    h.step();
+
+    // The worst spot is on one of the demo's two defects, the dent or the ripple.
+    let found = h.state().irregularities().expect("scores").clone();
+    assert!(!found.spots.is_empty(), "the demo's defects score below the threshold");
+    let worst = &found.spots[0];
+    let defects = [(0.35, 0.1, "dent"), (-0.7, -0.25, "ripple")];
+    let near = |p: DVec3| defects.iter().any(|&(x, y, _)| ((p.x - x).powi(2) + (p.y - y).powi(2)).sqrt() < 0.3);
+    assert!(near(worst.center_world), "the worst spot at {:?} is on neither defect", worst.center_world);
+    // The heat map draws: hot line pixels appear where the plain lines were all dark.
+    let image = h.render().expect("render");
+    let hot = hot_pixels(&image, rect);
+    assert!(hot > 100 && hot_before < 10, "heat map: {hot} hot pixels (before: {hot_before})");
+    assert!(h.get_by_label_contains("1. score").rect().width() > 0.0, "the spots are listed");
+    let status = egui::Rect::from_min_max(Pos2::new(0.0, WINDOW[1] - 26.0), Pos2::new(WINDOW[0], WINDOW[1]));
+    h.mask(status);
+    h.snapshot_options("viewport_irregularities", &SnapshotOptions::new().threshold(1.0).max_failed_pixels(50));
+
+    // Suggest region: one undo step, around the spot, and fairing can move every vertex under it.
+    h.get_by_label("Suggest region").click();
+    wait_for_preview(&mut h);
+    let app = h.state();
+    let doc = app.document().expect("document");
+    let topology = doc.surface.topology();
+    let region = app.region().clone();
+    assert!(!region.is_empty(), "Suggest region selected nothing");
+    let movable = sheen::core::fairing::region::movable_vertices(&region, topology).expect("movable");
+    let positions = doc.surface.mesh().positions();
+    for &v in &worst.vertices {
+        if !topology.is_boundary_vertex(v as usize) {
+            assert!(movable.binary_search(&v).is_ok(), "vertex {v} under the spot cannot move");
+        }
+    }
+    // Local: around the spot, not the whole panel (the demo's crown line and its ripple stay out).
+    assert!(region.len() * 4 < positions.len(), "the region has {} of {} vertices", region.len(), positions.len());
+    let ripple = DVec3::new(-0.7, -0.25, 0.0);
+    let dent = DVec3::new(DENT_XY.0, DENT_XY.1, 0.0);
+    let flat = |p: DVec3| DVec3::new(p.x, p.y, 0.0);
+    let on_dent = flat(worst.center_world).distance(dent) < flat(worst.center_world).distance(ripple);
+    let other = if on_dent { ripple } else { dent };
+    for v in region.vertices() {
+        let d = flat(positions[v as usize]).distance(other);
+        assert!(d > 0.25, "vertex {v} of the region is on the other defect ({d} from it)");
+    }
+    let preview = app.preview().expect("preview");
+    assert!(preview.targets.len() >= 3, "only {} targets", preview.targets.len());
+    assert_eq!(app.history().done_labels().last(), Some("suggest region"));
+    h.state_mut().undo();
+    assert!(h.state().region().is_empty(), "undo restores the empty region");
+    h.state_mut().redo();
+    assert_eq!(h.state().region(), &region);
+
+    // Fair it: the spot's score drops well below what it was.
+    wait_for_preview(&mut h);
+    h.get_by_label("Fair").click();
+    h.step();
+    wait_for(&mut h, "the fairing", |a| !a.is_fairing());
+    wait_for(&mut h, "the new scores", |a| a.irregularities().is_some());
+    let after = h.state().irregularities().expect("scores").clone();
+    let spot_after = after
+        .spots
+        .iter()
+        .chain(after.worst.iter())
+        .filter(|s| s.center_world.distance(worst.center_world) < worst.radius + worst.spacing)
+        .map(|s| s.score)
+        .fold(0.0, f64::max);
+    assert!(spot_after < 0.5 * worst.score, "the spot scored {} and still scores {spot_after}", worst.score);
+}

@@ -25,7 +25,9 @@ pub use latest_worker::{LatestWorker, Waker};
 pub use light_controls::{Axis, LightControls};
 pub use quality_summary::QualitySummary;
 pub use recovery::{Recovery, RecoveryRecord};
-pub use scene_jobs::{extract_highlights, HighlightJob, HighlightResult, PreviewResult, SampledTarget};
+pub use scene_jobs::{
+    extract_highlights, heat_color, HighlightJob, HighlightResult, Irregularities, PreviewResult, SampledTarget,
+};
 pub use sheen_app::{DisplayState, Notice, PendingAction, Prompt, SheenApp, ViewMode};
 pub use tools::{LassoStroke, SelectMode, Tool};
 

@@ -7,6 +7,7 @@ use std::time::Instant;
 use glam::DVec3;
 
 use crate::core::fairing::{self, region, Region};
+use crate::core::irregularity::{find_spots, score_lines, LineScores, Spot};
 use crate::core::{LightArray, Surface};
 use crate::render::{LineData, LineInstance};
 
@@ -29,6 +30,22 @@ pub struct HighlightJob {
     pub origin_world: DVec3,
     /// Identifies the request.
     pub generation: u64,
+    /// Score the lines for irregularities with this threshold (and colour them as a heat map).
+    pub irregularity_threshold: Option<f64>,
+}
+
+/// Most spots listed.
+pub const MAX_SPOTS: usize = 12;
+
+/// The irregularity finder's findings for a [`HighlightJob`].
+#[derive(Debug, Clone, Default)]
+pub struct Irregularities {
+    /// The threshold they were found with.
+    pub threshold: f64,
+    /// Spots scoring at least the threshold, worst first.
+    pub spots: Vec<Spot>,
+    /// The worst spot whatever its score (what "Suggest region" uses when no spot reaches the threshold).
+    pub worst: Option<Spot>,
 }
 
 /// The polylines of a [`HighlightJob`].
@@ -45,6 +62,25 @@ pub struct HighlightResult {
     pub seconds: f64,
     /// Why extraction failed, if it did (for example a light array in the plane of the surface).
     pub error: Option<String>,
+    /// The irregularity finder's results, when the job asked for them.
+    pub irregularities: Option<Irregularities>,
+}
+
+/// Heat-map colour of a highlight segment scoring `score` against `threshold`: the plain line colour well
+/// below the threshold, then yellow through orange to red at and above it.
+pub fn heat_color(base: [f32; 4], score: f64, threshold: f64) -> [f32; 4] {
+    let t = if threshold > 0.0 { (score / threshold) as f32 } else { 0.0 };
+    if !(t > 0.25) {
+        return base;
+    }
+    let hot = |a: [f32; 3], b: [f32; 3], f: f32| {
+        [a[0] + (b[0] - a[0]) * f, a[1] + (b[1] - a[1]) * f, a[2] + (b[2] - a[2]) * f]
+    };
+    let yellow = [1.0, 0.85, 0.1];
+    let orange = [1.0, 0.45, 0.0];
+    let red = [0.9, 0.0, 0.0];
+    let c = if t < 0.6 { hot(yellow, orange, (t - 0.25) / 0.35) } else { hot(orange, red, ((t - 0.6) / 0.4).min(1.0)) };
+    [c[0], c[1], c[2], 1.0]
 }
 
 /// Runs a [`HighlightJob`].
@@ -53,6 +89,7 @@ pub fn extract_highlights(job: HighlightJob) -> HighlightResult {
     let mut instances = Vec::new();
     let (mut nodes, mut polylines) = (0, 0);
     let mut error = None;
+    let mut scored = Vec::new();
     for (k, light) in job.lights.iter().enumerate() {
         let color = if k == 0 { HIGHLIGHT_COLOR } else { CROSSED_COLOR };
         match job.surface.highlight_lines(light) {
@@ -60,15 +97,39 @@ pub fn extract_highlights(job: HighlightJob) -> HighlightResult {
                 nodes += model.nodes.len();
                 polylines += model.polylines.len();
                 instances.reserve(model.segments.len());
+                let scores = job.irregularity_threshold.map(|_| {
+                    let mesh = job.surface.mesh();
+                    score_lines(mesh.positions(), job.surface.topology(), job.surface.normals(), &model)
+                });
                 for s in &model.segments {
                     let a = model.nodes[s.nodes[0] as usize].position;
                     let b = model.nodes[s.nodes[1] as usize].position;
-                    instances.push(LineInstance::new(a, b, job.origin_world, color, 1.0));
+                    match (&scores, job.irregularity_threshold) {
+                        (Some(sc), Some(threshold)) => {
+                            let score =
+                                sc.node_score[s.nodes[0] as usize].max(sc.node_score[s.nodes[1] as usize]) as f64;
+                            let c = heat_color(color, score, threshold);
+                            let width = if c == color { 1.0 } else { 1.0 + (score / threshold).min(1.0) as f32 };
+                            instances.push(LineInstance::new(a, b, job.origin_world, c, width));
+                        }
+                        _ => instances.push(LineInstance::new(a, b, job.origin_world, color, 1.0)),
+                    }
+                }
+                if let Some(sc) = scores {
+                    scored.push((model, sc));
                 }
             }
             Err(e) => error = Some(e.to_string()),
         }
     }
+    let irregularities = job.irregularity_threshold.map(|threshold| {
+        let pairs: Vec<(&crate::core::highlight::HighlightModel, &LineScores)> =
+            scored.iter().map(|(m, s)| (m, s)).collect();
+        let topology = job.surface.topology();
+        let spots = find_spots(topology, &pairs, threshold, MAX_SPOTS);
+        let worst = spots.first().cloned().or_else(|| find_spots(topology, &pairs, 0.0, 1).into_iter().next());
+        Irregularities { threshold, spots, worst }
+    });
     HighlightResult {
         generation: job.generation,
         lines: Arc::new(LineData { generation: job.generation, instances }),
@@ -76,6 +137,7 @@ pub fn extract_highlights(job: HighlightJob) -> HighlightResult {
         polylines,
         seconds: t.elapsed().as_secs_f64(),
         error,
+        irregularities,
     }
 }
 

@@ -17,10 +17,12 @@ use super::loader::LoadJob;
 use super::quality_summary::QualitySummary;
 use super::recovery::{Recovery, RecoveryRecord};
 use super::scene_jobs::{
-    extract_highlights, preview_region, HighlightJob, HighlightResult, PreviewJob, PreviewResult, SampledTarget,
+    extract_highlights, preview_region, HighlightJob, HighlightResult, Irregularities, PreviewJob, PreviewResult,
+    SampledTarget,
 };
 use super::tools::{LassoStroke, SelectMode, Tool};
 use crate::core::fairing::{FairingParams, IterationFigures, Region};
+use crate::core::irregularity::{touching, Spot};
 use crate::core::normals::vertex_normals_of;
 use crate::core::session::{Session, SessionFairing, SESSION_VERSION};
 use crate::core::LightArray;
@@ -154,7 +156,12 @@ pub struct SheenApp {
     pub(crate) highlight_error: Option<String>,
     pub(crate) preview_generation: u64,
     pub(crate) preview: Option<PreviewResult>,
-    pub(crate) last_light: Option<(LightControls, bool)>,
+    pub(crate) last_light: Option<(LightControls, bool, Option<u64>)>,
+    pub(crate) find_irregularities: bool,
+    pub(crate) irregularity_threshold: f64,
+    pub(crate) irregularities: Option<Irregularities>,
+    pub(crate) irregularities_generation: u64,
+    pub(crate) selected_spot: Option<usize>,
     pub(crate) frame_ms: f32,
     pub(crate) last_frame: Option<Instant>,
     pub(crate) viewport_size_px: [u32; 2],
@@ -351,6 +358,7 @@ impl SheenApp {
                 polylines: 0,
                 seconds: 0.0,
                 error: Some(format!("highlight extraction failed: {msg}")),
+                irregularities: None,
             });
         let preview_worker =
             LatestWorker::spawn("sheen preview", Arc::clone(&waker), preview_region, |msg| PreviewResult {
@@ -404,6 +412,11 @@ impl SheenApp {
             preview_generation: 0,
             preview: None,
             last_light: None,
+            find_irregularities: false,
+            irregularity_threshold: crate::core::irregularity::DEFAULT_THRESHOLD,
+            irregularities: None,
+            irregularities_generation: 0,
+            selected_spot: None,
             frame_ms: 0.0,
             last_frame: None,
             viewport_size_px: [1, 1],
@@ -955,6 +968,80 @@ impl SheenApp {
         Some(r.min + egui::vec2(p.x as f32, p.y as f32))
     }
 
+    // ----- irregularity finder -----
+
+    /// Turns the irregularity finder (line scores, heat map, worst spots) on or off.
+    pub fn set_find_irregularities(&mut self, on: bool) {
+        self.find_irregularities = on;
+    }
+
+    /// The score above which a spot is listed.
+    pub fn irregularity_threshold_mut(&mut self) -> &mut f64 {
+        &mut self.irregularity_threshold
+    }
+
+    /// The finder's results for the lines on screen, once they are computed.
+    pub fn irregularities(&self) -> Option<&Irregularities> {
+        let current = self.irregularities_generation == self.highlight_generation && self.find_irregularities;
+        self.irregularities.as_ref().filter(|_| current)
+    }
+
+    /// Selects spot `index` of the list and centres the view on it.
+    pub fn focus_spot(&mut self, index: usize) {
+        let Some(spot) = self.irregularities().and_then(|i| i.spots.get(index)).cloned() else { return };
+        self.selected_spot = Some(index);
+        self.camera.target_world = spot.center_world;
+    }
+
+    /// Proposes a region around the selected spot (the worst one if none is selected) and the spots touching
+    /// it, as one undo step: grown until fairing can move every vertex under them.
+    pub fn suggest_region(&mut self) {
+        let Some(found) = self.irregularities() else {
+            self.notify("turn on Find irregularities and wait for the scores first", true);
+            return;
+        };
+        let threshold = found.threshold;
+        let chosen = self.selected_spot.filter(|&i| i < found.spots.len()).or((!found.spots.is_empty()).then_some(0));
+        let group: Vec<Spot> = match chosen {
+            Some(i) => {
+                let positions = self.doc.as_ref().map_or(&[][..], |d| d.surface.mesh().positions());
+                touching(&found.spots, i, positions).into_iter().map(|k| found.spots[k].clone()).collect()
+            }
+            None => found.worst.iter().cloned().collect(),
+        };
+        let Some(spot) = group.first().cloned() else {
+            self.notify("no highlight line is long enough to judge: nothing to suggest", true);
+            return;
+        };
+        let Some(doc) = &self.doc else { return };
+        let mesh = doc.surface.mesh();
+        match crate::core::irregularity::suggest_region(mesh.positions(), doc.surface.topology(), &group) {
+            Ok(suggestion) => {
+                if spot.score < threshold {
+                    self.notify(
+                        format!(
+                            "no spot reaches the threshold {threshold:.3}: suggested a region around the worst one \
+                             (score {:.3})",
+                            spot.score
+                        ),
+                        false,
+                    );
+                }
+                if suggestion.uncovered > 0 {
+                    self.notify(
+                        format!(
+                            "{} vertices under the spot lie on the mesh boundary or too close to it and stay fixed",
+                            suggestion.uncovered
+                        ),
+                        false,
+                    );
+                }
+                self.set_region(suggestion.region, "suggest region");
+            }
+            Err(e) => self.notify(format!("could not suggest a region: {e}"), true),
+        }
+    }
+
     /// Whether the highlight polylines for the current light are drawn (not an older result).
     pub fn highlights_ready(&self) -> bool {
         self.highlight_lines.generation == self.highlight_generation && self.highlight_generation != 0
@@ -994,6 +1081,11 @@ impl SheenApp {
             ctx.send_viewport_cmd(egui::ViewportCommand::Title(title.clone()));
             self.title = title;
         }
+    }
+
+    /// The undo history (its labels are what the History panel lists).
+    pub fn history(&self) -> &History {
+        &self.history
     }
 
     /// Whether there is a step to undo.
@@ -1037,6 +1129,11 @@ impl SheenApp {
                 self.highlight_counts = (r.nodes, r.polylines);
                 self.highlight_error = r.error;
                 self.highlight_lines = r.lines;
+                if r.irregularities.is_some() || !self.find_irregularities {
+                    self.irregularities = r.irregularities;
+                    self.irregularities_generation = r.generation;
+                    self.selected_spot = None;
+                }
             } else {
                 // An older result: still better than nothing while the new one computes.
                 self.highlight_lines = r.lines;
@@ -1052,7 +1149,8 @@ impl SheenApp {
         if self.doc.is_none() {
             return;
         }
-        let light_key = (self.light, self.crossed);
+        let threshold_key = self.find_irregularities.then(|| self.irregularity_threshold.to_bits());
+        let light_key = (self.light, self.crossed, threshold_key);
         if self.last_light != Some(light_key) {
             self.last_light = Some(light_key);
             let lights = self.lights();
@@ -1064,6 +1162,7 @@ impl SheenApp {
                 lights: lights.clone(),
                 origin_world: doc.center,
                 generation,
+                irregularity_threshold: self.find_irregularities.then_some(self.irregularity_threshold),
             });
             let mut instances = Vec::new();
             for (k, light) in lights.iter().enumerate() {

@@ -9,5 +9,5 @@ mod suggest;
 
 pub use score::{score_lines, LineScores, DEFAULT_THRESHOLD, MIN_NODES, NOISE_SCALE, WINDOWS};
 pub use smoothing::{smooth, Ends};
-pub use spot::{find_spots, Spot};
+pub use spot::{find_spots, touching, Spot};
 pub use suggest::{suggest_region, SuggestError, Suggestion};

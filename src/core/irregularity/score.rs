@@ -40,6 +40,9 @@ pub struct LineScores {
     pub node_score: Vec<f32>,
     /// Per node: the spacing of the highlight lines around it, in world units (0 where unknown).
     pub node_spacing: Vec<f32>,
+    /// Per node: the length (world units) of the window that gave its score: about the size of what the
+    /// line bends around there.
+    pub node_window: Vec<f32>,
     /// Per polyline of the model: its largest node score.
     pub polyline_score: Vec<f32>,
 }
@@ -66,20 +69,24 @@ pub fn score_lines(positions: &[DVec3], topology: &Topology, normals: &[DVec3], 
         edges.iter().map(|&[a, b]| positions[a as usize].distance(positions[b as usize])).sum::<f64>()
             / edges.len() as f64
     };
-    let per_line: Vec<Vec<(u32, f32)>> = model
+    let per_line: Vec<Vec<(u32, f32, f32)>> = model
         .polylines
         .par_iter()
         .map(|line| score_polyline(positions, topology, normals, model, &spacing, edge_length, line))
         .collect();
     let mut node_score = vec![0.0f32; model.nodes.len()];
+    let mut node_window = vec![0.0f32; model.nodes.len()];
     let mut polyline_score = vec![0.0f32; model.polylines.len()];
     for (k, scores) in per_line.iter().enumerate() {
-        for &(n, s) in scores {
-            node_score[n as usize] = node_score[n as usize].max(s);
+        for &(n, s, w) in scores {
+            if s > node_score[n as usize] {
+                node_score[n as usize] = s;
+                node_window[n as usize] = w;
+            }
             polyline_score[k] = polyline_score[k].max(s);
         }
     }
-    LineScores { node_score, node_spacing: spacing.iter().map(|&d| d as f32).collect(), polyline_score }
+    LineScores { node_score, node_spacing: spacing.iter().map(|&d| d as f32).collect(), node_window, polyline_score }
 }
 
 /// The vertex normal interpolated at a node.
@@ -114,7 +121,8 @@ fn node_spacings(positions: &[DVec3], topology: &Topology, model: &HighlightMode
                 (j, false) if j == n - 1 => (line.nodes[n - 2], line.nodes[n - 1]),
                 (j, _) => (line.nodes[(j + n - 1) % n], line.nodes[(j + 1) % n]),
             };
-            let tangent = (model.nodes[next as usize].position - model.nodes[prev as usize].position).normalize_or_zero();
+            let tangent =
+                (model.nodes[next as usize].position - model.nodes[prev as usize].position).normalize_or_zero();
             let [a, b] = topology.edges()[e as usize];
             let edge = positions[b as usize] - positions[a as usize];
             let du = (u[b as usize] - u[a as usize]).abs();
@@ -136,7 +144,7 @@ fn positive_median(values: impl Iterator<Item = f64>) -> f64 {
     *v.select_nth_unstable_by(mid, f64::total_cmp).1
 }
 
-/// Scores of the nodes of one polyline, as `(node, score)`.
+/// Scores of the nodes of one polyline, as `(node, score, window length in world units)`.
 fn score_polyline(
     positions: &[DVec3],
     topology: &Topology,
@@ -145,7 +153,7 @@ fn score_polyline(
     spacing: &[f64],
     edge_length: f64,
     line: &Polyline,
-) -> Vec<(u32, f32)> {
+) -> Vec<(u32, f32, f32)> {
     let n = line.nodes.len();
     if n < MIN_NODES {
         return Vec::new();
@@ -224,6 +232,7 @@ fn score_polyline(
                 return vec![f64::NAN; count];
             }
             let fit = cubic_fit(&q, half, line.closed);
+            let fit = refit_without_outliers(&q, fit, half, line.closed, |i, f| (q[i] - f).dot(side[i]).abs() / qd[i]);
             (0..count)
                 .map(|i| {
                     let (a, b) = if line.closed {
@@ -243,7 +252,8 @@ fn score_polyline(
     // derivative), a defect's stops growing once the window spans it: what the doubled window predicts for
     // this one is the design's share, the excess is irregularity.
     let mut deviation = vec![0.0f64; count];
-    for w in 0..residuals.len() {
+    let mut window_at = vec![0.0f64; count];
+    for w in 0..residuals.len() - 1 {
         for i in 0..count {
             let e = residuals[w][i];
             let wider = residuals.get(w + 1).map_or(f64::NAN, |r| r[i]);
@@ -254,16 +264,20 @@ fn score_polyline(
             } else {
                 f64::NAN
             };
-            if excess.is_finite() {
-                deviation[i] = deviation[i].max(excess.abs());
+            if excess.is_finite() && excess.abs() > deviation[i] {
+                deviation[i] = excess.abs();
+                window_at[i] = WINDOWS[w] * d;
             }
         }
     }
-    let sample_score = |s: f64| -> f32 {
-        let k = ((s / step).round() as usize).min(count - 1);
-        deviation[k] as f32
-    };
-    line.nodes.iter().zip(&arc).map(|(&k, &s)| (k, sample_score(s))).collect()
+    line.nodes
+        .iter()
+        .zip(&arc)
+        .map(|(&n, &s)| {
+            let k = ((s / step).round() as usize).min(count - 1);
+            (n, deviation[k] as f32, window_at[k] as f32)
+        })
+        .collect()
 }
 
 /// The least-squares cubic through the `2·half + 1` samples around each sample, evaluated there (a
@@ -288,6 +302,107 @@ fn cubic_fit(q: &[DVec3], half: usize, closed: bool) -> Vec<DVec3> {
     }
     // Near the ends of an open line the window runs out: no judgement at this width there (NaN).
     (0..n).map(|i| if i >= half && i + half < n { centred(i) } else { DVec3::NAN }).collect()
+}
+
+/// Residual (in spacings) above which a sample is left out of the refit: it belongs to the wobble, not to
+/// the trend the wobble is measured from.
+pub const OUTLIER_SPACINGS: f64 = 0.05;
+
+/// The window fit again, leaving out the samples whose residual `off(i, fit)` exceeds [`OUTLIER_SPACINGS`]
+/// (one round of robust regression). Without it a wobble pulls the cubic of every window that contains it,
+/// and the line looks irregular for half a window on either side; with it, the wobble keeps its full
+/// residual and the line beside it none. Only windows that contain an outlier are refitted.
+fn refit_without_outliers(
+    q: &[DVec3],
+    mut fit: Vec<DVec3>,
+    half: usize,
+    closed: bool,
+    off: impl Fn(usize, DVec3) -> f64,
+) -> Vec<DVec3> {
+    let n = q.len();
+    let outlier: Vec<bool> = (0..n).map(|i| fit[i].is_finite() && off(i, fit[i]) > OUTLIER_SPACINGS).collect();
+    if !outlier.iter().any(|&o| o) {
+        return fit;
+    }
+    // Outliers before each index, over the line three times for loops (windows reach either side).
+    let mut before = vec![0u32; 3 * n + 1];
+    for i in 0..3 * n {
+        before[i + 1] = before[i] + u32::from(outlier[i % n]);
+    }
+    let index = |j: i64| -> Option<usize> {
+        if closed {
+            Some(j.rem_euclid(n as i64) as usize)
+        } else {
+            (j >= 0 && j < n as i64).then_some(j as usize)
+        }
+    };
+    let refit: Vec<(usize, DVec3)> = (0..n)
+        .filter(|&i| fit[i].is_finite())
+        .filter_map(|i| {
+            let (lo, hi) = if closed { (i + n - half, i + n + half + 1) } else { (i - half, i + half + 1) };
+            if before[hi] == before[lo] {
+                return None;
+            }
+            let mut ata = [[0.0f64; 4]; 4];
+            let mut atb = [DVec3::ZERO; 4];
+            let mut inliers = 0;
+            for k in -(half as i64)..=half as i64 {
+                let j = index(i as i64 + k)?;
+                if outlier[j] {
+                    continue;
+                }
+                inliers += 1;
+                let t = k as f64 / half as f64;
+                let powers = [1.0, t, t * t, t * t * t];
+                for r in 0..4 {
+                    for c in 0..4 {
+                        ata[r][c] += powers[r] * powers[c];
+                    }
+                    atb[r] += q[j] * powers[r];
+                }
+            }
+            // Too little trend left to fit: keep the plain fit.
+            if inliers < (half + 1).max(8) {
+                return None;
+            }
+            solve4(ata, atb).map(|coef| (i, coef[0]))
+        })
+        .collect();
+    for (i, p) in refit {
+        fit[i] = p;
+    }
+    fit
+}
+
+/// Solves the 4×4 system `a·x = b` (three right-hand sides) by Gaussian elimination with partial pivoting;
+/// `None` if it is singular.
+fn solve4(mut a: [[f64; 4]; 4], mut b: [DVec3; 4]) -> Option<[DVec3; 4]> {
+    for col in 0..4 {
+        let pivot = (col..4).max_by(|&x, &y| a[x][col].abs().total_cmp(&a[y][col].abs()))?;
+        a.swap(col, pivot);
+        b.swap(col, pivot);
+        let diag = a[col][col];
+        if !(diag.abs() > 1e-12) {
+            return None;
+        }
+        for r in col + 1..4 {
+            let f = a[r][col] / diag;
+            for k in col..4 {
+                a[r][k] -= f * a[col][k];
+            }
+            let sub = b[col] * f;
+            b[r] -= sub;
+        }
+    }
+    let mut x = [DVec3::ZERO; 4];
+    for r in (0..4).rev() {
+        let mut v = b[r];
+        for k in r + 1..4 {
+            v -= x[k] * a[r][k];
+        }
+        x[r] = v / a[r][r];
+    }
+    Some(x)
 }
 
 #[cfg(test)]

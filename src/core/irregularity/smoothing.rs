@@ -62,7 +62,16 @@ fn box_pass(x: &[DVec3], half: usize, ends: Ends) -> Vec<DVec3> {
 /// was reflected: −1 before the start, +1 past the end, 0 inside.
 fn reflect(i: i64, n: i64) -> (i64, i8) {
     if n == 1 {
-        return (0, if i < 0 { -1 } else if i > 0 { 1 } else { 0 });
+        return (
+            0,
+            if i < 0 {
+                -1
+            } else if i > 0 {
+                1
+            } else {
+                0
+            },
+        );
     }
     if i < 0 {
         let j = (-i).min(n - 1);

@@ -12,8 +12,24 @@ use crate::core::topology::Topology;
 /// spot spans the whole disturbance, not only its peak.
 pub const MEMBER_FRACTION: f64 = 0.1;
 
+/// A member scores at least this fraction of its spot's peak, up to [`THRESHOLD_FRACTION`] of the
+/// threshold: a design feature scoring a little (a crown line) next to a defect stays out of its spot.
+pub const PEAK_FRACTION: f64 = 0.25;
+
+/// See [`PEAK_FRACTION`]: the threshold sits above what fair designs score, so most of it is design.
+pub const THRESHOLD_FRACTION: f64 = 0.6;
+
 /// A member scores at least this many times the median score of all nodes (the background).
 pub const BACKGROUND_FACTOR: f64 = 3.0;
+
+/// Fraction of the peak the core of a spot scores at least.
+pub const CORE_FRACTION: f64 = 0.5;
+
+/// How far past twice its core's radius a spot may reach, in line spacings.
+pub const CAP_SPACINGS: f64 = 3.0;
+
+/// Spots whose footprints come this close (in line spacings) are one defect to [`touching`].
+pub const MERGE_SPACINGS: f64 = 0.3;
 
 /// How close (in line spacings) a node must be to a spot to join it: neighbouring lines join.
 pub const LINK_SPACINGS: f64 = 2.5;
@@ -35,6 +51,9 @@ pub struct Spot {
     pub m: i64,
     /// Spacing of the highlight lines at the peak, in world units.
     pub spacing: f64,
+    /// Length of the window that scored the peak, in world units: about the size of the disturbance along
+    /// the line.
+    pub window: f64,
     /// The mesh vertices under its nodes (the ends of their edges), ascending: what a region must let move.
     pub vertices: Vec<u32>,
 }
@@ -58,6 +77,7 @@ pub fn find_spots(
         score: f64,
         position: DVec3,
         spacing: f64,
+        window: f64,
     }
     // Members score at least a fraction of the threshold, or of the worst score where nothing reaches it (so
     // `threshold` 0 finds the worst spot, whatever its score).
@@ -70,8 +90,16 @@ pub fn find_spots(
         let mid = all.len() / 2;
         *all.select_nth_unstable_by(mid, f32::total_cmp).1 as f64
     };
-    let floor = (MEMBER_FRACTION * if threshold > 0.0 { threshold.min(worst) } else { worst }).max(BACKGROUND_FACTOR * typical);
-    let own_floor = |peak: f64| (MEMBER_FRACTION * peak).max(floor);
+    let floor =
+        (MEMBER_FRACTION * if threshold > 0.0 { threshold.min(worst) } else { worst }).max(BACKGROUND_FACTOR * typical);
+    let own_floor = |peak: f64| {
+        if threshold > 0.0 && peak >= threshold {
+            (PEAK_FRACTION * peak).min(THRESHOLD_FRACTION * threshold).max(floor)
+        } else {
+            // Nothing reaches the threshold: a weak, broad disturbance; take in all of it.
+            (MEMBER_FRACTION * peak).max(floor)
+        }
+    };
     if !(worst > 0.0) {
         return Vec::new();
     }
@@ -85,6 +113,7 @@ pub fn find_spots(
                     score: s as f64,
                     position: model.nodes[k].position,
                     spacing: scores.node_spacing.get(k).copied().unwrap_or(0.0) as f64,
+                    window: scores.node_window.get(k).copied().unwrap_or(0.0) as f64,
                 });
             }
         }
@@ -107,17 +136,11 @@ pub fn find_spots(
     }
     let mut order: Vec<usize> = (0..hot.len()).collect();
     order.sort_by(|&a, &b| hot[b].score.total_cmp(&hot[a].score).then(a.cmp(&b)));
-    let mut assigned = vec![false; hot.len()];
-    let mut spots = Vec::new();
-    for &seed in &order {
-        if spots.len() >= limit || hot[seed].score < threshold {
-            break;
-        }
-        if assigned[seed] {
-            continue;
-        }
-        assigned[seed] = true;
-        let member_floor = own_floor(hot[seed].score);
+    // Every unassigned node reachable from `seed` through nodes scoring at least `floor`, each within
+    // `link` of the one before and within `cap` of the seed.
+    let flood = |seed: usize, floor: f64, cap: f64, assigned: &[bool]| -> Vec<usize> {
+        let origin = hot[seed].position;
+        let mut taken = std::collections::HashSet::from([seed]);
         let mut members = vec![seed];
         let mut i = 0;
         while i < members.len() {
@@ -128,8 +151,13 @@ pub fn find_spots(
                     for dz in -1..=1 {
                         let Some(list) = grid.get(&(cx + dx, cy + dy, cz + dz)) else { continue };
                         for &j in list {
-                            if !assigned[j] && hot[j].score >= member_floor && hot[j].position.distance(p) <= link {
-                                assigned[j] = true;
+                            let h = &hot[j];
+                            if !assigned[j]
+                                && h.score >= floor
+                                && h.position.distance(p) <= link
+                                && h.position.distance(origin) <= cap
+                                && taken.insert(j)
+                            {
                                 members.push(j);
                             }
                         }
@@ -137,6 +165,29 @@ pub fn find_spots(
                 }
             }
             i += 1;
+        }
+        members
+    };
+    let mut assigned = vec![false; hot.len()];
+    let mut spots = Vec::new();
+    for &seed in &order {
+        if spots.len() >= limit || hot[seed].score < threshold {
+            break;
+        }
+        if assigned[seed] {
+            continue;
+        }
+        // The core (at least CORE_FRACTION of the peak) tells the spot's size; the members reach at most a core
+        // diameter plus a few spacings past it, so a faint design feature beside a defect is not swallowed.
+        let peak_at = hot[seed].position;
+        let no_cap = f64::INFINITY;
+        let core = flood(seed, CORE_FRACTION * hot[seed].score, no_cap, &assigned);
+        let core_radius = core.iter().map(|&j| hot[j].position.distance(peak_at)).fold(0.0, f64::max);
+        let spacing = if hot[seed].spacing > 0.0 { hot[seed].spacing } else { link / LINK_SPACINGS };
+        let cap = core_radius + CAP_SPACINGS * spacing;
+        let members = flood(seed, own_floor(hot[seed].score), cap, &assigned);
+        for &j in &members {
+            assigned[j] = true;
         }
         let weight: f64 = members.iter().map(|&j| hot[j].score).sum();
         let center = members.iter().map(|&j| hot[j].position * hot[j].score).sum::<DVec3>() / weight;
@@ -159,9 +210,47 @@ pub fn find_spots(
             radius,
             light: peak.light,
             m: lines[peak.light].0.nodes[peak.node as usize].m,
-            spacing: if peak.spacing > 0.0 { peak.spacing } else { link / 1.5 },
+            spacing: if peak.spacing > 0.0 { peak.spacing } else { link / LINK_SPACINGS },
+            window: peak.window,
             vertices,
         });
     }
     spots
+}
+
+/// Spot `index` and every spot touching it, directly or through others (some vertex of one within
+/// [`MERGE_SPACINGS`] line spacings of some vertex of the other; `positions` are the mesh's): one defect
+/// seen as several spots, such as a long scratch that lines cross only near its ends. Ascending indices.
+pub fn touching(spots: &[Spot], index: usize, positions: &[DVec3]) -> Vec<usize> {
+    if index >= spots.len() {
+        return Vec::new();
+    }
+    let at = |v: u32| positions.get(v as usize).copied().unwrap_or(DVec3::splat(f64::NAN));
+    let close = |a: &Spot, b: &Spot| {
+        let gap = MERGE_SPACINGS * a.spacing.max(b.spacing);
+        // Cheap rejection by the bounding spheres first.
+        if a.center_world.distance(b.center_world) > a.radius + b.radius + gap + 2.0 * (a.spacing + b.spacing) {
+            return false;
+        }
+        a.vertices.iter().any(|&va| {
+            let pa = at(va);
+            b.vertices.iter().any(|&vb| pa.distance(at(vb)) <= gap)
+        })
+    };
+    let mut group = vec![index];
+    let mut taken = vec![false; spots.len()];
+    taken[index] = true;
+    let mut i = 0;
+    while i < group.len() {
+        let a = &spots[group[i]];
+        for (j, b) in spots.iter().enumerate() {
+            if !taken[j] && close(a, b) {
+                taken[j] = true;
+                group.push(j);
+            }
+        }
+        i += 1;
+    }
+    group.sort_unstable();
+    group
 }

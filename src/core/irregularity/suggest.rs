@@ -2,13 +2,15 @@
 
 use glam::DVec3;
 
+#[cfg(doc)]
+use super::spot::touching;
 use super::spot::Spot;
 use crate::core::fairing::region::{movable_vertices, rings_from, Region, RegionError};
 use crate::core::topology::Topology;
 
 /// How far the region reaches past the spot's nodes, in line spacings: the surface is disturbed a little
 /// beyond where the lines visibly are.
-pub const REACH_SPACINGS: f64 = 1.5;
+pub const REACH_SPACINGS: f64 = 2.5;
 
 /// Most rings the region is grown by to bring the spot into the movable set.
 pub const MAX_GROWTH_RINGS: u32 = 64;
@@ -36,21 +38,29 @@ pub enum SuggestError {
     Region(#[from] RegionError),
 }
 
-/// A region around `spot`: every vertex within the spot's radius plus [`REACH_SPACINGS`] line spacings of its centre, and
-/// three rings around its vertices (fairing moves only vertices three rings from the outside), grown ring
-/// by ring until the movable set holds every vertex under the spot that is not on the mesh boundary.
-pub fn suggest_region(positions: &[DVec3], topology: &Topology, spot: &Spot) -> Result<Suggestion, SuggestError> {
+/// A region around `spots` (one spot and those touching it, see [`touching`]): every vertex within a spot's
+/// radius plus [`REACH_SPACINGS`] line spacings of its centre, and three rings around the spots' vertices
+/// (fairing moves only vertices three rings from the outside), grown ring by ring until the movable set
+/// holds every vertex under the spots that is not on the mesh boundary.
+pub fn suggest_region(positions: &[DVec3], topology: &Topology, spots: &[Spot]) -> Result<Suggestion, SuggestError> {
     let n = topology.vertex_count();
-    if positions.len() != n || spot.vertices.is_empty() || spot.vertices.iter().any(|&v| v as usize >= n) {
+    let mut needed: Vec<u32> = spots.iter().flat_map(|s| s.vertices.iter().copied()).collect();
+    if positions.len() != n || needed.is_empty() || needed.iter().any(|&v| v as usize >= n) {
         return Err(SuggestError::Mismatch);
     }
-    let reach = spot.radius + REACH_SPACINGS * spot.spacing;
-    let near = rings_from(topology, spot.vertices.clone(), 3);
+    needed.sort_unstable();
+    needed.dedup();
+    let near = rings_from(topology, needed.clone(), 3);
     let inside: Vec<u32> = (0..n as u32)
-        .filter(|&v| near[v as usize] != u32::MAX || positions[v as usize].distance(spot.center_world) < reach)
+        .filter(|&v| {
+            near[v as usize] != u32::MAX
+                || spots
+                    .iter()
+                    .any(|s| positions[v as usize].distance(s.center_world) < s.radius + REACH_SPACINGS * s.spacing)
+        })
         .collect();
     let mut region = Region::from_vertices(n, &inside)?;
-    let needed: Vec<u32> = spot.vertices.iter().copied().filter(|&v| !topology.is_boundary_vertex(v as usize)).collect();
+    needed.retain(|&v| !topology.is_boundary_vertex(v as usize));
     let uncovered_in = |region: &Region| -> Result<Option<(usize, usize)>, RegionError> {
         match movable_vertices(region, topology) {
             Ok(movable) => {
