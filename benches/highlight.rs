@@ -1,9 +1,11 @@
 //! Highlight line model on a generated mesh of about one million triangles: the full model (topology,
-//! normals, extraction) and the re-extraction after the light array moves (what sweeping costs per frame).
+//! normals, extraction), the re-extraction after the light array moves (what sweeping costs per frame), and
+//! the irregularity finder's line scores and spots.
 
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
 use glam::DVec3;
 use sheen::core::highlight::extract;
+use sheen::core::irregularity::{find_spots, score_lines, DEFAULT_THRESHOLD};
 use sheen::core::light::LightArray;
 use sheen::core::normals::vertex_normals;
 use sheen::core::shapes;
@@ -38,6 +40,15 @@ fn bench(c: &mut Criterion) {
             let moved = light.with_origin(DVec3::new(0.0, 0.001 * f64::from(step % 100), 1.0));
             extract(mesh.positions(), mesh.triangles(), &topo, &normals, &moved).map(|m| m.nodes.len())
         })
+    });
+    // The irregularity finder on the same model: scores of every line, then the spots.
+    let model = extract(mesh.positions(), mesh.triangles(), &topo, &normals, &light).expect("model");
+    group.bench_function(BenchmarkId::new("irregularity_scores", tris), |b| {
+        b.iter(|| score_lines(mesh.positions(), &topo, &normals, &model).max_score())
+    });
+    let scores = score_lines(mesh.positions(), &topo, &normals, &model);
+    group.bench_function(BenchmarkId::new("irregularity_spots", tris), |b| {
+        b.iter(|| find_spots(&topo, &[(&model, &scores)], DEFAULT_THRESHOLD, 12).len())
     });
     group.finish();
 }

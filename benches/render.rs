@@ -35,8 +35,14 @@ fn scene(name: &'static str, resolution: usize) -> Scene {
         vertices,
         indices: MeshData::indices_of(surface.mesh().triangles()),
     });
-    let lines =
-        extract_highlights(HighlightJob { surface, lights: vec![light], origin_world: center, generation: 1 }).lines;
+    let lines = extract_highlights(HighlightJob {
+        surface,
+        lights: vec![light],
+        origin_world: center,
+        generation: 1,
+        irregularity_threshold: None,
+    })
+    .lines;
     Scene { name, mesh, lines, camera: Camera::fitted(min, max, UpAxis::Z), light }
 }
 

@@ -221,9 +221,14 @@ fn the_app_without_a_display_fails_with_a_clear_message() {
 }
 
 fn write_dent(dir: &Path) -> (PathBuf, PathBuf, PathBuf) {
+    write_dent_with(dir, 40)
+}
+
+/// A panel of `n` × `n` samples with a dent, its light and a region around the dent.
+fn write_dent_with(dir: &Path, n: usize) -> (PathBuf, PathBuf, PathBuf) {
     use sheen::core::shapes::Defect;
     let d = Defect::Gauss { amp: 0.006, rho: 0.15 };
-    let mesh = shapes::height_field(40, 40, (-1.0, 1.0), (-1.0, 1.0), 0.3, 9, move |x, y| {
+    let mesh = shapes::height_field(n, n, (-1.0, 1.0), (-1.0, 1.0), 0.3, 9, move |x, y| {
         shapes::panel_height(x, y) + d.dz((0.1, -0.05), x, y)
     })
     .expect("mesh");
@@ -397,4 +402,80 @@ fn fair_with_a_session_uses_its_region_lights_and_parameters() {
     let o = sheen(&["fair", &s(&obj), "--light", &s(&light), "--out", &s(&dir.path().join("x.obj"))]);
     assert_eq!(o.status.code(), Some(1));
     assert!(String::from_utf8_lossy(&o.stderr).contains("--region"));
+}
+
+#[test]
+fn inspect_lists_spots_and_suggests_a_region_that_fair_accepts() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    // Fine enough to resolve the dent (about ten edges across it).
+    let (obj, light, _) = write_dent_with(dir.path(), 80);
+    let s = |p: &PathBuf| p.to_str().unwrap_or_default().to_string();
+    let spots = dir.path().join("spots.json");
+    let region = dir.path().join("suggested.json");
+    let o = sheen(&["inspect", &s(&obj), "--light", &s(&light), "--out", &s(&spots), "--suggest", &s(&region)]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let doc: serde_json::Value = serde_json::from_slice(&std::fs::read(&spots).expect("read")).expect("json");
+    let list = doc["spots"].as_array().expect("spots");
+    assert!(!list.is_empty(), "the dent scores below the threshold: {doc}");
+    let worst = &list[0];
+    let c = worst["center"].as_array().expect("center");
+    let (x, y) = (c[0].as_f64().unwrap_or(9.0), c[1].as_f64().unwrap_or(9.0));
+    assert!(
+        ((x - 0.1).powi(2) + (y + 0.05).powi(2)).sqrt() < 0.35,
+        "worst spot at ({x}, {y}), the dent at (0.1, -0.05)"
+    );
+    assert!(worst["score"].as_f64().is_some_and(|v| v >= doc["threshold"].as_f64().unwrap_or(1.0)));
+    let stdout = String::from_utf8_lossy(&o.stdout);
+    assert!(stdout.contains("1. score"), "{stdout}");
+    // The suggested region is a REGION.json that `sheen fair` takes.
+    let r: serde_json::Value = serde_json::from_slice(&std::fs::read(&region).expect("read")).expect("json");
+    let vertices = r["vertices"].as_array().expect("vertices");
+    assert!(vertices.len() > 100 && vertices.len() < 2500, "{} vertices", vertices.len());
+    let out = dir.path().join("faired.obj");
+    let o = sheen(&["fair", &s(&obj), "--region", &s(&region), "--light", &s(&light), "--out", &s(&out)]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    // Fairing the suggestion removes the spot.
+    let after = dir.path().join("after.json");
+    let o = sheen(&["inspect", &s(&out), "--light", &s(&light), "--out", &s(&after)]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let doc: serde_json::Value = serde_json::from_slice(&std::fs::read(&after).expect("read")).expect("json");
+    let near: Vec<&serde_json::Value> = doc["spots"]
+        .as_array()
+        .expect("spots")
+        .iter()
+        .filter(|s| {
+            let c = s["center"].as_array().expect("center");
+            let (cx, cy) = (c[0].as_f64().unwrap_or(9.0), c[1].as_f64().unwrap_or(9.0));
+            ((cx - x).powi(2) + (cy - y).powi(2)).sqrt() < 0.2
+        })
+        .collect();
+    assert!(near.is_empty(), "the spot is still there after fairing: {near:?}");
+}
+
+#[test]
+fn inspect_on_a_clean_panel_reports_nothing_and_bad_arguments_write_nothing() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let (obj, light) = write_panel(dir.path());
+    let s = |p: &PathBuf| p.to_str().unwrap_or_default().to_string();
+    let spots = dir.path().join("spots.json");
+    let o = sheen(&["inspect", &s(&obj), "--light", &s(&light), "--out", &s(&spots)]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(String::from_utf8_lossy(&o.stdout).starts_with("no spot scores"));
+    let doc: serde_json::Value = serde_json::from_slice(&std::fs::read(&spots).expect("read")).expect("json");
+    assert_eq!(doc["spots"].as_array().map(Vec::len), Some(0));
+    let never = dir.path().join("never.json");
+    for args in [
+        vec!["inspect", &s(&obj), "--light", &s(&light), "--threshold", "0", "--out", &s(&never)],
+        vec!["inspect", &s(&obj), "--light", &s(&light), "--suggest", &s(&obj)],
+        vec!["inspect", &s(&obj), "--light", &s(&obj), "--out", &s(&never)],
+        vec!["inspect", &s(&obj), "--light", &s(&light), "--out", &s(&never), "--suggest", &s(&never)],
+    ] {
+        let before = std::fs::read(&obj).expect("read");
+        let o = sheen(&args);
+        assert_eq!(o.status.code(), Some(1), "{args:?}");
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(err.trim().lines().count(), 1, "one line: {err}");
+        assert!(!never.exists(), "{args:?} wrote a file");
+        assert_eq!(std::fs::read(&obj).expect("read"), before, "the mesh is untouched");
+    }
 }

@@ -85,7 +85,7 @@ fn defect_cases() -> Vec<(String, Mesh, Mesh, Vec<LightArray>)> {
     let e = cases.iter().find(|c| c.0 == "elongated-scratch").expect("case").clone();
     let across =
         LightArray::new(e.3[0].origin(), DVec3::Z, DVec3::new(-0.3, 1.0, 0.0), e.3[0].spacing(), None).expect("light");
-    cases.push(("elongated-scratch crossed".into(), e.1, e.2, vec![e.3[0].clone(), across]));
+    cases.push(("elongated-scratch crossed".into(), e.1, e.2, vec![e.3[0], across]));
     cases
 }
 
@@ -230,4 +230,29 @@ fn point_segment(p: DVec3, a: DVec3, b: DVec3) -> f64 {
     let ab = b - a;
     let t = if ab.length_squared() > 0.0 { ((p - a).dot(ab) / ab.length_squared()).clamp(0.0, 1.0) } else { 0.0 };
     p.distance(a + ab * t)
+}
+
+#[test]
+fn scores_do_not_depend_on_the_mesh_resolution_once_it_resolves_the_defect() {
+    use sheen::core::shapes::Defect;
+    let d = Defect::Gauss { amp: 0.004, rho: 0.12 };
+    let light =
+        LightArray::new(DVec3::new(0.0, 0.0, 1.0), DVec3::Z, DVec3::new(1.0, 0.3, 0.0), 0.04, None).expect("light");
+    let mut dented_scores = Vec::new();
+    for n in [60, 120, 240] {
+        let dented = shapes::height_field(n, n, (-1.0, 1.0), (-1.0, 1.0), 0.3, 7, move |x, y| {
+            shapes::panel_height(x, y) + d.dz((0.1, -0.05), x, y)
+        })
+        .expect("mesh");
+        let clean = shapes::height_field(n, n, (-1.0, 1.0), (-1.0, 1.0), 0.3, 7, shapes::panel_height).expect("mesh");
+        let (_, _, dented_score) = score(&dented, std::slice::from_ref(&light));
+        let (_, _, clean_score) = score(&clean, std::slice::from_ref(&light));
+        assert!(clean_score[0].max_score() < 0.2 * DEFAULT_THRESHOLD, "n = {n}: clean {}", clean_score[0].max_score());
+        dented_scores.push(dented_score[0].max_score());
+    }
+    // The dent spans 7, 14 and 29 edges across: the same score within 15 %, above the threshold.
+    let reference = dented_scores[1];
+    for s in &dented_scores {
+        assert!(*s > DEFAULT_THRESHOLD && (s / reference - 1.0).abs() < 0.15, "{dented_scores:?}");
+    }
 }

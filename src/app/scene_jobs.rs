@@ -70,7 +70,7 @@ pub struct HighlightResult {
 /// below the threshold, then yellow through orange to red at and above it.
 pub fn heat_color(base: [f32; 4], score: f64, threshold: f64) -> [f32; 4] {
     let t = if threshold > 0.0 { (score / threshold) as f32 } else { 0.0 };
-    if !(t > 0.25) {
+    if t.is_nan() || t <= 0.25 {
         return base;
     }
     let hot = |a: [f32; 3], b: [f32; 3], f: f32| {

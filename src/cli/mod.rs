@@ -4,6 +4,7 @@ mod bench;
 pub use bench::{builtin_cases, QualityCase};
 mod fair;
 mod info;
+mod inspect;
 mod lines;
 
 use std::path::{Path, PathBuf};
@@ -33,6 +34,8 @@ pub enum Command {
     Fair(fair::FairArgs),
     /// Compute the highlight line model of a mesh for a light array and write it as JSON, OBJ or SVG.
     Lines(lines::LinesArgs),
+    /// Find irregular highlight lines: list the worst spots and suggest a region around the worst.
+    Inspect(inspect::InspectArgs),
     /// Open the desktop app on a mesh (without MESH: on the embedded demo).
     View(ViewArgs),
 }
@@ -62,6 +65,7 @@ pub fn run(cli: Cli) -> Result<(), CliError> {
         Some(Command::Fair(args)) => fair::run(args),
         Some(Command::Info(args)) => info::run(args),
         Some(Command::Lines(args)) => lines::run(args),
+        Some(Command::Inspect(args)) => inspect::run(args),
         Some(Command::View(_)) | None => {
             Err(CliError("the desktop app is started by the executable, not by run()".into()))
         }

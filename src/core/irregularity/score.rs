@@ -175,7 +175,7 @@ fn score_polyline(
     }
     let length = arc[segments];
     let d = positive_median(line.nodes.iter().map(|&k| spacing[k as usize]));
-    if !(length > 0.0) || !(d > 0.0) {
+    if length.is_nan() || length <= 0.0 || d.is_nan() || d <= 0.0 {
         return Vec::new();
     }
     // Local spacing per node, never below the line's median (where the lines spread apart, around a
@@ -291,9 +291,9 @@ fn cubic_fit(q: &[DVec3], half: usize, closed: bool) -> Vec<DVec3> {
         (0..=half).map(|k| (3.0 * (3.0 * m * m + 3.0 * m - 1.0) - 15.0 * (k * k) as f64) / norm).collect();
     let centred = |i: usize| -> DVec3 {
         let mut sum = q[i] * weights[0];
-        for k in 1..=half {
+        for (k, w) in weights.iter().enumerate().skip(1) {
             let (a, b) = if closed { ((i + n - k) % n, (i + k) % n) } else { (i - k, i + k) };
-            sum += (q[a] + q[b]) * weights[k];
+            sum += (q[a] + q[b]) * *w;
         }
         sum
     };
@@ -382,13 +382,14 @@ fn solve4(mut a: [[f64; 4]; 4], mut b: [DVec3; 4]) -> Option<[DVec3; 4]> {
         a.swap(col, pivot);
         b.swap(col, pivot);
         let diag = a[col][col];
-        if !(diag.abs() > 1e-12) {
+        if diag.is_nan() || diag.abs() <= 1e-12 {
             return None;
         }
         for r in col + 1..4 {
             let f = a[r][col] / diag;
-            for k in col..4 {
-                a[r][k] -= f * a[col][k];
+            let pivot_row = a[col];
+            for (x, p) in a[r].iter_mut().zip(pivot_row.iter()).skip(col) {
+                *x -= f * p;
             }
             let sub = b[col] * f;
             b[r] -= sub;

@@ -100,7 +100,7 @@ pub fn find_spots(
             (MEMBER_FRACTION * peak).max(floor)
         }
     };
-    if !(worst > 0.0) {
+    if worst.is_nan() || worst <= 0.0 {
         return Vec::new();
     }
     let mut hot: Vec<Hot> = Vec::new();

@@ -1,0 +1,167 @@
+//! `sheen inspect MESH --light LIGHT.json [--threshold T] [--out SPOTS.json] [--suggest REGION.json]`: the
+//! irregularity finder, headless, for checking a revised mesh in batch.
+
+use std::path::PathBuf;
+
+use clap::Args;
+
+use super::{check_not_input, load_light, load_mesh, CliError};
+use crate::core::highlight::HighlightModel;
+use crate::core::io::{write_files_atomically, OutputFile};
+use crate::core::irregularity::{
+    find_spots, score_lines, suggest_region, touching, LineScores, Spot, DEFAULT_THRESHOLD,
+};
+use crate::core::surface::Surface;
+
+/// Most spots reported.
+const MAX_SPOTS: usize = 50;
+
+/// Arguments of `sheen inspect`.
+#[derive(Debug, Args)]
+pub struct InspectArgs {
+    /// The mesh file (.obj, .gltf, .glb, .stl, .ply, .off).
+    pub mesh: PathBuf,
+    /// A light array (repeat for crossed arrays).
+    #[arg(long, value_name = "LIGHT.json", required = true)]
+    pub light: Vec<PathBuf>,
+    /// Spots scoring at least this are reported (the score is the wobble of a line in line spacings).
+    #[arg(long, value_name = "T", default_value_t = DEFAULT_THRESHOLD)]
+    pub threshold: f64,
+    /// Write the spots as JSON here.
+    #[arg(long, value_name = "SPOTS.json")]
+    pub out: Option<PathBuf>,
+    /// Write the suggested region around the worst spot here, as REGION.json for `sheen fair --region`.
+    #[arg(long, value_name = "REGION.json")]
+    pub suggest: Option<PathBuf>,
+    /// Merge vertices closer than this distance first (for CAD exports with cracked seams).
+    #[arg(long, value_name = "EPS")]
+    pub weld: Option<f64>,
+}
+
+/// One spot in `SPOTS.json`.
+#[derive(Debug, serde::Serialize)]
+struct SpotJson {
+    score: f64,
+    center: [f64; 3],
+    peak: [f64; 3],
+    radius: f64,
+    spacing: f64,
+    light: usize,
+    m: i64,
+    vertices: usize,
+}
+
+/// `SPOTS.json`.
+#[derive(Debug, serde::Serialize)]
+struct SpotsJson {
+    threshold: f64,
+    max_score: f64,
+    spots: Vec<SpotJson>,
+}
+
+/// Scores the lines, prints the worst spots, and writes what was asked for.
+pub fn run(args: InspectArgs) -> Result<(), CliError> {
+    if !(args.threshold.is_finite() && args.threshold > 0.0) {
+        return Err(CliError(format!("--threshold must be a positive number, not {}", args.threshold)));
+    }
+    let inputs: Vec<&PathBuf> = std::iter::once(&args.mesh).chain(&args.light).collect();
+    for out in args.out.iter().chain(&args.suggest) {
+        check_not_input(out, &inputs)?;
+    }
+    if let (Some(a), Some(b)) = (&args.out, &args.suggest) {
+        if a == b {
+            return Err(CliError(format!("{}: --out and --suggest name the same file", a.display())));
+        }
+    }
+    let lights = args.light.iter().map(|p| load_light(p)).collect::<Result<Vec<_>, _>>()?;
+    let mut loaded = load_mesh(&args.mesh, args.weld)?;
+    let source_of_vertex = std::mem::take(&mut loaded.source_of_vertex);
+    let surface = Surface::new(loaded.into_mesh());
+    let mesh = surface.mesh();
+    let mut scored: Vec<(HighlightModel, LineScores)> = Vec::new();
+    for (path, light) in args.light.iter().zip(&lights) {
+        let model = surface
+            .highlight_lines(light)
+            .map_err(|e| CliError(format!("{} with {}: {e}", args.mesh.display(), path.display())))?;
+        let scores = score_lines(mesh.positions(), surface.topology(), surface.normals(), &model);
+        scored.push((model, scores));
+    }
+    let pairs: Vec<(&HighlightModel, &LineScores)> = scored.iter().map(|(m, s)| (m, s)).collect();
+    let spots = find_spots(surface.topology(), &pairs, args.threshold, MAX_SPOTS);
+    let max_score = scored.iter().map(|(_, s)| s.max_score()).fold(0.0, f64::max);
+    if scored.iter().all(|(m, _)| m.polylines.is_empty()) {
+        eprintln!("sheen: warning: {}: no highlight lines to judge with these light arrays", args.mesh.display());
+    }
+    if spots.is_empty() {
+        println!("no spot scores {} or more (worst {max_score:.4})", args.threshold);
+    }
+    for (i, s) in spots.iter().enumerate() {
+        let c = s.center_world;
+        println!(
+            "{:3}. score {:.4} at ({:.6}, {:.6}, {:.6}) radius {:.6} (light {}, line {})",
+            i + 1,
+            s.score,
+            c.x,
+            c.y,
+            c.z,
+            s.radius,
+            s.light,
+            s.m
+        );
+    }
+    let mut files = Vec::new();
+    if let Some(out) = &args.out {
+        let json = SpotsJson {
+            threshold: args.threshold,
+            max_score,
+            spots: spots
+                .iter()
+                .map(|s| SpotJson {
+                    score: s.score,
+                    center: s.center_world.to_array(),
+                    peak: s.peak_world.to_array(),
+                    radius: s.radius,
+                    spacing: s.spacing,
+                    light: s.light,
+                    m: s.m,
+                    vertices: s.vertices.len(),
+                })
+                .collect(),
+        };
+        let bytes = serde_json::to_vec_pretty(&json).map_err(|e| CliError(e.to_string()))?;
+        files.push(OutputFile { path: out.clone(), bytes });
+    }
+    if let Some(path) = &args.suggest {
+        // The worst spot above the threshold with those touching it, else the worst of all.
+        let group: Vec<Spot> = if spots.is_empty() {
+            find_spots(surface.topology(), &pairs, 0.0, 1)
+        } else {
+            touching(&spots, 0, mesh.positions()).into_iter().map(|i| spots[i].clone()).collect()
+        };
+        if group.is_empty() {
+            return Err(CliError(format!(
+                "{}: no highlight line long enough to suggest a region",
+                args.mesh.display()
+            )));
+        }
+        let suggestion = suggest_region(mesh.positions(), surface.topology(), &group)
+            .map_err(|e| CliError(format!("{}: {e}", args.mesh.display())))?;
+        if suggestion.uncovered > 0 {
+            eprintln!(
+                "sheen: warning: {} vertices under the spot lie on or next to the mesh boundary and stay fixed",
+                suggestion.uncovered
+            );
+        }
+        let bytes = serde_json::to_vec(&suggestion.region.to_description(&source_of_vertex))
+            .map_err(|e| CliError(e.to_string()))?;
+        eprintln!(
+            "sheen: suggested region: {} vertices, {} movable -> {}",
+            suggestion.region.len(),
+            suggestion.movable,
+            path.display()
+        );
+        files.push(OutputFile { path: path.clone(), bytes });
+    }
+    write_files_atomically(&files)?;
+    Ok(())
+}
