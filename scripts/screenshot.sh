@@ -1,11 +1,12 @@
 #!/usr/bin/env bash
 # Screenshots of the real Sheen window under Xvfb (software rendering through lavapipe), driven like a
-# user with xdotool: the demo as it opens, then a lasso around the dent with its blue targets, then the
-# faired result.
+# user with xdotool: the demo as it opens, the irregularity finder's heat map, then a lasso around the dent
+# with its blue targets, then the faired result.
 #
 #   scripts/screenshot.sh [OUT_DIR]          (default docs/)
 #
-# Writes OUT_DIR/screenshot.png (opened), screenshot-region.png (lasso + targets), screenshot-faired.png.
+# Writes OUT_DIR/screenshot.png (opened), screenshot-irregularities.png, screenshot-region.png (lasso +
+# targets), screenshot-faired.png.
 # Needs: xvfb xauth mesa-vulkan-drivers libvulkan1 imagemagick xdotool. Builds the release binary if it is
 # missing. The pointer positions assume the default 1280 × 800 window and the demo's default view.
 set -euo pipefail
@@ -22,8 +23,19 @@ xvfb-run -a -s "-screen 0 1280x800x24" bash -c '
   app=$!
   sleep 10
   import -window root "$1/screenshot.png"
+  # Hover before each click: egui acts on a click where the pointer already is. The first click on empty
+  # panel space only gives the window the focus.
+  click() { xdotool mousemove "$1" "$2"; sleep 0.5; xdotool click 1; sleep 0.5; }
+  click 1150 740
+  # The irregularity finder: the heat map on the lines and the worst spots; then off again.
+  click 1016 61
+  xdotool mousemove 1200 740
+  sleep 4
+  import -window root "$1/screenshot-irregularities.png"
+  click 1016 61
+  sleep 2
   # The Lasso tool, then a freehand loop around the dent (an ellipse on screen: the panel is seen obliquely).
-  xdotool mousemove 1107 61 click 1
+  click 1107 117
   sleep 1
   cx=680; cy=345
   xdotool mousemove $((cx + 75)) $cy
@@ -40,10 +52,10 @@ xvfb-run -a -s "-screen 0 1280x800x24" bash -c '
   sleep 4
   import -window root "$1/screenshot-region.png"
   # The Fair button sits under the parameters once a region exists.
-  xdotool mousemove 1027 342 click 1
+  click 1027 398
   sleep 6
   import -window root "$1/screenshot-faired.png"
   kill $app 2>/dev/null || true
   wait $app 2>/dev/null || true
 ' "$bin" "$out"
-echo "wrote $out/screenshot.png, $out/screenshot-region.png, $out/screenshot-faired.png"
+echo "wrote $out/screenshot.png, $out/screenshot-irregularities.png, $out/screenshot-region.png, $out/screenshot-faired.png"
