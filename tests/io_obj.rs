@@ -178,3 +178,32 @@ fn weld_tolerance_closes_cracked_seams() {
     welded.save(&welded.mesh, &out, SaveOptions::default()).expect("save");
     assert_eq!(std::fs::read(&out).expect("read"), text);
 }
+
+#[test]
+fn a_released_text_is_read_again_for_the_save_and_a_changed_input_is_refused() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let path = write(dir.path(), "cube.obj", CUBE_WITH_EXTRAS.as_bytes());
+    let mut loaded = load(&path, LoadOptions::default()).expect("load");
+    let kept = load(&path, LoadOptions::default()).expect("load");
+    loaded.release_source_bytes();
+    let mut moved = loaded.mesh.clone();
+    let mut p = moved.positions().to_vec();
+    p[3] = DVec3::new(1.0, -1.0, 1.5);
+    moved.set_positions(p).expect("positions");
+    // The same bytes as a save that kept the text all along.
+    let (a, b) = (dir.path().join("released.obj"), dir.path().join("kept.obj"));
+    loaded.save(&moved, &a, SaveOptions::default()).expect("save after release");
+    kept.save(&moved, &b, SaveOptions::default()).expect("save");
+    assert_eq!(std::fs::read(&a).expect("read"), std::fs::read(&b).expect("read"));
+    // The input changed on disk meanwhile: a clear error and no output, rather than a mixed file.
+    std::fs::write(&path, CUBE_WITH_EXTRAS.replace("o Cube", "o Box")).expect("edit the input");
+    let c = dir.path().join("after-edit.obj");
+    let err = loaded.save(&moved, &c, SaveOptions::default()).expect_err("a changed input is refused");
+    assert!(err.to_string().contains("changed on disk"), "{err}");
+    assert!(!c.exists());
+    // And a deleted input is an error too.
+    std::fs::remove_file(&path).expect("remove");
+    let err = loaded.save(&moved, &c, SaveOptions::default()).expect_err("a missing input is refused");
+    assert!(err.to_string().contains("could not read the input"), "{err}");
+    assert!(!c.exists());
+}

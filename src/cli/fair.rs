@@ -108,7 +108,7 @@ pub fn run(args: FairArgs) -> Result<(), CliError> {
     if method == Method::Highlight && lights.is_empty() {
         return Err(CliError("the highlight method needs --light LIGHT.json (or a --session with lights)".into()));
     }
-    let loaded = load_mesh(&args.mesh, args.weld)?;
+    let mut loaded = load_mesh(&args.mesh, args.weld)?;
     // Fairing errors concern the region: name the file it came from.
     let region_source: &Path = match (&args.region, &session) {
         (Some(p), _) => p,
@@ -124,6 +124,8 @@ pub fn run(args: FairArgs) -> Result<(), CliError> {
         },
         (None, None) => return Err(CliError("give --region REGION.json (or a --session with a region)".into())),
     };
+    // The file's bytes are read again for the save: not held while the topology and the fairing peak.
+    loaded.release_source_bytes();
     let surface = Surface::new(loaded.mesh.clone());
     let bar = if std::io::stderr().is_terminal() {
         let bar = indicatif::ProgressBar::new(params.max_iterations as u64);

@@ -59,8 +59,10 @@ pub fn run(args: LinesArgs) -> Result<(), CliError> {
             args.mesh.display()
         );
     }
+    // Only the JSON needs the connectivity, and none needs the positions or normals any more.
+    let topology = surface.into_topology();
     let bytes = match format {
-        LinesFormat::Json => export::model_to_json(&model, surface.topology(), &source_of_vertex),
+        LinesFormat::Json => export::model_to_json(&model, &topology, &source_of_vertex),
         LinesFormat::Obj => export::model_to_obj(&model),
         LinesFormat::Svg => export::model_to_svg(&model, &light),
     };

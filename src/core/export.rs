@@ -22,9 +22,27 @@ struct PolylineJson<'a> {
     nodes: &'a [u32],
 }
 
+/// The nodes, serialized one by one as they are read (a list of them first would be another 40 bytes per
+/// node at the moment a large export peaks).
+struct NodesJson<'a> {
+    model: &'a HighlightModel,
+    topology: &'a Topology,
+    source_of_vertex: &'a [u32],
+}
+
+impl Serialize for NodesJson<'_> {
+    fn serialize<S: serde::Serializer>(&self, serializer: S) -> Result<S::Ok, S::Error> {
+        serializer.collect_seq(self.model.nodes.iter().map(|n| NodeJson {
+            position: n.position.to_array(),
+            m: n.m,
+            edge: node_source_edge(n.site, self.topology, self.source_of_vertex),
+        }))
+    }
+}
+
 #[derive(Serialize)]
 struct ModelJson<'a> {
-    nodes: Vec<NodeJson>,
+    nodes: NodesJson<'a>,
     polylines: Vec<PolylineJson<'a>>,
 }
 
@@ -47,15 +65,7 @@ pub fn node_source_edge(site: NodeSite, topology: &Topology, source_of_vertex: &
 /// full f64 precision (shortest round-trip), `edge` in file vertex indices.
 pub fn model_to_json(model: &HighlightModel, topology: &Topology, source_of_vertex: &[u32]) -> Vec<u8> {
     let doc = ModelJson {
-        nodes: model
-            .nodes
-            .iter()
-            .map(|n| NodeJson {
-                position: n.position.to_array(),
-                m: n.m,
-                edge: node_source_edge(n.site, topology, source_of_vertex),
-            })
-            .collect(),
+        nodes: NodesJson { model, topology, source_of_vertex },
         polylines: model.polylines.iter().map(|p| PolylineJson { m: p.m, closed: p.closed, nodes: &p.nodes }).collect(),
     };
     // Serializing plain numbers and arrays cannot fail.

@@ -56,10 +56,13 @@ pub enum MeshError {
 /// Positions are f64 because fairing moves vertices by tiny amounts that f32 would round away on models
 /// measured in millimetres. A `Mesh` is always valid (finite coordinates, in-range indices, no triangle with a
 /// repeated vertex, at least one triangle): the constructor checks, so nothing downstream has to.
+///
+/// Clones share the triangle list (it never changes once built): the CLI and the app keep the loaded mesh
+/// beside the one being faired, and on a large model a second triangle list is 12 bytes per triangle.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Mesh {
     positions: Vec<DVec3>,
-    triangles: Vec<[u32; 3]>,
+    triangles: std::sync::Arc<Vec<[u32; 3]>>,
 }
 
 impl Mesh {
@@ -88,7 +91,7 @@ impl Mesh {
                 return Err(MeshError::RepeatedVertex { triangle, index: tri[1] });
             }
         }
-        Ok(Self { positions, triangles })
+        Ok(Self { positions, triangles: std::sync::Arc::new(triangles) })
     }
 
     /// Vertex positions, in the model's world space.

@@ -32,6 +32,11 @@ impl Surface {
         self.mesh
     }
 
+    /// The topology alone, dropping the mesh and normals (for exports that only need the connectivity).
+    pub fn into_topology(self) -> Topology {
+        self.topology
+    }
+
     /// The mesh.
     pub fn mesh(&self) -> &Mesh {
         &self.mesh

@@ -53,13 +53,27 @@ impl Topology {
                 *slot += 1;
             }
         }
-        let mut edges = Vec::with_capacity(tris.len() * 3 / 2 + 1);
+        drop(fill);
+        // Sort the buckets and count the edges first, so the edge arrays are allocated once at their size
+        // (growing them by doubling cost a third more memory than the topology itself at its peak).
+        let mut edge_count = 0usize;
+        for a in 0..n {
+            let bucket = &mut buckets[bucket_offsets[a] as usize..bucket_offsets[a + 1] as usize];
+            bucket.sort_unstable();
+            let mut prev = u32::MAX;
+            for &(b, _) in bucket.iter() {
+                if b != prev {
+                    edge_count += 1;
+                    prev = b;
+                }
+            }
+        }
+        let mut edges = Vec::with_capacity(edge_count);
         let mut tri_edges = vec![[0u32; 3]; tris.len()];
-        let mut edge_tri_counts: Vec<u32> = Vec::with_capacity(edges.capacity());
+        let mut edge_tri_counts: Vec<u32> = Vec::with_capacity(edge_count);
         for a in 0..n {
             let range = bucket_offsets[a] as usize..bucket_offsets[a + 1] as usize;
-            let bucket = &mut buckets[range];
-            bucket.sort_unstable();
+            let bucket = &buckets[range];
             let mut prev = u32::MAX;
             for &(b, he) in bucket.iter() {
                 if b != prev {
@@ -72,6 +86,8 @@ impl Topology {
                 tri_edges[he as usize / 3][he as usize % 3] = e as u32;
             }
         }
+        drop(buckets);
+        drop(bucket_offsets);
         let edge_tri_offsets = prefix_sums(&edge_tri_counts);
         let mut fill = edge_tri_offsets.clone();
         let mut edge_tris = vec![0u32; tris.len() * 3];
@@ -82,12 +98,14 @@ impl Topology {
                 *slot += 1;
             }
         }
+        drop(fill);
         let mut degree = vec![0u32; n];
         for &[a, b] in &edges {
             degree[a as usize] += 1;
             degree[b as usize] += 1;
         }
         let ring_offsets = prefix_sums(&degree);
+        drop(degree);
         let mut fill = ring_offsets.clone();
         let mut ring_neighbors = vec![0u32; edges.len() * 2];
         let mut ring_edges = vec![0u32; edges.len() * 2];
@@ -99,6 +117,7 @@ impl Topology {
                 *slot += 1;
             }
         }
+        drop(fill);
         let mut vdeg = vec![0u32; n];
         for t in tris {
             for &v in t {
@@ -106,6 +125,7 @@ impl Topology {
             }
         }
         let vertex_tri_offsets = prefix_sums(&vdeg);
+        drop(vdeg);
         let mut fill = vertex_tri_offsets.clone();
         let mut vertex_tris = vec![0u32; tris.len() * 3];
         for (ti, t) in tris.iter().enumerate() {
@@ -115,6 +135,7 @@ impl Topology {
                 *slot += 1;
             }
         }
+        drop(fill);
         let mut boundary_vertex = vec![false; n];
         let mut boundary_edge_count = 0;
         let mut non_manifold_edges = Vec::new();

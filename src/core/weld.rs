@@ -75,8 +75,9 @@ pub fn weld_within(positions: &[DVec3], representative: &[u32], eps: f64) -> Vec
 /// vertex, its first file vertex.
 pub fn compact(positions: &[DVec3], map: &mut [u32]) -> (Vec<DVec3>, Vec<u32>) {
     let mut dense = vec![u32::MAX; positions.len()];
-    let mut mesh_positions = Vec::new();
-    let mut source_of_vertex = Vec::new();
+    // Sized for the common case of no merges, so the vectors never grow by doubling.
+    let mut mesh_positions = Vec::with_capacity(positions.len());
+    let mut source_of_vertex = Vec::with_capacity(positions.len());
     for (i, slot) in map.iter_mut().enumerate() {
         let rep = *slot as usize;
         if dense[rep] == u32::MAX {
@@ -86,6 +87,8 @@ pub fn compact(positions: &[DVec3], map: &mut [u32]) -> (Vec<DVec3>, Vec<u32>) {
         }
         *slot = dense[rep];
     }
+    mesh_positions.shrink_to_fit();
+    source_of_vertex.shrink_to_fit();
     (mesh_positions, source_of_vertex)
 }
 

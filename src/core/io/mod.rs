@@ -199,6 +199,15 @@ pub fn load(path: &Path, options: LoadOptions) -> Result<LoadedMesh, IoError> {
         return Err(IoError::Refused { path: path.to_path_buf(), problem: "file is larger than 16 GiB".into() });
     }
     let bytes = std::fs::read(path).map_err(os)?;
+    if format == FileFormat::Obj {
+        // The OBJ backing keeps the text: hand it over rather than copy it.
+        if bytes.is_empty() {
+            return Err(IoError::Format { path: path.to_path_buf(), problem: "file is empty".into() });
+        }
+        let raw = obj::parse_owned(bytes).map_err(|problem| IoError::Format { path: path.to_path_buf(), problem })?;
+        return assemble(raw, path, format, options)
+            .map_err(|problem| IoError::Format { path: path.to_path_buf(), problem });
+    }
     load_from_bytes(&bytes, path, format, options)
 }
 
@@ -295,6 +304,16 @@ fn assemble(raw: RawMesh, path: &Path, format: FileFormat, options: LoadOptions)
 }
 
 impl LoadedMesh {
+    /// Lets go of the file's bytes kept for a byte-preserving save (an OBJ's text, as large as the file)
+    /// until the save, which reads the file again and refuses if it changed on disk meanwhile. For
+    /// commands that save minutes later at most (`sheen fair`), so a large model's peak memory is lower.
+    /// Other formats keep what they kept.
+    pub fn release_source_bytes(&mut self) {
+        if let Backing::Obj(b) = &mut self.backing {
+            b.release_text();
+        }
+    }
+
     /// The mesh, with everything kept only for saving dropped (the file's bytes and layout): for commands
     /// that never write the mesh back, so a large file does not stay in memory twice.
     pub fn into_mesh(self) -> Mesh {
@@ -369,7 +388,7 @@ impl LoadedMesh {
             SaveContext { positions: &positions, moved: &moved, normals: &normals, normal_changed: &normal_changed };
         let single = |bytes: Vec<u8>| vec![OutputFile { path: out.to_path_buf(), bytes }];
         Ok(match &self.backing {
-            Backing::Obj(b) => single(obj::write(b, &ctx)),
+            Backing::Obj(b) => single(obj::write(b, &b.text(&self.path)?, &ctx)),
             Backing::Gltf(b) => gltf::write(b, &ctx, out)?,
             Backing::Stl(b) => single(stl::write(b.binary, &positions, &b.triangles)),
             Backing::Ply(b) => single(ply::write(Some(b), &positions, &[], Some((&normals, &normal_changed)))),

@@ -23,6 +23,40 @@ struct VertexSpan {
 pub(crate) struct ObjBacking {
     text: Vec<u8>,
     spans: Vec<VertexSpan>,
+    /// Set once the text was let go ([`ObjBacking::release_text`]): the file's length and hash, to check
+    /// that the file read again at the save is still the one loaded.
+    released: Option<(usize, u64)>,
+}
+
+/// A hash of file contents (to notice a file that changed on disk; not for security).
+fn fingerprint(bytes: &[u8]) -> (usize, u64) {
+    use std::hash::Hasher;
+    let mut h = std::collections::hash_map::DefaultHasher::new();
+    h.write(bytes);
+    (bytes.len(), h.finish())
+}
+
+impl ObjBacking {
+    /// Lets go of the text (as large as the file) until the save, which reads the file again.
+    pub(crate) fn release_text(&mut self) {
+        if self.released.is_none() {
+            self.released = Some(fingerprint(&self.text));
+            self.text = Vec::new();
+        }
+    }
+
+    /// The original text: kept, or read again from `path` and checked against the fingerprint.
+    pub(crate) fn text(&self, path: &std::path::Path) -> Result<std::borrow::Cow<'_, [u8]>, String> {
+        let Some(expected) = self.released else { return Ok(std::borrow::Cow::Borrowed(&self.text)) };
+        let bytes = std::fs::read(path).map_err(|e| format!("could not read the input {} again: {e}", path.display()))?;
+        if fingerprint(&bytes) != expected {
+            return Err(format!(
+                "the input {} changed on disk since it was loaded; not saving over its layout",
+                path.display()
+            ));
+        }
+        Ok(std::borrow::Cow::Owned(bytes))
+    }
 }
 
 /// One logical line (continuations with a trailing backslash joined), with its start offset.
@@ -115,6 +149,26 @@ fn vertex_ref(token: &[u8], seen: usize) -> Result<u32, String> {
 
 /// Parses OBJ text: `v` lines in file order become the file vertices; `f` polygons are triangulated as fans.
 pub(crate) fn parse(bytes: &[u8]) -> Result<RawMesh, String> {
+    parse_owned(bytes.to_vec())
+}
+
+/// [`parse`], keeping `bytes` themselves for the save instead of a copy (on a large file the copy is as
+/// big as the file, at the moment the load's memory peaks).
+pub(crate) fn parse_owned(bytes: Vec<u8>) -> Result<RawMesh, String> {
+    let (positions, triangles, warnings, spans) = parse_text(&bytes)?;
+    Ok(RawMesh {
+        positions,
+        triangles,
+        weld_exact: false,
+        warnings,
+        backing: Backing::Obj(ObjBacking { text: bytes, spans, released: None }),
+    })
+}
+
+/// What [`parse`] reads from the text: positions, triangles, warnings and the spans of the `v` lines.
+type Parsed = (Vec<DVec3>, Vec<[u32; 3]>, Vec<String>, Vec<VertexSpan>);
+
+fn parse_text(bytes: &[u8]) -> Result<Parsed, String> {
     let mut positions = Vec::new();
     let mut spans = Vec::new();
     let mut triangles = Vec::new();
@@ -168,13 +222,7 @@ pub(crate) fn parse(bytes: &[u8]) -> Result<RawMesh, String> {
     if positions.is_empty() {
         return Err("no vertices (`v` lines) found: not an OBJ mesh".into());
     }
-    Ok(RawMesh {
-        positions,
-        triangles,
-        weld_exact: false,
-        warnings,
-        backing: Backing::Obj(ObjBacking { text: bytes.to_vec(), spans }),
-    })
+    Ok((positions, triangles, warnings, spans))
 }
 
 /// Formats an f64 so it reads back as the same number (shortest round-trip representation).
@@ -184,19 +232,21 @@ pub(crate) fn fmt_f64(x: f64) -> String {
 }
 
 /// Rewrites the coordinates of moved vertices in the original text; every other byte is kept.
-pub(crate) fn write(backing: &ObjBacking, ctx: &SaveContext) -> Vec<u8> {
-    let mut out = Vec::with_capacity(backing.text.len() + 64);
+///
+/// `text` is the original file ([`ObjBacking::text`]).
+pub(crate) fn write(backing: &ObjBacking, text: &[u8], ctx: &SaveContext) -> Vec<u8> {
+    let mut out = Vec::with_capacity(text.len() + 64);
     let mut copied = 0usize;
     for (i, span) in backing.spans.iter().enumerate() {
         if !ctx.moved[i] {
             continue;
         }
         let p = ctx.positions[i];
-        out.extend_from_slice(&backing.text[copied..span.start]);
+        out.extend_from_slice(&text[copied..span.start]);
         out.extend_from_slice(format!("v {} {} {}", fmt_f64(p.x), fmt_f64(p.y), fmt_f64(p.z)).as_bytes());
         copied = span.coords_end;
     }
-    out.extend_from_slice(&backing.text[copied..]);
+    out.extend_from_slice(&text[copied..]);
     out
 }
 
