@@ -57,3 +57,33 @@ fn fairing_and_extraction_are_bit_identical_across_runs_and_thread_counts() {
         assert!(run(threads) == reference, "the result with {threads} threads differs from the 1-thread run");
     }
 }
+
+/// A region of about 5,000 movable vertices (supernodal factorization with large dense blocks, several
+/// active-set changes per QP).
+fn large_run(threads: usize) -> (usize, Vec<[u64; 3]>) {
+    let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().expect("pool");
+    pool.install(|| {
+        let dent = Defect::Ripple { amp: 0.003, rho: 0.3, k: 25.0 };
+        let mesh = shapes::height_field(141, 141, (-1.0, 1.0), (-1.0, 1.0), 0.3, 5, move |x, y| {
+            shapes::panel_height(x, y) + dent.dz((0.0, 0.0), x, y)
+        })
+        .expect("mesh");
+        let flat: Vec<DVec3> = mesh.positions().iter().map(|p| DVec3::new(p.x, p.y, 0.0)).collect();
+        let region = Region::from_sphere(&flat, DVec3::ZERO, 0.62).expect("region");
+        let lights = vec![LightArray::new(DVec3::new(0.0, 0.0, 1.0), DVec3::Z, DVec3::X, 0.06, None).expect("light")];
+        let surface = Surface::new(mesh);
+        let params = FairingParams { max_iterations: 3, ..FairingParams::default() };
+        let out =
+            fairing::fair(&surface, &region, &lights, &params, &mut |_| {}, &AtomicBool::new(false)).expect("fair");
+        (out.report.movable_vertices, bits(&out.positions))
+    })
+}
+
+#[test]
+fn a_large_fairing_is_bit_identical_across_thread_counts() {
+    let (movable, reference) = large_run(1);
+    assert!(movable >= 4000, "only {movable} movable vertices");
+    for threads in [2, 3] {
+        assert!(large_run(threads).1 == reference, "the result with {threads} threads differs from the 1-thread run");
+    }
+}
