@@ -122,6 +122,7 @@ pub fn exercise_pipeline(data: &[u8]) {
     let radius = 0.2 + f64::from(b.byte()) / 255.0 * 0.6;
     let flat: Vec<DVec3> = surface.mesh().positions().iter().map(|p| DVec3::new(p.x, p.y, 0.0)).collect();
     let Ok(region) = Region::from_sphere(&flat, center, radius) else { return };
+    exercise_irregularity(&surface, &light);
     for method in [fairing::Method::Highlight, fairing::Method::Bilaplacian] {
         let params = FairingParams { method, max_iterations: 3, ..FairingParams::default() };
         let outcome = fairing::fair(&surface, &region, &[light], &params, &mut |_| {}, &AtomicBool::new(false));
@@ -134,6 +135,25 @@ pub fn exercise_pipeline(data: &[u8]) {
                     assert!(p == q, "fairing moved vertex {v} outside the region");
                 }
             }
+        }
+    }
+}
+
+/// The irregularity finder on whatever lines the light gives: scores finite and non-negative, spots with
+/// vertices of this mesh, and a suggestion that is an error or a region whose movable set holds the spot.
+fn exercise_irregularity(surface: &Surface, light: &LightArray) {
+    use crate::core::irregularity::{find_spots, score_lines, suggest_region, touching};
+    let Ok(model) = surface.highlight_lines(light) else { return };
+    let mesh = surface.mesh();
+    let scores = score_lines(mesh.positions(), surface.topology(), surface.normals(), &model);
+    assert_eq!(scores.node_score.len(), model.nodes.len());
+    assert!(scores.node_score.iter().all(|s| s.is_finite() && *s >= 0.0), "a score is negative or not finite");
+    let spots = find_spots(surface.topology(), &[(&model, &scores)], 0.0, 3);
+    for (i, spot) in spots.iter().enumerate() {
+        assert!(spot.vertices.iter().all(|&v| (v as usize) < mesh.vertex_count()));
+        let group: Vec<_> = touching(&spots, i, mesh.positions()).into_iter().map(|k| spots[k].clone()).collect();
+        if let Ok(s) = suggest_region(mesh.positions(), surface.topology(), &group) {
+            assert!(s.movable > 0 && s.region.len() >= s.movable);
         }
     }
 }

@@ -48,7 +48,8 @@ impl ObjBacking {
     /// The original text: kept, or read again from `path` and checked against the fingerprint.
     pub(crate) fn text(&self, path: &std::path::Path) -> Result<std::borrow::Cow<'_, [u8]>, String> {
         let Some(expected) = self.released else { return Ok(std::borrow::Cow::Borrowed(&self.text)) };
-        let bytes = std::fs::read(path).map_err(|e| format!("could not read the input {} again: {e}", path.display()))?;
+        let bytes =
+            std::fs::read(path).map_err(|e| format!("could not read the input {} again: {e}", path.display()))?;
         if fingerprint(&bytes) != expected {
             return Err(format!(
                 "the input {} changed on disk since it was loaded; not saving over its layout",
