@@ -255,11 +255,15 @@ fn unsaved_changes_are_asked_about_before_opening_another_file() {
 
 /// Counts pixels of the viewport darker than `level` (highlight lines are near black on grey).
 fn dark_pixels(image: &image::RgbaImage, rect: egui::Rect, level: u8) -> usize {
+    count_pixels(image, rect, |p| p[0] < level && p[1] < level && p[2] < level)
+}
+
+/// Pixels in `rect` (clipped to the image) for which `keep` holds.
+fn count_pixels(image: &image::RgbaImage, rect: egui::Rect, keep: impl Fn(&image::Rgba<u8>) -> bool) -> usize {
     let mut n = 0;
     for y in rect.min.y as u32..(rect.max.y as u32).min(image.height()) {
         for x in rect.min.x as u32..(rect.max.x as u32).min(image.width()) {
-            let p = image.get_pixel(x, y);
-            if p[0] < level && p[1] < level && p[2] < level {
+            if keep(image.get_pixel(x, y)) {
                 n += 1;
             }
         }
@@ -487,16 +491,7 @@ fn the_brush_paints_visible_vertices_erases_with_shift_and_each_stroke_is_one_un
 
 /// Pixels in `rect` of the heat map's hot colours (orange to red: strong red, little green and blue).
 fn hot_pixels(image: &image::RgbaImage, rect: egui::Rect) -> usize {
-    let mut n = 0;
-    for y in rect.min.y as u32..(rect.max.y as u32).min(image.height()) {
-        for x in rect.min.x as u32..(rect.max.x as u32).min(image.width()) {
-            let p = image.get_pixel(x, y);
-            if p[0] > 180 && p[1] < 140 && p[2] < 80 {
-                n += 1;
-            }
-        }
-    }
-    n
+    count_pixels(image, rect, |p| p[0] > 180 && p[1] < 140 && p[2] < 80)
 }
 
 #[test]

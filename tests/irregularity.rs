@@ -35,7 +35,7 @@ fn worst_spots(
         return find_spots(surface.topology(), &pairs, 0.0, 1);
     }
     let positions = surface.mesh().positions();
-    touching(&above, 0, positions).into_iter().map(|i| above[i].clone()).collect()
+    touching(&above, 0, positions)
 }
 
 /// The light array the app starts with on a model (plane above, 41 sources along x or y).

@@ -1005,7 +1005,7 @@ impl SheenApp {
         let group: Vec<Spot> = match chosen {
             Some(i) => {
                 let positions = self.doc.as_ref().map_or(&[][..], |d| d.surface.mesh().positions());
-                touching(&found.spots, i, positions).into_iter().map(|k| found.spots[k].clone()).collect()
+                touching(&found.spots, i, positions)
             }
             None => found.worst.iter().cloned().collect(),
         };

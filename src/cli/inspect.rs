@@ -136,7 +136,7 @@ pub fn run(args: InspectArgs) -> Result<(), CliError> {
         let group: Vec<Spot> = if spots.is_empty() {
             find_spots(surface.topology(), &pairs, 0.0, 1)
         } else {
-            touching(&spots, 0, mesh.positions()).into_iter().map(|i| spots[i].clone()).collect()
+            touching(&spots, 0, mesh.positions())
         };
         if group.is_empty() {
             return Err(CliError(format!(

@@ -151,7 +151,7 @@ fn exercise_irregularity(surface: &Surface, light: &LightArray) {
     let spots = find_spots(surface.topology(), &[(&model, &scores)], 0.0, 3);
     for (i, spot) in spots.iter().enumerate() {
         assert!(spot.vertices.iter().all(|&v| (v as usize) < mesh.vertex_count()));
-        let group: Vec<_> = touching(&spots, i, mesh.positions()).into_iter().map(|k| spots[k].clone()).collect();
+        let group = touching(&spots, i, mesh.positions());
         if let Ok(s) = suggest_region(mesh.positions(), surface.topology(), &group) {
             assert!(s.movable > 0 && s.region.len() >= s.movable);
         }

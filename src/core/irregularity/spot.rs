@@ -220,8 +220,9 @@ pub fn find_spots(
 
 /// Spot `index` and every spot touching it, directly or through others (some vertex of one within
 /// [`MERGE_SPACINGS`] line spacings of some vertex of the other; `positions` are the mesh's): one defect
-/// seen as several spots, such as a long scratch that lines cross only near its ends. Ascending indices.
-pub fn touching(spots: &[Spot], index: usize, positions: &[DVec3]) -> Vec<usize> {
+/// seen as several spots, such as a long scratch that lines cross only near its ends. In the order of
+/// `spots`; what "Suggest region" covers.
+pub fn touching(spots: &[Spot], index: usize, positions: &[DVec3]) -> Vec<Spot> {
     if index >= spots.len() {
         return Vec::new();
     }
@@ -252,5 +253,5 @@ pub fn touching(spots: &[Spot], index: usize, positions: &[DVec3]) -> Vec<usize>
         i += 1;
     }
     group.sort_unstable();
-    group
+    group.into_iter().map(|k| spots[k].clone()).collect()
 }
