@@ -199,16 +199,7 @@ pub fn load(path: &Path, options: LoadOptions) -> Result<LoadedMesh, IoError> {
         return Err(IoError::Refused { path: path.to_path_buf(), problem: "file is larger than 16 GiB".into() });
     }
     let bytes = std::fs::read(path).map_err(os)?;
-    if format == FileFormat::Obj {
-        // The OBJ backing keeps the text: hand it over rather than copy it.
-        if bytes.is_empty() {
-            return Err(IoError::Format { path: path.to_path_buf(), problem: "file is empty".into() });
-        }
-        let raw = obj::parse_owned(bytes).map_err(|problem| IoError::Format { path: path.to_path_buf(), problem })?;
-        return assemble(raw, path, format, options)
-            .map_err(|problem| IoError::Format { path: path.to_path_buf(), problem });
-    }
-    load_from_bytes(&bytes, path, format, options)
+    load_bytes(std::borrow::Cow::Owned(bytes), path, format, options)
 }
 
 /// Loads a mesh from bytes already in memory; `path` names it in messages and locates external glTF buffers.
@@ -218,16 +209,27 @@ pub fn load_from_bytes(
     format: FileFormat,
     options: LoadOptions,
 ) -> Result<LoadedMesh, IoError> {
+    load_bytes(std::borrow::Cow::Borrowed(bytes), path, format, options)
+}
+
+/// [`load_from_bytes`] for borrowed or owned bytes: owned ones become an OBJ's backing as they are (the
+/// text kept for the save), borrowed ones are copied there.
+fn load_bytes(
+    bytes: std::borrow::Cow<'_, [u8]>,
+    path: &Path,
+    format: FileFormat,
+    options: LoadOptions,
+) -> Result<LoadedMesh, IoError> {
     let fail = |problem: String| IoError::Format { path: path.to_path_buf(), problem };
     if bytes.is_empty() {
         return Err(fail("file is empty".into()));
     }
     let raw = match format {
-        FileFormat::Obj => obj::parse(bytes),
-        FileFormat::Gltf | FileFormat::Glb => gltf::parse(bytes, path),
-        FileFormat::Stl => stl::parse(bytes),
-        FileFormat::Ply => ply::parse(bytes),
-        FileFormat::Off => off::parse(bytes),
+        FileFormat::Obj => obj::parse_owned(bytes.into_owned()),
+        FileFormat::Gltf | FileFormat::Glb => gltf::parse(&bytes, path),
+        FileFormat::Stl => stl::parse(&bytes),
+        FileFormat::Ply => ply::parse(&bytes),
+        FileFormat::Off => off::parse(&bytes),
     }
     .map_err(fail)?;
     assemble(raw, path, format, options).map_err(fail)

@@ -149,12 +149,8 @@ fn vertex_ref(token: &[u8], seen: usize) -> Result<u32, String> {
 }
 
 /// Parses OBJ text: `v` lines in file order become the file vertices; `f` polygons are triangulated as fans.
-pub(crate) fn parse(bytes: &[u8]) -> Result<RawMesh, String> {
-    parse_owned(bytes.to_vec())
-}
-
-/// [`parse`], keeping `bytes` themselves for the save instead of a copy (on a large file the copy is as
-/// big as the file, at the moment the load's memory peaks).
+/// `bytes` themselves are kept for the save (a copy would be as big as the file, at the moment the load's
+/// memory peaks).
 pub(crate) fn parse_owned(bytes: Vec<u8>) -> Result<RawMesh, String> {
     let (positions, triangles, warnings, spans) = parse_text(&bytes)?;
     Ok(RawMesh {
@@ -166,7 +162,7 @@ pub(crate) fn parse_owned(bytes: Vec<u8>) -> Result<RawMesh, String> {
     })
 }
 
-/// What [`parse`] reads from the text: positions, triangles, warnings and the spans of the `v` lines.
+/// What [`parse_owned`] reads from the text: positions, triangles, warnings and the spans of the `v` lines.
 type Parsed = (Vec<DVec3>, Vec<[u32; 3]>, Vec<String>, Vec<VertexSpan>);
 
 fn parse_text(bytes: &[u8]) -> Result<Parsed, String> {
@@ -269,7 +265,7 @@ mod tests {
     use super::*;
 
     fn parse_ok(text: &str) -> RawMesh {
-        match parse(text.as_bytes()) {
+        match parse_owned(text.as_bytes().to_vec()) {
             Ok(raw) => raw,
             Err(e) => panic!("parse failed: {e}"),
         }
@@ -285,15 +281,15 @@ mod tests {
 
     #[test]
     fn errors_name_the_line() {
-        let e = parse(b"v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 0\n").err().unwrap_or_default();
+        let e = parse_owned(b"v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 0\n".to_vec()).err().unwrap_or_default();
         assert!(e.contains("line 4") && e.contains("index 0"), "{e}");
-        let e = parse(b"v 0 0 0\nv 1 x 0\n").err().unwrap_or_default();
+        let e = parse_owned(b"v 0 0 0\nv 1 x 0\n".to_vec()).err().unwrap_or_default();
         assert!(e.contains("line 2") && e.contains("not a number"), "{e}");
-        let e = parse(b"v 0 0 0\nf 1 2 3\n").err().unwrap_or_default();
+        let e = parse_owned(b"v 0 0 0\nf 1 2 3\n".to_vec()).err().unwrap_or_default();
         assert!(e.contains("not defined"), "{e}");
-        let e = parse(b"v 0 0 nan\n").err().unwrap_or_default();
+        let e = parse_owned(b"v 0 0 nan\n".to_vec()).err().unwrap_or_default();
         assert!(e.contains("non-finite"), "{e}");
-        let e = parse(b"\x00\x01garbage\xff").err().unwrap_or_default();
+        let e = parse_owned(b"\x00\x01garbage\xff".to_vec()).err().unwrap_or_default();
         assert!(e.contains("no vertices"), "{e}");
     }
 

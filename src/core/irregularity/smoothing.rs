@@ -9,8 +9,6 @@ pub enum Ends {
     Periodic,
     /// Mirrored about the end value (`2·x₀ − x₋ₖ`): a straight continuation, for positions.
     Odd,
-    /// Mirrored (`x₋ₖ = xₖ`): a flat continuation, for a curvature signal.
-    Even,
 }
 
 /// Smooths `x` with three passes of a box of the width whose variance matches a Gaussian of `sigma` samples
@@ -35,10 +33,9 @@ fn box_pass(x: &[DVec3], half: usize, ends: Ends) -> Vec<DVec3> {
     let at = |i: i64| -> DVec3 {
         match ends {
             Ends::Periodic => x[i.rem_euclid(n) as usize],
-            Ends::Even | Ends::Odd => {
-                // Reflect repeatedly (only matters for windows longer than the signal).
+            Ends::Odd => {
                 let (value, flips) = reflect(i, n);
-                if ends == Ends::Odd && flips != 0 {
+                if flips != 0 {
                     let pivot = if flips < 0 { x[0] } else { x[n as usize - 1] };
                     2.0 * pivot - x[value as usize]
                 } else {
@@ -95,7 +92,7 @@ mod tests {
             assert!(got.distance(*want) < 1e-9, "odd ends keep a straight line straight: {got} vs {want}");
         }
         let flat = vec![DVec3::splat(3.0); 20];
-        assert!(smooth(&flat, 3.0, Ends::Even).iter().all(|p| p.distance(DVec3::splat(3.0)) < 1e-12));
+        assert!(smooth(&flat, 3.0, Ends::Odd).iter().all(|p| p.distance(DVec3::splat(3.0)) < 1e-12));
         // An impulse in a loop: the mass is kept and the spread matches σ².
         let mut pulse = vec![DVec3::ZERO; 101];
         pulse[50] = DVec3::X;
