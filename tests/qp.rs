@@ -735,6 +735,9 @@ fn invalid_input_is_rejected() {
     assert!(invalid(run(&p.c[1..], &p.lo, &p.hi, &o)));
     assert!(invalid(run(&p.c, &p.lo, &p.hi[1..], &o)));
     assert!(invalid(run(&p.c, &p.lo, &p.hi, &QpOptions { tolerance: f64::NAN, ..QpOptions::default() })));
+    for stall_fraction in [f64::NAN, -0.1, 1.0] {
+        assert!(invalid(run(&p.c, &p.lo, &p.hi, &QpOptions { stall_fraction, ..QpOptions::default() })));
+    }
     assert!(invalid(run(&p.c, &p.lo, &p.hi, &QpOptions { warm_start: Some(vec![0; n - 1]), ..QpOptions::default() })));
     assert!(invalid(run(&p.c, &p.lo, &p.hi, &QpOptions { warm_start: Some(vec![2; n]), ..QpOptions::default() })));
     assert!(matches!(SparseSymmetric::from_triplets(3, &[(0, 3, 1.0)]), Err(QpError::InvalidInput(_))));
@@ -787,6 +790,30 @@ fn unbounded_is_reported() {
         solve_box_qp(&lin.qp(), &QpOptions::default(), &AtomicBool::new(false)),
         Err(QpError::Unbounded(_))
     ));
+}
+
+#[test]
+fn stall_fraction_stops_early_with_a_feasible_descending_iterate() {
+    let p = grid_problem(30, 4);
+    let exact = solve(&p);
+    assert!(!exact.stalled);
+    assert!(exact.iterations >= 4, "the case needs several active-set steps ({})", exact.iterations);
+    let o = QpOptions { stall_fraction: 0.2, ..QpOptions::default() };
+    let early = solve_box_qp(&p.qp(), &o, &AtomicBool::new(false)).expect("stalled solve is a result");
+    assert!(early.stalled, "a 20% stall fraction stops before the active set settles");
+    assert!(early.iterations < exact.iterations, "{} vs {}", early.iterations, exact.iterations);
+    assert!(early.kkt_residual > QpOptions::default().tolerance);
+    assert_eq!(early.x, p.project(&early.x), "feasible");
+    // It lowers the objective from the start (x = 0), most of the way to the minimum.
+    let (f_early, f_exact) = (p.objective(&early.x), p.objective(&exact.x));
+    assert!(f_early < 0.0 && f_early >= f_exact);
+    assert!(f_early - f_exact <= 0.2 * -f_exact, "early {f_early} vs exact {f_exact}");
+    assert!((early.objective - f_early).abs() <= 1e-12 * f_early.abs());
+    // A fraction too small to trigger changes nothing, bit for bit.
+    let tiny = QpOptions { stall_fraction: 1e-300, ..QpOptions::default() };
+    let same = solve_box_qp(&p.qp(), &tiny, &AtomicBool::new(false)).expect("solve");
+    assert_eq!(same.x, exact.x);
+    assert!(!same.stalled);
 }
 
 #[test]

@@ -251,6 +251,17 @@ pub struct Prepared {
     pub times: PhaseTimes,
 }
 
+/// Each fairing QP stops once an active-set iteration gains less than this fraction of the model decrease
+/// reached so far ([`QpOptions::stall_fraction`]). The early Gauss–Newton steps are far from the solution
+/// and bound-limited, so their last active-set changes only cost factorizations; the later QPs converge
+/// in one or two iterations and stay exact. Measured on the 10k benchmark in BENCHMARKS.md.
+const QP_STALL_FRACTION: f64 = 0.01;
+
+/// Relative KKT tolerance of the fairing QPs. The QP is a Gauss–Newton model of the energy, so 1e-8 is far
+/// below what changes a step; compared with the solver's default (1e-10) it spares the last refinement solve
+/// of each Newton step.
+const QP_TOLERANCE: f64 = 1e-8;
+
 /// Dihedral angle above which an edge counts as a crease.
 pub const CREASE_ANGLE_DEGREES: f64 = 30.0;
 
@@ -556,7 +567,12 @@ fn run_highlight(
             Some(s) if s.matches(&q) => s,
             _ => BoxQpSolver::new(&q)?,
         };
-        let options = QpOptions { warm_start: warm.clone(), ..QpOptions::default() };
+        let options = QpOptions {
+            warm_start: warm.clone(),
+            tolerance: QP_TOLERANCE,
+            stall_fraction: QP_STALL_FRACTION,
+            ..QpOptions::default()
+        };
         let solved = active_solver.solve(&BoxQp { q: &q, c: &c, lo: &lo, hi: &bounds }, &options, cancel);
         solver = Some(active_solver);
         let solution = match solved {

@@ -51,30 +51,37 @@ impl SparseSymmetric {
             vals[next[col]] = v;
             next[col] += 1;
         }
+        // Each column: merge duplicates through a row-indexed scatter slot (summing in triplet order, so the
+        // result is reproducible), then sort only the distinct rows. Sorting every triplet of a column
+        // instead cost most of the assembly time of a fairing iteration.
         let mut col_ptr = Vec::with_capacity(n + 1);
-        let mut row_idx = Vec::with_capacity(triplets.len() + n);
-        let mut values = Vec::with_capacity(triplets.len() + n);
+        let mut row_idx = Vec::with_capacity(triplets.len() / 2 + n);
+        let mut values = Vec::with_capacity(triplets.len() / 2 + n);
         col_ptr.push(0);
-        let mut order: Vec<usize> = Vec::new();
+        // `slot[i]`: where row i of the current column sits in `column`, valid while `seen[i] == j + 1`.
+        let mut seen = vec![0usize; n];
+        let mut slot = vec![0usize; n];
+        let mut column: Vec<(usize, f64)> = Vec::new();
         for j in 0..n {
-            let (start, end) = (counts[j], counts[j + 1]);
-            order.clear();
-            order.extend(start..end);
-            // Stable: duplicates keep their triplet order, so their sum is reproducible.
-            order.sort_by_key(|&p| rows[p]);
-            for &p in &order {
-                if row_idx.len() > col_ptr[j] && row_idx.last() == Some(&rows[p]) {
-                    if let Some(last) = values.last_mut() {
-                        *last += vals[p];
-                    }
+            column.clear();
+            for p in counts[j]..counts[j + 1] {
+                let row = rows[p];
+                if seen[row] == j + 1 {
+                    column[slot[row]].1 += vals[p];
                 } else {
-                    row_idx.push(rows[p]);
-                    values.push(vals[p]);
+                    seen[row] = j + 1;
+                    slot[row] = column.len();
+                    column.push((row, vals[p]));
                 }
             }
-            if row_idx.last() != Some(&j) || row_idx.len() == col_ptr[j] {
-                row_idx.push(j);
-                values.push(0.0);
+            if seen[j] != j + 1 {
+                column.push((j, 0.0));
+            }
+            // Distinct rows: an unstable sort is exact.
+            column.sort_unstable_by_key(|&(row, _)| row);
+            for &(row, v) in &column {
+                row_idx.push(row);
+                values.push(v);
             }
             col_ptr.push(row_idx.len());
         }

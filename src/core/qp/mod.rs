@@ -114,11 +114,20 @@ pub struct QpOptions {
     /// iterations. An entry pointing at an infinite bound is treated as free. `None`: start with every
     /// variable free (the first step is then the unconstrained minimizer, projected onto the box).
     pub warm_start: Option<Vec<i8>>,
+    /// Stop early once an iteration lowers the objective by at most this fraction of the decrease reached
+    /// so far (from the starting point `clamp(0)`), returning that iterate with [`QpSolution::stalled`] set.
+    /// Default 0: solve to the tolerance.
+    ///
+    /// Why: a caller that takes the solution as one step of an outer method (the Gauss–Newton fairing
+    /// loop) gains nothing from the last few active-set changes of its early, far-from-converged QPs, and
+    /// each one costs a sparse factorization. Near the outer solution the QPs change little and converge in
+    /// one or two iterations, so they are still solved exactly. Must be in `[0, 1)`.
+    pub stall_fraction: f64,
 }
 
 impl Default for QpOptions {
     fn default() -> Self {
-        Self { tolerance: 1e-10, max_iterations: 200, warm_start: None }
+        Self { tolerance: 1e-10, max_iterations: 200, warm_start: None, stall_fraction: 0.0 }
     }
 }
 
@@ -134,9 +143,11 @@ pub struct QpSolution {
     pub iterations: usize,
     /// Of those, how many needed the monotone safeguard because the active-set step alone did not descend.
     pub safeguard_steps: usize,
-    /// The relative KKT residual of `x` (module docs), at most the requested tolerance for a returned
-    /// solution.
+    /// The relative KKT residual of `x` (module docs): at most the requested tolerance, unless `stalled`.
     pub kkt_residual: f64,
+    /// Whether the solve stopped at [`QpOptions::stall_fraction`] before meeting the tolerance: `x` is then
+    /// feasible and lowers the objective below its starting value, but is not the minimizer.
+    pub stalled: bool,
     /// `½·xᵀQx + cᵀx` at `x`.
     pub objective: f64,
 }

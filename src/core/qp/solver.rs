@@ -18,6 +18,13 @@ const ARMIJO: f64 = 1e-4;
 const MAX_HALVINGS: usize = 60;
 /// Iterative refinement steps per Newton solve (each a triangular solve pair and a product with Q).
 const MAX_REFINEMENTS: usize = 10;
+/// Refinement of a Newton solve stops once its free residual, relative to the size of its terms, is at most
+/// this fraction of the KKT tolerance (or stagnates). With the default tolerance (1e-10) that is 1e-17, below
+/// rounding: refinement runs until it stagnates and small problems come out exact to the last bit. A caller
+/// with a looser tolerance (the fairing loop) saves the last refinement solve of every Newton step.
+const REFINEMENT_FRACTION: f64 = 1e-7;
+/// The refinement target never goes below this (a tolerance of 0 asks for rounding level).
+const REFINEMENT_FLOOR: f64 = 1e-17;
 
 /// A box-QP solver that keeps the symbolic Cholesky analysis of one sparsity pattern across solves.
 ///
@@ -68,6 +75,7 @@ impl BoxQpSolver {
                 safeguard_steps: 0,
                 kkt_residual: 0.0,
                 objective: 0.0,
+                stalled: false,
             });
         }
         if let Some(why) = problem.q.obvious_indefiniteness() {
@@ -105,6 +113,9 @@ fn validate(p: &BoxQp, options: &QpOptions, solver: &BoxQpSolver) -> Result<(), 
     if options.tolerance.is_nan() || options.tolerance < 0.0 {
         return Err(QpError::InvalidInput(format!("tolerance {} must be a non-negative number", options.tolerance)));
     }
+    if !(0.0..1.0).contains(&options.stall_fraction) {
+        return Err(QpError::InvalidInput(format!("stall_fraction {} must be in [0, 1)", options.stall_fraction)));
+    }
     if let Some(w) = &options.warm_start {
         if w.len() != n {
             return Err(QpError::InvalidInput(format!("warm_start has length {}, q has n = {n}", w.len())));
@@ -119,6 +130,11 @@ fn validate(p: &BoxQp, options: &QpOptions, solver: &BoxQpSolver) -> Result<(), 
 /// FNV-1a of an active set: identifies sets already tried (a collision only costs a safeguard step).
 fn set_hash(status: &[i8]) -> u64 {
     status.iter().fold(0xcbf2_9ce4_8422_2325u64, |h, &s| (h ^ u64::from(s as u8)).wrapping_mul(0x0100_0000_01b3))
+}
+
+/// `½·xᵀQx + cᵀx` from `g = Qx + c` (no product with Q needed).
+fn objective_from_gradient(x: &[f64], g: &[f64], c: &[f64]) -> f64 {
+    0.5 * (dot(x, g) + dot(x, c))
 }
 
 fn dot(a: &[f64], b: &[f64]) -> f64 {
@@ -150,6 +166,8 @@ struct Run<'a> {
     shift: Vec<f64>,
     tmp: Vec<f64>,
     tmp2: Vec<f64>,
+    /// Relative residual at which a Newton solve's refinement stops (see [`REFINEMENT_FRACTION`]).
+    refinement_target: f64,
 }
 
 impl<'a> Run<'a> {
@@ -176,6 +194,7 @@ impl<'a> Run<'a> {
             shift: vec![0.0; n],
             tmp: vec![0.0; n],
             tmp2: vec![0.0; n],
+            refinement_target: REFINEMENT_FLOOR,
         }
     }
 
@@ -268,7 +287,7 @@ impl<'a> Run<'a> {
         let size =
             (0..n).filter(|&i| !active[i]).fold(0.0f64, |m, i| m.max((self.tmp[i] + self.c[i].abs()) * self.weight[i]));
         for _ in 0..MAX_REFINEMENTS {
-            if res <= 1e-17 * size {
+            if res <= self.refinement_target * size {
                 break;
             }
             for i in 0..n {
@@ -488,17 +507,25 @@ impl<'a> Run<'a> {
                 }
             })
             .collect();
-        QpSolution { x, active, iterations, safeguard_steps, kkt_residual, objective }
+        QpSolution { x, active, iterations, safeguard_steps, kkt_residual, objective, stalled: false }
     }
 
     fn solve(mut self, options: &QpOptions) -> Result<QpSolution, QpError> {
         let n = self.n;
         self.cancelled()?;
+        self.refinement_target = (REFINEMENT_FRACTION * options.tolerance).max(REFINEMENT_FLOOR);
         let mut status = options.warm_start.clone().unwrap_or_else(|| vec![0; n]);
         let mut active = vec![false; n];
         let mut tried = std::collections::HashSet::new();
         // First step: the Newton point of the warm-start set (or of the all-free set), projected.
         let mut x: Vec<f64> = (0..n).map(|i| self.clamp(i, 0.0)).collect();
+        let mut g = vec![0.0; n];
+        let start_objective = if options.stall_fraction > 0.0 {
+            self.gradient(&x, &mut g);
+            objective_from_gradient(&x, &g, self.c)
+        } else {
+            0.0
+        };
         self.apply_status(&status, &mut x, &mut active);
         for i in 0..n {
             status[i] = if !active[i] {
@@ -516,7 +543,7 @@ impl<'a> Run<'a> {
         }
         let mut iterations = 1;
         let mut safeguard_steps = 0;
-        let mut g = vec![0.0; n];
+        let mut previous_objective = f64::INFINITY;
         let mut xt = vec![0.0; n];
         let mut d = vec![0.0; n];
         let mut qd = vec![0.0; n];
@@ -526,6 +553,16 @@ impl<'a> Run<'a> {
             let kkt = self.kkt(&x, &g);
             if kkt <= options.tolerance {
                 return Ok(self.solution(x, &g, iterations, safeguard_steps));
+            }
+            if options.stall_fraction > 0.0 {
+                let objective = objective_from_gradient(&x, &g, self.c);
+                let reached = start_objective - objective;
+                if reached > 0.0 && previous_objective - objective <= options.stall_fraction * reached {
+                    let mut stalled = self.solution(x, &g, iterations, safeguard_steps);
+                    stalled.stalled = true;
+                    return Ok(stalled);
+                }
+                previous_objective = objective;
             }
             if iterations >= options.max_iterations {
                 let best = Box::new(self.solution(x, &g, iterations, safeguard_steps));
