@@ -6,7 +6,8 @@ use sheen::cli::builtin_cases;
 use sheen::core::fairing::region::movable_vertices;
 use sheen::core::highlight::NodeSite;
 use sheen::core::irregularity::{
-    find_spots, score_lines, suggest_region, touching, LineScores, Spot, DEFAULT_THRESHOLD,
+    find_spots, score_lines, suggest_region, touching, widen_with_crossing_arrays, LineScores, Spot,
+    DEFAULT_THRESHOLD,
 };
 use sheen::core::{shapes, LightArray, Mesh, Surface};
 
@@ -36,6 +37,16 @@ fn worst_spots(
     }
     let positions = surface.mesh().positions();
     touching(&above, 0, positions)
+}
+
+/// What "Suggest region" covers: [`worst_spots`] widened by the crossing arrays' spots touching them.
+fn suggested_spots(
+    surface: &Surface,
+    lights: &[LightArray],
+    models: &[sheen::core::highlight::HighlightModel],
+    scores: &[LineScores],
+) -> Vec<Spot> {
+    widen_with_crossing_arrays(surface, lights, worst_spots(surface, models, scores), DEFAULT_THRESHOLD)
 }
 
 /// The light array the app starts with on a model (plane above, 41 sources along x or y).
@@ -102,7 +113,7 @@ fn the_worst_spot_is_on_the_defect_and_the_suggested_region_lets_what_the_lines_
     let cases = defect_cases();
     for (name, dented, clean, lights) in &cases {
         let (surface, models, scores) = score(dented, lights);
-        let group = worst_spots(&surface, &models, &scores);
+        let group = suggested_spots(&surface, lights, &models, &scores);
         let spot = &group[0];
         above += usize::from(spot.score >= DEFAULT_THRESHOLD);
         let (lo, hi) = dented.bounding_box();
@@ -125,24 +136,18 @@ fn the_worst_spot_is_on_the_defect_and_the_suggested_region_lets_what_the_lines_
             visible_defect(clean, dented, lights, 0.25).into_iter().filter(|&v| near_spot(v)).collect();
         assert!(visible.len() > 1, "{name}: the defect moves no line visibly");
         let covered = visible.iter().filter(|v| movable.binary_search(v).is_ok()).count();
-        let share = covered as f64 / visible.len() as f64;
-        // Two known shortfalls, pinned so they cannot get worse unnoticed: the one array of the elongated
-        // scratch runs within 4° of it, so on half the scratch the lines shift gently instead of bending
-        // (crossing the array finds both halves: "elongated-scratch crossed" must be whole); on the strongly
-        // curved fender the broad dent scores below the threshold and the suggestion covers its steeper side.
-        let expected = match name.as_str() {
-            "elongated-scratch" => 0.35,
-            "fender-gauss" => 0.7,
-            _ => 1.0,
-        };
+        // The crossing arrays matter on two cases: the one array of the elongated scratch runs within 4°
+        // of it, so on half the scratch its lines only shift sideways (35% covered without them); the broad
+        // dent on the strongly curved fender scores below the threshold and its own spot held its steeper
+        // side only (70%).
         assert!(
-            share >= expected,
+            covered == visible.len(),
             "{name}: the movable set holds {covered} of the {} vertices under visibly moved lines",
             visible.len()
         );
-        // And the region stays local: at most three times the benchmark's hand-drawn region (a fifth of
-        // the demo, which has none).
-        let budget = region_budget(name).unwrap_or(dented.vertex_count() / 5);
+        // And the region stays local: at most three times the benchmark's hand-drawn region (a quarter of
+        // the demo, which has none; its defect, seen by both of its arrays, takes about a fifth).
+        let budget = region_budget(name).unwrap_or(dented.vertex_count() / 4);
         assert!(
             suggestion.region.len() <= budget,
             "{name}: the region has {} vertices, more than {budget}",

@@ -22,7 +22,7 @@ use super::scene_jobs::{
 };
 use super::tools::{LassoStroke, SelectMode, Tool};
 use crate::core::fairing::{FairingParams, IterationFigures, Region};
-use crate::core::irregularity::{touching, Spot};
+use crate::core::irregularity::{touching, widen_with_crossing_arrays, Spot};
 use crate::core::normals::vertex_normals_of;
 use crate::core::session::{Session, SessionFairing, SESSION_VERSION};
 use crate::core::LightArray;
@@ -1013,8 +1013,12 @@ impl SheenApp {
             self.notify("no highlight line is long enough to judge: nothing to suggest", true);
             return;
         };
+        let lights = self.lights();
         let Some(doc) = &self.doc else { return };
         let mesh = doc.surface.mesh();
+        // The crossing arrays see the parts of the defect that run along the lines (module docs of
+        // `core::irregularity::crossing`); scoring them here costs about one extraction and scoring pass.
+        let group = widen_with_crossing_arrays(&doc.surface, &lights, group, threshold);
         match crate::core::irregularity::suggest_region(mesh.positions(), doc.surface.topology(), &group) {
             Ok(suggestion) => {
                 if spot.score < threshold {

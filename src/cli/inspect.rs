@@ -9,7 +9,8 @@ use super::{check_not_input, load_light, load_mesh, CliError};
 use crate::core::highlight::HighlightModel;
 use crate::core::io::{write_files_atomically, OutputFile};
 use crate::core::irregularity::{
-    find_spots, score_lines, suggest_region, touching, LineScores, Spot, DEFAULT_THRESHOLD,
+    find_spots, score_lines, suggest_region, touching, widen_with_crossing_arrays, LineScores, Spot,
+    DEFAULT_THRESHOLD,
 };
 use crate::core::surface::Surface;
 
@@ -144,6 +145,7 @@ pub fn run(args: InspectArgs) -> Result<(), CliError> {
                 args.mesh.display()
             )));
         }
+        let group = widen_with_crossing_arrays(&surface, &lights, group, args.threshold);
         let suggestion = suggest_region(mesh.positions(), surface.topology(), &group)
             .map_err(|e| CliError(format!("{}: {e}", args.mesh.display())))?;
         if suggestion.uncovered > 0 {

@@ -142,7 +142,7 @@ pub fn exercise_pipeline(data: &[u8]) {
 /// The irregularity finder on whatever lines the light gives: scores finite and non-negative, spots with
 /// vertices of this mesh, and a suggestion that is an error or a region whose movable set holds the spot.
 fn exercise_irregularity(surface: &Surface, light: &LightArray) {
-    use crate::core::irregularity::{find_spots, score_lines, suggest_region, touching};
+    use crate::core::irregularity::{find_spots, score_lines, suggest_region, touching, widen_with_crossing_arrays};
     let Ok(model) = surface.highlight_lines(light) else { return };
     let mesh = surface.mesh();
     let scores = score_lines(mesh.positions(), surface.topology(), surface.normals(), &model);
@@ -152,6 +152,9 @@ fn exercise_irregularity(surface: &Surface, light: &LightArray) {
     for (i, spot) in spots.iter().enumerate() {
         assert!(spot.vertices.iter().all(|&v| (v as usize) < mesh.vertex_count()));
         let group = touching(&spots, i, mesh.positions());
+        let own = group.len();
+        let group = widen_with_crossing_arrays(surface, std::slice::from_ref(light), group, 0.1);
+        assert!(group.len() >= own && group[0] == spots[i], "widening keeps the chosen spot first");
         if let Ok(s) = suggest_region(mesh.positions(), surface.topology(), &group) {
             assert!(s.movable > 0 && s.region.len() >= s.movable);
         }

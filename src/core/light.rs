@@ -27,7 +27,7 @@ pub enum LightError {
 }
 
 /// A plane S through `origin` with unit normal `plane_normal` (Z), holding light sources parallel to the unit
-/// `direction` (H, in the plane), `spacing` (s) apart. Source `m` is the line `origin + m·s·(Z×H) + t·H`.
+/// `direction` (H, in the plane), `spacing` (s) apart. Source `m` is the line `origin + m·s·(H×Z) + t·H`.
 ///
 /// With a `count` of n, only sources `m = 0 … n−1` exist (the origin lies on the first); without one the
 /// array is unbounded.

@@ -2,11 +2,13 @@
 //! line by the variation of its curvature along arc length, lists the worst spots and proposes a region
 //! around one, large enough that fairing can move all of it.
 
+mod crossing;
 mod score;
 mod smoothing;
 mod spot;
 mod suggest;
 
+pub use crossing::{crossing_array, widen_with_crossing_arrays};
 pub use score::{score_lines, LineScores, DEFAULT_THRESHOLD, MIN_NODES, NOISE_SCALE, WINDOWS};
 pub use smoothing::{smooth, Ends};
 pub use spot::{find_spots, touching, Spot};
