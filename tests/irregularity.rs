@@ -6,8 +6,7 @@ use sheen::cli::builtin_cases;
 use sheen::core::fairing::region::movable_vertices;
 use sheen::core::highlight::NodeSite;
 use sheen::core::irregularity::{
-    find_spots, score_lines, suggest_region, touching, widen_with_crossing_arrays, LineScores, Spot,
-    DEFAULT_THRESHOLD,
+    find_spots, score_lines, suggest_region, touching, widen_with_crossing_arrays, LineScores, Spot, DEFAULT_THRESHOLD,
 };
 use sheen::core::{shapes, LightArray, Mesh, Surface};
 

@@ -9,8 +9,7 @@ use super::{check_not_input, load_light, load_mesh, CliError};
 use crate::core::highlight::HighlightModel;
 use crate::core::io::{write_files_atomically, OutputFile};
 use crate::core::irregularity::{
-    find_spots, score_lines, suggest_region, touching, widen_with_crossing_arrays, LineScores, Spot,
-    DEFAULT_THRESHOLD,
+    find_spots, score_lines, suggest_region, touching, widen_with_crossing_arrays, LineScores, Spot, DEFAULT_THRESHOLD,
 };
 use crate::core::surface::Surface;
 
