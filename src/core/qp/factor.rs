@@ -18,6 +18,9 @@ use faer::{Conj, MatMut, Par, Side};
 use super::matrix::SparseSymmetric;
 use super::QpError;
 
+/// Most right-hand sides [`Factor::solve_columns`] takes at once (its workspace is sized for them).
+pub(crate) const BLOCK_COLUMNS: usize = 32;
+
 /// Why a numeric factorization did not produce a factor.
 pub(crate) enum FactorFailure {
     /// A pivot was not positive: the matrix (with the shift that was added) is not numerically positive
@@ -48,7 +51,7 @@ impl Factor {
                 .map_err(|e| QpError::Factorization(format!("symbolic Cholesky analysis failed: {e:?}")))?;
         let req = StackReq::any_of(&[
             symbolic.factorize_numeric_llt_scratch::<f64>(Par::Seq, Default::default()),
-            symbolic.solve_in_place_scratch::<f64>(1, Par::Seq),
+            symbolic.solve_in_place_scratch::<f64>(BLOCK_COLUMNS, Par::Seq),
         ]);
         let mem = MemBuffer::try_new(req)
             .map_err(|_| QpError::Factorization("cannot allocate the factorization workspace".into()))?;
@@ -110,6 +113,20 @@ impl Factor {
             // The only failure faer reports here is a non-positive pivot.
             Err(_) => Err(FactorFailure::NotPositive),
         }
+    }
+
+    /// Overwrites the `k ≤ BLOCK_COLUMNS` column-major right-hand sides in `rhs` (n·k values) with `K⁻¹·rhs`:
+    /// one pass over the factor for all of them, much cheaper per column than `k` single solves.
+    pub(crate) fn solve_columns(&mut self, rhs: &mut [f64], k: usize) {
+        debug_assert!(self.factored, "solve before a successful factorization");
+        debug_assert!(k <= BLOCK_COLUMNS && rhs.len().is_multiple_of(k.max(1)));
+        if k == 0 {
+            return;
+        }
+        let n = rhs.len() / k;
+        let llt = LltRef::new(&self.symbolic, &self.l_values);
+        let stack = MemStack::new(&mut self.mem);
+        llt.solve_in_place_with_conj(Conj::No, MatMut::from_column_major_slice_mut(rhs, n, k), Par::Seq, stack);
     }
 
     /// Overwrites `rhs` with `K⁻¹·rhs` for the last successful factorization.

@@ -33,9 +33,12 @@
 //! acceleration, which converges (Moré & Toraldo 1991; Calamai & Moré 1987). In practice PDAS steps do
 //! nearly all the work and the solution takes a handful of factorizations.
 //!
-//! **Factorization.** One symbolic analysis (AMD ordering) per sparsity pattern; every active set is handled
+//! **Factorization.** One symbolic analysis (AMD ordering) per sparsity pattern; an active set is handled
 //! by refactoring, numerically only, the full-size matrix whose active rows and columns are replaced by
-//! identity rows (see `factor.rs`). [`BoxQpSolver`] keeps the analysis across solves.
+//! identity rows (see `factor.rs`). [`BoxQpSolver`] keeps the analysis across solves. A set that differs
+//! from the one last factored in the same solve by at most 64 variables, needing at most 24 new columns,
+//! is solved instead through that factor and a small dense Schur complement (`update.rs`); its solve is
+//! refined against Q like any other, and factored afresh if refinement does not reach 1e-12.
 //!
 //! **Semidefinite Q.** If a factorization meets a non-positive pivot, the free diagonal is shifted by
 //! `ρ·Q_ii` with `ρ` rising from 1e-13 by factors of 100 (kept for the rest of the solve); iterative
@@ -78,6 +81,7 @@
 mod factor;
 mod matrix;
 mod solver;
+mod update;
 
 pub use matrix::SparseSymmetric;
 pub use solver::BoxQpSolver;

@@ -4,6 +4,7 @@ use std::sync::atomic::{AtomicBool, Ordering};
 
 use super::factor::{Factor, FactorFailure};
 use super::matrix::SparseSymmetric;
+use super::update::{FullColumns, Update};
 use super::{BoxQp, QpError, QpOptions, QpSolution};
 
 /// First diagonal shift (relative to `Q_ii`) tried when a factorization meets a non-positive pivot.
@@ -25,6 +26,9 @@ const MAX_REFINEMENTS: usize = 10;
 const REFINEMENT_FRACTION: f64 = 1e-7;
 /// The refinement target never goes below this (a tolerance of 0 asks for rounding level).
 const REFINEMENT_FLOOR: f64 = 1e-17;
+/// A Newton solve through the Schur-complement update (`update.rs`) must refine to this relative residual
+/// (or its target), else the set is factored and solved afresh.
+const UPDATE_ACCEPT: f64 = 1e-12;
 
 /// A box-QP solver that keeps the symbolic Cholesky analysis of one sparsity pattern across solves.
 ///
@@ -168,6 +172,14 @@ struct Run<'a> {
     tmp2: Vec<f64>,
     /// Relative residual at which a Newton solve's refinement stops (see [`REFINEMENT_FRACTION`]).
     refinement_target: f64,
+    /// The set last factored in this solve and the Schur complement of the current set against it.
+    update: Option<Update>,
+    /// Whether reduced solves go through `update` (else straight through the factor).
+    updating: bool,
+    /// Q's diagonal plus the shift of the last factorization.
+    shifted_diagonal: Vec<f64>,
+    /// Q's full columns, built the first time an update needs them.
+    full: Option<FullColumns>,
 }
 
 impl<'a> Run<'a> {
@@ -195,6 +207,10 @@ impl<'a> Run<'a> {
             tmp: vec![0.0; n],
             tmp2: vec![0.0; n],
             refinement_target: REFINEMENT_FLOOR,
+            update: None,
+            updating: false,
+            shifted_diagonal: Vec::new(),
+            full: None,
         }
     }
 
@@ -273,10 +289,69 @@ impl<'a> Run<'a> {
         }
     }
 
+    /// Readies [`Run::solve_reduced`] for the reduced system of `active`: through the last factor and a
+    /// Schur complement when `active` is near the set factored (and `allow_update`), else by factoring
+    /// `active`.
+    fn prepare_reduced(&mut self, active: &[bool], allow_update: bool) -> Result<(), QpError> {
+        self.cancelled()?;
+        if allow_update {
+            if let Some(changed) = self.update.as_ref().and_then(|u| u.plan(active)) {
+                if changed.is_empty() {
+                    self.updating = false;
+                    return Ok(());
+                }
+                let full = self.full.get_or_insert_with(|| FullColumns::new(self.q));
+                if let Some(update) = self.update.as_mut() {
+                    if update.prepare(changed, self.factor, full, &self.shifted_diagonal) {
+                        self.updating = true;
+                        return Ok(());
+                    }
+                }
+            }
+        }
+        self.factorize(active)?;
+        self.update = Some(Update::new(active));
+        self.shifted_diagonal = self.q.diagonal().iter().zip(&self.shift).map(|(d, s)| d + s).collect();
+        self.updating = false;
+        Ok(())
+    }
+
+    /// Overwrites `d` (zero on the active set) with the reduced solve readied by [`Run::prepare_reduced`].
+    fn solve_reduced(&mut self, d: &mut [f64]) {
+        match (&self.update, &self.full) {
+            (Some(update), Some(full)) if self.updating => update.solve(self.factor, full, d),
+            _ => self.factor.solve(d),
+        }
+    }
+
     /// Newton step on the free variables: `xt` holds the active variables at their targets on entry and gets
     /// the free ones solving `Q_FF·x_F = −c_F − Q_FA·x_A` (refined against the unshifted Q) on exit.
     fn newton(&mut self, active: &[bool], xt: &mut [f64]) -> Result<(), QpError> {
-        self.factorize(active)?;
+        let start = xt.to_vec();
+        self.prepare_reduced(active, true)?;
+        if self.updating {
+            let (res, size, _) = self.refine(active, xt)?;
+            if res <= UPDATE_ACCEPT.max(self.refinement_target) * size && xt.iter().all(|v| v.is_finite()) {
+                return Ok(());
+            }
+            // The update was not accurate enough (an ill-conditioned Schur complement): factor the set.
+            xt.copy_from_slice(&start);
+            self.prepare_reduced(active, false)?;
+        }
+        let (res, size, d) = self.refine(active, xt)?;
+        if res > 1e-8 * size.max(f64::MIN_POSITIVE) {
+            self.check_recession(&d, active)?;
+        }
+        if xt.iter().any(|v| !v.is_finite()) {
+            return Err(QpError::Factorization("the reduced system solve produced non-finite values".into()));
+        }
+        Ok(())
+    }
+
+    /// Solves and iteratively refines the reduced system readied by [`Run::prepare_reduced`], updating the
+    /// free entries of `xt`; returns the final weighted free residual, the size of its terms, and the last
+    /// correction (a near-null direction when refinement stagnated on a singular system).
+    fn refine(&mut self, active: &[bool], xt: &mut [f64]) -> Result<(f64, f64, Vec<f64>), QpError> {
         let n = self.n;
         let mut r = vec![0.0; n];
         let mut d = vec![0.0; n];
@@ -293,7 +368,7 @@ impl<'a> Run<'a> {
             for i in 0..n {
                 d[i] = if active[i] { 0.0 } else { -r[i] };
             }
-            self.factor.solve(&mut d);
+            self.solve_reduced(&mut d);
             prev.copy_from_slice(xt);
             for i in 0..n {
                 if !active[i] {
@@ -307,18 +382,14 @@ impl<'a> Run<'a> {
                 // inconsistent (then the last correction is a direction of near-zero curvature).
                 if new_res.is_nan() || new_res > res {
                     xt.copy_from_slice(&prev);
-                }
-                if res > 1e-8 * size.max(f64::MIN_POSITIVE) {
-                    self.check_recession(&d, active)?;
+                } else {
+                    res = new_res;
                 }
                 break;
             }
             res = new_res;
         }
-        if xt.iter().any(|v| !v.is_finite()) {
-            return Err(QpError::Factorization("the reduced system solve produced non-finite values".into()));
-        }
-        Ok(())
+        Ok((res, size, d))
     }
 
     /// The largest weighted residual `|r_i|/√s_i` over the free variables.
