@@ -8,6 +8,7 @@ use glam::DVec3;
 
 use super::{fair::load_region, load_light, load_mesh, CliError};
 use crate::core::fairing::quality::{line_deviation, Deviation};
+use crate::core::fairing::region::movable_vertices;
 use crate::core::fairing::{fair, FairingParams, Method, Region};
 use crate::core::highlight::NodeSite;
 use crate::core::light::LightArray;
@@ -100,6 +101,13 @@ pub struct QualityRow {
     pub bilaplacian: Deviation,
     /// After highlight fairing.
     pub highlight: Deviation,
+    /// The defective input on the nodes a fairing can move (their edge or vertex touches a movable
+    /// vertex): the rest of the region, two rings wide, stays fixed so that nothing outside it changes.
+    pub defective_movable: Deviation,
+    /// After bi-Laplacian fairing, on the same nodes.
+    pub bilaplacian_movable: Deviation,
+    /// After highlight fairing, on the same nodes.
+    pub highlight_movable: Deviation,
     /// Iterations of the highlight fairing.
     pub iterations: usize,
     /// Seconds of the highlight fairing.
@@ -110,21 +118,25 @@ pub struct QualityRow {
 
 /// Highlight line deviation inside the region from the clean lines, in units of each array's spacing,
 /// pooled over the arrays.
+///
+/// With `movable` given, only nodes whose vertex, or an end of whose edge, is in it count.
 fn deviation(
     surface: &Surface,
     clean: &Surface,
     region: &Region,
     lights: &[LightArray],
+    movable: Option<&[u32]>,
 ) -> Result<Deviation, CliError> {
     let mut all = Vec::new();
+    let reachable = |v: u32| movable.is_none_or(|m| m.binary_search(&v).is_ok());
     for light in lights {
         let model = surface.highlight_lines(light).map_err(|e| CliError(e.to_string()))?;
         let reference = clean.highlight_lines(light).map_err(|e| CliError(e.to_string()))?;
         let inside = |site: NodeSite, topo: &crate::core::Topology| match site {
-            NodeSite::Vertex(v) => region.contains(v),
+            NodeSite::Vertex(v) => region.contains(v) && reachable(v),
             NodeSite::Edge(e) => {
                 let [a, b] = topo.edges()[e as usize];
-                region.contains_edge(a, b)
+                region.contains_edge(a, b) && (reachable(a) || reachable(b))
             }
         };
         let d = line_deviation(&model, &reference, inside, surface.topology()).scaled(light.spacing());
@@ -152,13 +164,18 @@ pub fn run_case(case: &QualityCase, params: &FairingParams) -> Result<QualityRow
     faired.set_positions(hl.positions).map_err(|e| CliError(e.to_string()))?;
     let mut baseline = dented.clone();
     baseline.set_positions(bl.positions).map_err(|e| CliError(e.to_string()))?;
+    let movable = movable_vertices(&case.region, dented.topology()).map_err(|e| CliError(e.to_string()))?;
+    let m = Some(movable.as_slice());
     Ok(QualityRow {
         name: case.name.clone(),
         vertices: case.dented.vertex_count(),
         movable: hl.report.movable_vertices,
-        defective: deviation(&dented, &clean, &case.region, &case.lights)?,
-        bilaplacian: deviation(&baseline, &clean, &case.region, &case.lights)?,
-        highlight: deviation(&faired, &clean, &case.region, &case.lights)?,
+        defective: deviation(&dented, &clean, &case.region, &case.lights, None)?,
+        bilaplacian: deviation(&baseline, &clean, &case.region, &case.lights, None)?,
+        highlight: deviation(&faired, &clean, &case.region, &case.lights, None)?,
+        defective_movable: deviation(&dented, &clean, &case.region, &case.lights, m)?,
+        bilaplacian_movable: deviation(&baseline, &clean, &case.region, &case.lights, m)?,
+        highlight_movable: deviation(&faired, &clean, &case.region, &case.lights, m)?,
         iterations: hl.report.iterations.len().saturating_sub(1),
         seconds: hl.report.times.total,
         baseline_seconds: bl.report.times.total,
@@ -408,16 +425,23 @@ pub fn run(args: BenchArgs) -> Result<(), CliError> {
         params.w_fair, params.w_diff, params.max_iterations, params.epsilon
     );
     println!();
-    println!("| case | vertices | movable | defective RMS / max | bi-Laplacian RMS / max | highlight RMS / max | highlight / defective | goal | iterations | time highlight / bi-Laplacian |");
-    println!("|---|---:|---:|---:|---:|---:|---:|:---:|---:|---:|");
+    println!("| case | vertices | movable | defective RMS / max | bi-Laplacian RMS / max | highlight RMS / max | highlight / defective | goal | movable nodes: highlight / defective, bi-Laplacian / defective | iterations | time highlight / bi-Laplacian |");
+    println!("|---|---:|---:|---:|---:|---:|---:|:---:|---:|---:|---:|");
     let mut all_ok = true;
     for case in &cases {
         let r = run_case(case, &params)?;
         let ratio = if r.defective.rms > 0.0 { r.highlight.rms / r.defective.rms } else { 0.0 };
         let ok = r.highlight.rms <= r.bilaplacian.rms && ratio <= 0.1;
         all_ok &= ok;
+        let of_defective = |d: &Deviation| {
+            if r.defective_movable.rms > 0.0 {
+                100.0 * d.rms / r.defective_movable.rms
+            } else {
+                0.0
+            }
+        };
         println!(
-            "| {} | {} | {} | {:.4} / {:.4} | {:.4} / {:.4} | {:.4} / {:.4} | {:.1}% | {} | {} | {:.3} s / {:.3} s |",
+            "| {} | {} | {} | {:.4} / {:.4} | {:.4} / {:.4} | {:.4} / {:.4} | {:.1}% | {} | {:.1}%, {:.1}% | {} | {:.3} s / {:.3} s |",
             r.name,
             r.vertices,
             r.movable,
@@ -429,6 +453,8 @@ pub fn run(args: BenchArgs) -> Result<(), CliError> {
             r.highlight.max,
             100.0 * ratio,
             if ok { "met" } else { "missed" },
+            of_defective(&r.highlight_movable),
+            of_defective(&r.bilaplacian_movable),
             r.iterations,
             r.seconds,
             r.baseline_seconds
@@ -436,6 +462,7 @@ pub fn run(args: BenchArgs) -> Result<(), CliError> {
     }
     println!();
     println!("Deviations are in units of the light spacing s: distance of each faired highlight node inside the region to the clean surface's line of the same index.");
+    println!("\"Movable nodes\": only the nodes on an edge or vertex that touches a movable vertex; the region's outer two rings stay fixed so that no line outside it changes, and a defect reaching into them stays there for every method.");
     if !all_ok {
         eprintln!("sheen: warning: the goal (highlight ≤ bi-Laplacian and ≤ 10% of the defective input) was missed on some case");
     }
