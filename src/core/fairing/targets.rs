@@ -75,9 +75,15 @@ fn node_trusted(patch: &Patch, site: NodeSite) -> bool {
 /// A highlight line on a mesh zigzags at the scale of the edges, so a tangent from the two or three nodes
 /// next to `p0` is noisy (errors of 0.1 rad were measured on the benchmark, enough to bend the target by a
 /// tenth of the spacing). Instead the nodes within arc length `window` of `p0` are fitted, in the least
-/// squares sense with arc-length weights, by a parabola through `p0`; its derivative at `p0` is the tangent.
+/// squares sense with arc-length weights, by a parabola through `p0` (a cubic where its extra term
+/// explains most of the parabola's residual, see [`CUBIC_SHARE`]); its derivative at `p0` is the tangent.
 /// Falls back to the chord to the farthest available node when fewer than two nodes are available.
 pub fn end_tangent(p0: DVec3, outside: &[DVec3], window: f64) -> Option<DVec3> {
+    end_tangent_of_degree(p0, outside, window, None)
+}
+
+/// [`end_tangent`] with the polynomial's degree fixed (`Some`, at most 3) or chosen by [`CUBIC_SHARE`] (`None`).
+fn end_tangent_of_degree(p0: DVec3, outside: &[DVec3], window: f64, degree: Option<usize>) -> Option<DVec3> {
     let mut ts = Vec::new();
     let mut s = 0.0;
     let mut prev = p0;
@@ -97,33 +103,64 @@ pub fn end_tangent(p0: DVec3, outside: &[DVec3], window: f64) -> Option<DVec3> {
     }
     // Weighted least squares for p(t) = p0 + Σ_k c_k t^k, k = 1..degree, weights = the arc length each node
     // stands for; the degree drops when there are too few nodes to determine it.
-    let degree = FIT_DEGREE.min(ts.len());
-    let mut normal = [[0.0f64; 3]; 3];
-    let mut rhs = [DVec3::ZERO; 3];
-    for (k, &(t, p)) in ts.iter().enumerate() {
-        let next = ts.get(k + 1).map(|x| x.0).unwrap_or(t);
-        let before = if k == 0 { 0.0 } else { ts[k - 1].0 };
-        let w = 0.5 * (before - next).abs().max(f64::MIN_POSITIVE);
-        let powers = [t, t * t, t * t * t];
-        for r in 0..degree {
-            rhs[r] += (p - p0) * (w * powers[r]);
-            for c in 0..degree {
-                normal[r][c] += w * powers[r] * powers[c];
+    let weights: Vec<f64> = (0..ts.len())
+        .map(|k| {
+            let t = ts[k].0;
+            let next = ts.get(k + 1).map(|x| x.0).unwrap_or(t);
+            let before = if k == 0 { 0.0 } else { ts[k - 1].0 };
+            0.5 * (before - next).abs().max(f64::MIN_POSITIVE)
+        })
+        .collect();
+    let fit = |degree: usize| -> Option<([DVec3; 3], f64)> {
+        let mut normal = [[0.0f64; 3]; 3];
+        let mut rhs = [DVec3::ZERO; 3];
+        for (&(t, p), &w) in ts.iter().zip(&weights) {
+            let powers = [t, t * t, t * t * t];
+            for r in 0..degree {
+                rhs[r] += (p - p0) * (w * powers[r]);
+                for c in 0..degree {
+                    normal[r][c] += w * powers[r] * powers[c];
+                }
             }
         }
-    }
-    solve_small(&mut normal, &mut rhs, degree)
-        .and_then(|c| c.try_normalize())
-        .or_else(|| (p0 - ts[0].1).try_normalize())
+        let c = solve_small(&mut normal, &mut rhs, degree)?;
+        let rss = ts
+            .iter()
+            .zip(&weights)
+            .map(|(&(t, p), &w)| {
+                let model = c[0] * t + c[1] * (t * t) + c[2] * (t * t * t);
+                w * (p - p0 - model).length_squared()
+            })
+            .sum::<f64>();
+        Some((c, rss))
+    };
+    // A parabola, unless the cubic term explains most of the parabola's residual (more than CUBIC_SHARE of
+    // it): then that residual is the line's own bending (the fender), not the zigzag of the nodes, and the
+    // cubic's tangent is several times better. Elsewhere the cubic's extra freedom follows the zigzag.
+    let chosen = if let Some(d) = degree {
+        fit(d.clamp(1, 3).min(ts.len())).map(|x| x.0)
+    } else if ts.len() >= 6 {
+        match (fit(2), fit(3)) {
+            (Some((c2, r2)), Some((c3, r3))) => Some(if r2 - r3 > CUBIC_SHARE * r2 { c3 } else { c2 }),
+            (two, three) => two.or(three).map(|x| x.0),
+        }
+    } else {
+        fit(2.min(ts.len())).map(|x| x.0)
+    };
+    chosen.and_then(|c| c[0].try_normalize()).or_else(|| (p0 - ts[0].1).try_normalize())
 }
 
-/// Degree of the polynomial fitted to the outside nodes for an end tangent. On the quality benchmark a
-/// parabola won on five of eight cases and a cubic on the strongly curved fender (BENCHMARKS.md).
-pub const FIT_DEGREE: usize = 2;
+/// An end tangent comes from a cubic instead of a parabola where the cubic's extra term removes more than
+/// this share of the parabola's weighted residual. On the quality benchmark a parabola is better on the
+/// panels and the coarse mesh, a cubic on the strongly curved fender; 0.8 picks the cubic there and almost
+/// nowhere else (0.5 also took it on the panel ripple, 0.9 gave back some of the fender's gain). A
+/// significance test instead (an F statistic) grows with the number of nodes in the window and took the
+/// cubic on every fine mesh: the zigzag of the nodes is not independent noise.
+pub const CUBIC_SHARE: f64 = 0.8;
 
-/// Solves the `n × n` (n ≤ 3) system by Gaussian elimination with partial pivoting; returns the first
-/// unknown (the tangent), or `None` when the system is singular.
-fn solve_small(a: &mut [[f64; 3]; 3], b: &mut [DVec3; 3], n: usize) -> Option<DVec3> {
+/// Solves the `n × n` (n ≤ 3) system by Gaussian elimination with partial pivoting; returns the unknowns
+/// (zero beyond `n`), or `None` when the system is singular.
+fn solve_small(a: &mut [[f64; 3]; 3], b: &mut [DVec3; 3], n: usize) -> Option<[DVec3; 3]> {
     let scale = (0..n).map(|i| a[i][i].abs()).fold(0.0, f64::max);
     for col in 0..n {
         let pivot = (col..n).max_by(|&x, &y| a[x][col].abs().total_cmp(&a[y][col].abs()))?;
@@ -150,7 +187,7 @@ fn solve_small(a: &mut [[f64; 3]; 3], b: &mut [DVec3; 3], n: usize) -> Option<DV
         }
         x[row] = v / a[row][row];
     }
-    Some(x[0])
+    Some(x)
 }
 
 /// Arc length of outside line fitted for each end tangent, as a fraction of the run's chord (at least three
@@ -337,5 +374,31 @@ mod tests {
         let t = end_tangent(DVec3::ZERO, &line, 5.0).expect("tangent");
         assert!((t - DVec3::new(1.0, 2.0, 0.0).normalize()).length() < 1e-12);
         assert!(end_tangent(DVec3::ZERO, &[], 1.0).is_none());
+    }
+
+    /// Points `curve(x)` at x = −1/80, −2/80, … down to −0.5, nearest first, with `zigzag` added across the line
+    /// (alternating in sign, like the nodes of a highlight line on a mesh).
+    fn sampled(curve: impl Fn(f64) -> DVec3, zigzag: f64) -> Vec<DVec3> {
+        (1..=40)
+            .map(|k| curve(-(k as f64) / 40.0) + DVec3::Y * (zigzag * if k % 2 == 0 { 1.0 } else { -1.0 }))
+            .collect()
+    }
+
+    #[test]
+    fn a_strong_cubic_term_is_fitted_and_a_zigzag_is_not() {
+        let angle = |t: DVec3, want: DVec3| t.angle_between(want);
+        // A strongly bending line (y = x² + 4x³, curvature changing sign along the window).
+        let bending = sampled(|x| DVec3::new(x, x * x + 4.0 * x * x * x, 0.0), 0.0);
+        let t = end_tangent(DVec3::ZERO, &bending, 2.0).expect("tangent");
+        let cubic = end_tangent_of_degree(DVec3::ZERO, &bending, 2.0, Some(3)).expect("tangent");
+        let parabola = end_tangent_of_degree(DVec3::ZERO, &bending, 2.0, Some(2)).expect("tangent");
+        assert_eq!(t, cubic, "the cubic is chosen");
+        assert!(angle(cubic, DVec3::X) < 0.3 * angle(parabola, DVec3::X), "{cubic} vs {parabola}");
+        // A gently bending line with a zigzag of 0.5% of its length: the cubic term is not significant, and the
+        // parabola's tangent stays close.
+        let gentle = sampled(|x| DVec3::new(x, 0.3 * x * x, 0.0), 0.005);
+        let t = end_tangent(DVec3::ZERO, &gentle, 2.0).expect("tangent");
+        assert_eq!(t, end_tangent_of_degree(DVec3::ZERO, &gentle, 2.0, Some(2)).expect("tangent"), "the parabola");
+        assert!(angle(t, DVec3::X) < 0.02, "parabola fit: {t}");
     }
 }
