@@ -83,6 +83,10 @@ pub(crate) const MAX_CHANGED: usize = 64;
 /// columns cost about half a factorization of the fairing's matrices (a single solve about a seventh).
 pub(crate) const MAX_NEW_COLUMNS: usize = 24;
 
+/// Most columns kept for one base (each is n values): beyond this the set is factored afresh, which also
+/// bounds the memory to a small multiple of the factor's own vectors.
+pub(crate) const MAX_KEPT_COLUMNS: usize = 96;
+
 /// The base set, its columns `W_i`, and the Schur complement of the current set.
 pub(crate) struct Update {
     /// Active mask of the factored set A₀.
@@ -118,7 +122,10 @@ impl Update {
             if a != b {
                 changed.push((i, b));
                 new_columns += usize::from(!self.columns.contains_key(&i));
-                if changed.len() > MAX_CHANGED || new_columns > MAX_NEW_COLUMNS {
+                if changed.len() > MAX_CHANGED
+                    || new_columns > MAX_NEW_COLUMNS
+                    || self.columns.len() + new_columns > MAX_KEPT_COLUMNS
+                {
                     return None;
                 }
             }
