@@ -262,3 +262,33 @@ fn willmore_energy_of_a_unit_sphere_is_four_pi_and_scale_invariant() {
         assert!((w / (4.0 * std::f64::consts::PI) - 1.0).abs() < 0.02, "radius {r}: W = {w}");
     }
 }
+
+/// The default target mode takes the field targets on a region whose runs are much longer than it is wide
+/// (the benchmark's elongated scratch, lines within 4° of its long axis), the OGH curves on a round one,
+/// and names what it chose in the report; on the elongated case that cuts the error about eightfold.
+#[test]
+fn auto_targets_choose_the_field_on_an_elongated_region_and_ogh_on_a_round_one() {
+    use sheen::cli::builtin_cases;
+    use sheen::core::fairing::TargetMode;
+    let cases = builtin_cases().expect("cases");
+    let cancel = AtomicBool::new(false);
+    let chosen = |name: &str, mode: TargetMode| {
+        let case = cases.iter().find(|c| c.name == name).expect("case");
+        let surface = Surface::new(case.dented.clone());
+        let params = FairingParams { target_mode: mode, max_iterations: 20, ..FairingParams::default() };
+        let out = fair(&surface, &case.region, &case.lights, &params, &mut |_| {}, &cancel).expect("fair");
+        let faired = Mesh::new(out.positions.clone(), case.dented.triangles().to_vec()).expect("mesh");
+        let clean = Surface::new(case.clean.clone());
+        let model = Surface::new(faired).highlight_lines(&case.lights[0]).expect("lines");
+        let reference = clean.highlight_lines(&case.lights[0]).expect("lines");
+        let error = line_deviation(&model, &reference, inside(&case.region), surface.topology()).rms;
+        (out.report.params.target_mode, error / case.lights[0].spacing())
+    };
+    assert_eq!(FairingParams::default().target_mode, TargetMode::Auto);
+    let (mode, auto_error) = chosen("elongated-scratch", TargetMode::Auto);
+    assert_eq!(mode, TargetMode::Field);
+    let (mode, ogh_error) = chosen("elongated-scratch", TargetMode::Normal);
+    assert_eq!(mode, TargetMode::Normal, "an explicit mode is kept");
+    assert!(auto_error < 0.25 * ogh_error, "auto {auto_error:.4} s vs OGH {ogh_error:.4} s");
+    assert_eq!(chosen("panel-gauss", TargetMode::Auto).0, TargetMode::Normal);
+}

@@ -57,8 +57,12 @@ pub struct QualityArgs {
     #[arg(long)]
     pub point_targets: bool,
     /// Use the highlight distance field as the target instead of OGH curves per line.
-    #[arg(long)]
+    #[arg(long, conflicts_with_all = ["point_targets", "ogh_targets"])]
     pub field_targets: bool,
+    /// Use the OGH curves on every region (the default chooses field targets on regions whose runs are
+    /// much longer than the region is wide).
+    #[arg(long, conflicts_with = "point_targets")]
+    pub ogh_targets: bool,
 
     /// Use the paper's full curvature vector in f_fair instead of its normal part.
     #[arg(long)]
@@ -401,6 +405,8 @@ pub fn run(args: BenchArgs) -> Result<(), CliError> {
             crate::core::fairing::TargetMode::Point
         } else if q.field_targets {
             crate::core::fairing::TargetMode::Field
+        } else if q.ogh_targets {
+            crate::core::fairing::TargetMode::Normal
         } else {
             defaults.target_mode
         },

@@ -101,13 +101,17 @@ pub enum TargetMode {
     /// first-order distance to the curve. A node cannot slide along the line independently (it is tied to
     /// its edge), so the along-line part of the point residual only fights the fairness term and bends the
     /// line; dropping it is Sheen's improvement (see docs/decisions.md).
-    #[default]
     Normal,
     /// Beyond the paper: instead of one OGH curve per line, the highlight distance field `u = d/s` itself
     /// is the target inside the region: its bi-harmonic fill from the values outside, whose level sets are
     /// all target lines at once (they cannot cross, and long or strongly bent runs follow the surface's
     /// two-dimensional data instead of two end tangents). Residual `u_v − ũ_v` at the region's vertices.
     Field,
+    /// The default: [`TargetMode::Normal`], or [`TargetMode::Field`] where the runs through the region are
+    /// much longer than the region is wide (`fairing::choose_target_mode`). The fairing report names the
+    /// mode it resolved to.
+    #[default]
+    Auto,
 }
 
 /// The target highlight distance field of one light array over the region (for [`TargetMode::Field`]).
@@ -127,7 +131,7 @@ impl TargetMode {
     pub fn project(self, r: DVec3, t: DVec3) -> DVec3 {
         match self {
             TargetMode::Point => r,
-            TargetMode::Normal | TargetMode::Field => r - t * r.dot(t),
+            TargetMode::Normal | TargetMode::Field | TargetMode::Auto => r - t * r.dot(t),
         }
     }
 }

@@ -69,7 +69,7 @@ impl Default for FairingParams {
             w_diff: 10.0,
             max_iterations: 50,
             epsilon: 1e-3,
-            target_mode: TargetMode::Normal,
+            target_mode: TargetMode::Auto,
             start_from_baseline: false,
             fair_mode: FairMode::Normal,
         }
@@ -473,6 +473,83 @@ fn check_params(params: &FairingParams) -> Result<(), FairingError> {
     Ok(())
 }
 
+/// Field targets take over from the OGH curves ([`TargetMode::Auto`]) where the runs through the region,
+/// weighted by their length, are on average this many times longer than the region is wide (twice its
+/// inradius). Round regions measure 0.8–0.9 on the quality benchmark, the elongated scratch's 2.7.
+pub const FIELD_ELONGATION: f64 = 1.5;
+
+/// What [`TargetMode::Auto`] resolves to for this region and these runs: [`TargetMode::Field`] where the
+/// runs are much longer than the region is wide (see [`FIELD_ELONGATION`]), else [`TargetMode::Normal`].
+///
+/// Why: an OGH curve knows only its two ends. A run whose ends are far apart compared with its distance to
+/// the region's border is better determined by the lines beside it, which the field's bi-harmonic fill
+/// uses; across the same region the runs are short and the OGH curves do better (BENCHMARKS.md).
+pub fn choose_target_mode(patch: &Patch, targets: &[RunTarget]) -> TargetMode {
+    let inradius = region_inradius(patch);
+    let (sum, sum_sq) = targets.iter().fold((0.0, 0.0), |(s, q), t| {
+        let (a, b) = t.curve.end_points();
+        let chord = a.distance(b);
+        (s + chord, q + chord * chord)
+    });
+    if !(inradius > 0.0 && sum > 0.0) {
+        return TargetMode::Normal;
+    }
+    // Length-weighted mean chord: the long runs, which carry most of the nodes, decide.
+    let mean_chord = sum_sq / sum;
+    if mean_chord > FIELD_ELONGATION * 2.0 * inradius {
+        TargetMode::Field
+    } else {
+        TargetMode::Normal
+    }
+}
+
+/// The largest distance from a region vertex to the nearest vertex outside the region, along mesh edges
+/// (Dijkstra from the outside vertices next to the region).
+fn region_inradius(patch: &Patch) -> f64 {
+    use std::cmp::Reverse;
+    use std::collections::BinaryHeap;
+    #[derive(PartialEq)]
+    struct Key(f64);
+    impl Eq for Key {}
+    impl PartialOrd for Key {
+        fn partial_cmp(&self, other: &Self) -> Option<std::cmp::Ordering> {
+            Some(self.cmp(other))
+        }
+    }
+    impl Ord for Key {
+        fn cmp(&self, other: &Self) -> std::cmp::Ordering {
+            self.0.total_cmp(&other.0)
+        }
+    }
+    let p = patch.surface.mesh().positions();
+    let topology = patch.surface.topology();
+    let inside = |v: u32| patch.region.contains(v);
+    let mut dist = vec![f64::INFINITY; p.len()];
+    let mut heap = BinaryHeap::new();
+    for v in 0..p.len() as u32 {
+        if !inside(v) && topology.neighbors(v as usize).iter().any(|&w| inside(w)) {
+            dist[v as usize] = 0.0;
+            heap.push(Reverse((Key(0.0), v)));
+        }
+    }
+    while let Some(Reverse((Key(d), v))) = heap.pop() {
+        if d > dist[v as usize] {
+            continue;
+        }
+        for &w in topology.neighbors(v as usize) {
+            if !inside(w) {
+                continue;
+            }
+            let next = d + p[v as usize].distance(p[w as usize]);
+            if next < dist[w as usize] {
+                dist[w as usize] = next;
+                heap.push(Reverse((Key(next), w)));
+            }
+        }
+    }
+    (0..p.len() as u32).filter(|&v| inside(v)).map(|v| dist[v as usize]).filter(|d| d.is_finite()).fold(0.0, f64::max)
+}
+
 /// Algorithm 2 on the patch; returns the final patch positions.
 #[allow(clippy::too_many_arguments)]
 fn run_highlight(
@@ -484,7 +561,12 @@ fn run_highlight(
     progress: &mut dyn FnMut(&Progress),
     cancel: &AtomicBool,
 ) -> Result<Vec<DVec3>, FairingError> {
-    if params.target_mode == TargetMode::Field {
+    let mode = match params.target_mode {
+        TargetMode::Auto => choose_target_mode(&prepared.patch, &prepared.targets),
+        chosen => chosen,
+    };
+    report.params.target_mode = mode;
+    if mode == TargetMode::Field {
         let t = Instant::now();
         prepared.fields = field_targets(&prepared.patch, lights)?;
         report.times.targets += t.elapsed().as_secs_f64();
@@ -498,7 +580,7 @@ fn run_highlight(
         w_diff: params.w_diff,
         length_scale: prepared.length_scale,
         fair_vertices: &prepared.fair_vertices,
-        mode: params.target_mode,
+        mode,
         fair_mode: params.fair_mode,
         fields: &prepared.fields,
         region_area: prepared.region_area,
