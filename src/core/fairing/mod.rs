@@ -354,8 +354,12 @@ pub fn prepare(surface: &Surface, region: &Region, lights: &[LightArray]) -> Res
 
 /// The bi-harmonic fill of each light's highlight distance field over the region, from the vertices whose
 /// u never changes (those within one edge of the outside). A light whose distance is undefined or changes
-/// side somewhere in the region gets no field target.
-pub fn field_targets(patch: &Patch, lights: &[LightArray]) -> Result<Vec<FieldTarget>, FairingError> {
+/// side somewhere in the region gets no field target. `cancel` is polled by the fill's solve.
+pub fn field_targets(
+    patch: &Patch,
+    lights: &[LightArray],
+    cancel: &AtomicBool,
+) -> Result<Vec<FieldTarget>, FairingError> {
     let depth = region::distance_to_outside(&patch.region, patch.surface.topology());
     let mut fields = Vec::new();
     for (k, light) in lights.iter().enumerate() {
@@ -374,7 +378,7 @@ pub fn field_targets(patch: &Patch, lights: &[LightArray]) -> Result<Vec<FieldTa
             variable[v as usize] = i as u32;
         }
         let values: Vec<DVec3> = field.u.iter().map(|&u| DVec3::new(u, 0.0, 0.0)).collect();
-        let filled = bilaplacian::fill(patch, &values, &variable, vertices.len(), &AtomicBool::new(false))?;
+        let filled = bilaplacian::fill(patch, &values, &variable, vertices.len(), cancel)?;
         let target = vertices.iter().map(|&v| filled[v as usize].x).collect();
         fields.push(FieldTarget { light: k, vertices, target });
     }
@@ -561,16 +565,25 @@ fn run_highlight(
     progress: &mut dyn FnMut(&Progress),
     cancel: &AtomicBool,
 ) -> Result<Vec<DVec3>, FairingError> {
-    let mode = match params.target_mode {
+    let mut mode = match params.target_mode {
         TargetMode::Auto => choose_target_mode(&prepared.patch, &prepared.targets),
         chosen => chosen,
     };
-    report.params.target_mode = mode;
     if mode == TargetMode::Field {
         let t = Instant::now();
-        prepared.fields = field_targets(&prepared.patch, lights)?;
+        prepared.fields = field_targets(&prepared.patch, lights, cancel)?;
         report.times.targets += t.elapsed().as_secs_f64();
+        // The automatic choice keeps the OGH curves unless every array with runs here has a field target
+        // (the field is left out where the highlight distance is undefined or changes side in the region):
+        // an array without either would lose its highlight term.
+        let with_runs = (0..lights.len()).filter(|&k| prepared.targets.iter().any(|t| t.light == k));
+        let covered = with_runs.clone().all(|k| prepared.fields.iter().any(|f| f.light == k));
+        if params.target_mode == TargetMode::Auto && !(covered && with_runs.count() > 0) {
+            mode = TargetMode::Normal;
+            prepared.fields.clear();
+        }
     }
+    report.params.target_mode = mode;
     let patch = &prepared.patch;
     let objective = Objective {
         patch,

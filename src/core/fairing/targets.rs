@@ -77,7 +77,8 @@ fn node_trusted(patch: &Patch, site: NodeSite) -> bool {
 /// tenth of the spacing). Instead the nodes within arc length `window` of `p0` are fitted, in the least
 /// squares sense with arc-length weights, by a parabola through `p0` (a cubic where its extra term
 /// explains most of the parabola's residual, see [`CUBIC_SHARE`]); its derivative at `p0` is the tangent.
-/// Falls back to the chord to the farthest available node when fewer than two nodes are available.
+/// Falls back to the chord to the nearest outside node when fewer than two nodes are available or the fit is
+/// singular.
 pub fn end_tangent(p0: DVec3, outside: &[DVec3], window: f64) -> Option<DVec3> {
     end_tangent_of_degree(p0, outside, window, None)
 }
@@ -111,10 +112,14 @@ fn end_tangent_of_degree(p0: DVec3, outside: &[DVec3], window: f64, degree: Opti
             0.5 * (before - next).abs().max(f64::MIN_POSITIVE)
         })
         .collect();
+    // The parameter runs over [−1, 0) (arc length over the fitted length), so that the normal equations'
+    // pivots, and with them the choice of degree, do not depend on the model's units.
+    let span = ts.last().map_or(1.0, |x| x.0.abs()).max(f64::MIN_POSITIVE);
     let fit = |degree: usize| -> Option<([DVec3; 3], f64)> {
         let mut normal = [[0.0f64; 3]; 3];
         let mut rhs = [DVec3::ZERO; 3];
         for (&(t, p), &w) in ts.iter().zip(&weights) {
+            let t = t / span;
             let powers = [t, t * t, t * t * t];
             for r in 0..degree {
                 rhs[r] += (p - p0) * (w * powers[r]);
@@ -128,6 +133,7 @@ fn end_tangent_of_degree(p0: DVec3, outside: &[DVec3], window: f64, degree: Opti
             .iter()
             .zip(&weights)
             .map(|(&(t, p), &w)| {
+                let t = t / span;
                 let model = c[0] * t + c[1] * (t * t) + c[2] * (t * t * t);
                 w * (p - p0 - model).length_squared()
             })

@@ -13,7 +13,7 @@ use crate::core::highlight::HighlightModel;
 use crate::core::light::LightArray;
 use crate::core::surface::Surface;
 
-/// Most crossing spots looked at per array (worst first).
+/// Most crossing spots looked at, per crossing array that gives lines (one budget for all, worst first).
 const MAX_CROSSING_SPOTS: usize = 64;
 
 /// The light array turned by 90° about its plane normal: its sources run along the original's
@@ -40,7 +40,8 @@ pub fn crossing_array(light: &LightArray) -> LightArray {
 /// `lights` see at `threshold` or above and that touch the group, directly or through each other.
 ///
 /// Crossing arrays that give no lines on this surface (parallel to it, or out of reach) add nothing.
-/// Added spots carry, as their `light`, `lights.len()` plus the index of the array they cross.
+/// Added spots carry, as their `light`, `lights.len()` plus the index of their crossing array among those
+/// that gave lines.
 pub fn widen_with_crossing_arrays(
     surface: &Surface,
     lights: &[LightArray],

@@ -38,7 +38,9 @@
 //! identity rows (see `factor.rs`). [`BoxQpSolver`] keeps the analysis across solves. A set that differs
 //! from the one last factored in the same solve by at most 64 variables, needing at most 24 new columns,
 //! is solved instead through that factor and a small dense Schur complement (`update.rs`); its solve is
-//! refined against Q like any other, and factored afresh if refinement does not reach 1e-12.
+//! refined against Q like any other, and the set is factored afresh if the Schur complement shows a
+//! non-convex face or refinement does not reach a relative residual of min(1e-12, 1e-3·tolerance) (or the
+//! refinement target, if that is larger).
 //!
 //! **Semidefinite Q.** If a factorization meets a non-positive pivot, the free diagonal is shifted by
 //! `ρ·Q_ii` with `ρ` rising from 1e-13 by factors of 100 (kept for the rest of the solve); iterative

@@ -21,13 +21,14 @@ const MAX_HALVINGS: usize = 60;
 const MAX_REFINEMENTS: usize = 10;
 /// Refinement of a Newton solve stops once its free residual, relative to the size of its terms, is at most
 /// this fraction of the KKT tolerance (or stagnates). With the default tolerance (1e-10) that is 1e-17, below
-/// rounding: refinement runs until it stagnates and small problems come out exact to the last bit. A caller
-/// with a looser tolerance (the fairing loop) saves the last refinement solve of every Newton step.
+/// rounding: refinement runs until it stagnates. A caller with a looser tolerance (the fairing loop) saves
+/// the last refinement solve of every Newton step.
 const REFINEMENT_FRACTION: f64 = 1e-7;
 /// The refinement target never goes below this (a tolerance of 0 asks for rounding level).
 const REFINEMENT_FLOOR: f64 = 1e-17;
 /// A Newton solve through the Schur-complement update (`update.rs`) must refine to this relative residual
-/// (or its target), else the set is factored and solved afresh.
+/// (or to 1e-3 of a tighter KKT tolerance, or to its refinement target), else the set is factored and solved
+/// afresh.
 const UPDATE_ACCEPT: f64 = 1e-12;
 
 /// A box-QP solver that keeps the symbolic Cholesky analysis of one sparsity pattern across solves.
@@ -172,6 +173,8 @@ struct Run<'a> {
     tmp2: Vec<f64>,
     /// Relative residual at which a Newton solve's refinement stops (see [`REFINEMENT_FRACTION`]).
     refinement_target: f64,
+    /// The solve's KKT tolerance.
+    tolerance: f64,
     /// The set last factored in this solve and the Schur complement of the current set against it.
     update: Option<Update>,
     /// Whether reduced solves go through `update` (else straight through the factor).
@@ -207,6 +210,7 @@ impl<'a> Run<'a> {
             tmp: vec![0.0; n],
             tmp2: vec![0.0; n],
             refinement_target: REFINEMENT_FLOOR,
+            tolerance: 0.0,
             update: None,
             updating: false,
             shifted_diagonal: Vec::new(),
@@ -330,18 +334,18 @@ impl<'a> Run<'a> {
         let start = xt.to_vec();
         self.prepare_reduced(active, true)?;
         if self.updating {
-            let (res, size, _) = self.refine(active, xt)?;
-            if res <= UPDATE_ACCEPT.max(self.refinement_target) * size && xt.iter().all(|v| v.is_finite()) {
+            let res_size = self.refine(active, xt, false)?;
+            // Accept the update's solve where it refined as far as a factorization is asked to, or to 1e-12
+            // (looser only with a loose tolerance).
+            let accept = self.refinement_target.max(UPDATE_ACCEPT.min(1e-3 * self.tolerance));
+            if res_size.0 <= accept * res_size.1 && xt.iter().all(|v| v.is_finite()) {
                 return Ok(());
             }
             // The update was not accurate enough (an ill-conditioned Schur complement): factor the set.
             xt.copy_from_slice(&start);
             self.prepare_reduced(active, false)?;
         }
-        let (res, size, d) = self.refine(active, xt)?;
-        if res > 1e-8 * size.max(f64::MIN_POSITIVE) {
-            self.check_recession(&d, active)?;
-        }
+        self.refine(active, xt, true)?;
         if xt.iter().any(|v| !v.is_finite()) {
             return Err(QpError::Factorization("the reduced system solve produced non-finite values".into()));
         }
@@ -349,9 +353,10 @@ impl<'a> Run<'a> {
     }
 
     /// Solves and iteratively refines the reduced system readied by [`Run::prepare_reduced`], updating the
-    /// free entries of `xt`; returns the final weighted free residual, the size of its terms, and the last
-    /// correction (a near-null direction when refinement stagnated on a singular system).
-    fn refine(&mut self, active: &[bool], xt: &mut [f64]) -> Result<(f64, f64, Vec<f64>), QpError> {
+    /// free entries of `xt`; returns the final weighted free residual and the size of its terms. With
+    /// `recession`, a refinement that stagnates above 1e-8 of that size checks whether its last correction is
+    /// a ray of unbounded descent (a singular, inconsistent system).
+    fn refine(&mut self, active: &[bool], xt: &mut [f64], recession: bool) -> Result<(f64, f64), QpError> {
         let n = self.n;
         let mut r = vec![0.0; n];
         let mut d = vec![0.0; n];
@@ -382,14 +387,18 @@ impl<'a> Run<'a> {
                 // inconsistent (then the last correction is a direction of near-zero curvature).
                 if new_res.is_nan() || new_res > res {
                     xt.copy_from_slice(&prev);
-                } else {
+                }
+                if recession && res > 1e-8 * size.max(f64::MIN_POSITIVE) {
+                    self.check_recession(&d, active)?;
+                }
+                if !(new_res.is_nan() || new_res > res) {
                     res = new_res;
                 }
                 break;
             }
             res = new_res;
         }
-        Ok((res, size, d))
+        Ok((res, size))
     }
 
     /// The largest weighted residual `|r_i|/√s_i` over the free variables.
@@ -585,6 +594,7 @@ impl<'a> Run<'a> {
         let n = self.n;
         self.cancelled()?;
         self.refinement_target = (REFINEMENT_FRACTION * options.tolerance).max(REFINEMENT_FLOOR);
+        self.tolerance = options.tolerance;
         let mut status = options.warm_start.clone().unwrap_or_else(|| vec![0; n]);
         let mut active = vec![false; n];
         let mut tried = std::collections::HashSet::new();

@@ -16,16 +16,17 @@
 //! is the reduced system of A (z the newly free variables, μ the multipliers that pin the new active ones).
 //! Eliminating y with `W_i = K₀⁻¹·v_i` (`v_i = u_i` or `e_i`) leaves the dense symmetric system
 //! `S_ab = [a, b ∈ Out]·Q_ab − v_aᵀ·W_b` of size |In| + |Out|. Each `W_i` costs one triangular solve pair
-//! and is kept until the next factorization, so a set differing by k variables from the base costs the new
-//! columns, an `O(k³)` dense factorization and one solve per right-hand side instead of a factorization.
+//! (solved in blocks) and is kept until the next factorization, so a set differing by k variables from the
+//! base costs the new columns, an `O(k³)` dense factorization and one solve per right-hand side instead of a
+//! factorization. The dense factorization also checks that the new face is convex (see [`BlockFactor`]).
 
 use std::collections::HashMap;
 
 use super::factor::{Factor, BLOCK_COLUMNS};
 use super::matrix::SparseSymmetric;
 
-/// Every column of a symmetric matrix stored as its upper triangle, both triangles, without the diagonal:
-/// `u_i` needs the whole column `i` of Q.
+/// The off-diagonal entries of every column of Q, from both triangles (Q itself stores only the upper one):
+/// `u_i` needs the whole column `i`.
 pub(crate) struct FullColumns {
     col_ptr: Vec<usize>,
     row_idx: Vec<usize>,
@@ -83,8 +84,8 @@ pub(crate) const MAX_CHANGED: usize = 64;
 /// columns cost about half a factorization of the fairing's matrices (a single solve about a seventh).
 pub(crate) const MAX_NEW_COLUMNS: usize = 24;
 
-/// Most columns kept for one base (each is n values): beyond this the set is factored afresh, which also
-/// bounds the memory to a small multiple of the factor's own vectors.
+/// Most columns kept for one base (each is n values, so at most 96 n-vectors): beyond this the set is
+/// factored afresh.
 pub(crate) const MAX_KEPT_COLUMNS: usize = 96;
 
 /// The base set, its columns `W_i`, and the Schur complement of the current set.
@@ -94,9 +95,8 @@ pub(crate) struct Update {
     columns: HashMap<usize, Vec<f64>>,
     /// The changed variables `In ∪ Out`, ascending, and whether each is in Out (newly free).
     changed: Vec<(usize, bool)>,
-    /// LU factors of S (row-major, m × m) with the row permutation.
-    lu: Vec<f64>,
-    perm: Vec<usize>,
+    /// The factors of S (see [`BlockFactor`]).
+    schur: BlockFactor,
     /// Symmetric scaling of S applied before its factorization.
     equilibrate: Vec<f64>,
 }
@@ -108,8 +108,7 @@ impl Update {
             base: active.to_vec(),
             columns: HashMap::new(),
             changed: Vec::new(),
-            lu: Vec::new(),
-            perm: Vec::new(),
+            schur: BlockFactor::default(),
             equilibrate: Vec::new(),
         }
     }
@@ -134,7 +133,7 @@ impl Update {
     }
 
     /// Prepares solves for the set given by `changed` (from [`Update::plan`]); false if its Schur complement
-    /// is numerically singular (then factor the set instead). `diagonal` is Q's diagonal plus the shift of
+    /// does not show a positive definite reduced matrix (singular or non-convex: factor the set instead). `diagonal` is Q's diagonal plus the shift of
     /// the base factorization.
     pub(crate) fn prepare(
         &mut self,
@@ -195,10 +194,10 @@ impl Update {
         }
         self.equilibrate = equilibrate;
         self.changed = changed;
-        match lu_factor(&mut s, m) {
-            Some(perm) => {
-                self.lu = s;
-                self.perm = perm;
+        let is_out: Vec<bool> = self.changed.iter().map(|&(_, out)| out).collect();
+        match BlockFactor::new(&s, &is_out) {
+            Some(schur) => {
+                self.schur = schur;
                 true
             }
             None => false,
@@ -207,7 +206,6 @@ impl Update {
 
     /// Overwrites `d` (zero on the current active set) with the reduced solve of the prepared set.
     pub(crate) fn solve(&self, factor: &mut Factor, q: &FullColumns, d: &mut [f64]) {
-        let m = self.changed.len();
         // r_Out, then the base system's right-hand side: zero on every base-active row.
         let r_out: Vec<f64> = self.changed.iter().map(|&(i, out)| if out { d[i] } else { 0.0 }).collect();
         for (i, di) in d.iter_mut().enumerate() {
@@ -236,7 +234,7 @@ impl Update {
         for (r, e) in rhs.iter_mut().zip(&self.equilibrate) {
             *r *= e;
         }
-        lu_solve(&self.lu, &self.perm, m, &mut rhs);
+        self.schur.solve(&mut rhs);
         for (r, e) in rhs.iter_mut().zip(&self.equilibrate) {
             *r *= e;
         }
@@ -252,51 +250,122 @@ impl Update {
     }
 }
 
-/// In-place LU with partial pivoting of the row-major `m × m` matrix `a`; the row order, or None if a
-/// pivot is negligible against the matrix's largest entry.
-fn lu_factor(a: &mut [f64], m: usize) -> Option<Vec<usize>> {
-    let size = a.iter().fold(0.0f64, |s, v| s.max(v.abs()));
-    let mut perm: Vec<usize> = (0..m).collect();
-    for k in 0..m {
-        let p = (k..m).max_by(|&x, &y| a[x * m + k].abs().total_cmp(&a[y * m + k].abs()))?;
-        let pivot_size = a[p * m + k].abs();
-        // (Written so that a NaN pivot fails too.)
-        if pivot_size.is_nan() || pivot_size <= 1e-12 * size {
-            return None;
-        }
-        if p != k {
-            for j in 0..m {
-                a.swap(k * m + j, p * m + j);
-            }
-            perm.swap(k, p);
-        }
-        let pivot = a[k * m + k];
-        for i in k + 1..m {
-            let l = a[i * m + k] / pivot;
-            a[i * m + k] = l;
-            for j in k + 1..m {
-                a[i * m + j] -= l * a[k * m + j];
-            }
-        }
-    }
-    Some(perm)
+/// The factorization of the (equilibrated) symmetric S through its In block: `N = −S_II` by Cholesky, then
+/// the Out block's Schur complement `T = S_OO + S_OI·N⁻¹·S_IO` by Cholesky.
+///
+/// Why not LU: S is indefinite by construction (its In block is `−K₀⁻¹` restricted), and the reduced matrix
+/// of the new set is positive definite exactly when N and T both are (Haynsworth's inertia additivity). A
+/// failed Cholesky therefore says that the new face is not convex; the caller then factors the set itself,
+/// which reports a non-convex problem the way a cold start would.
+#[derive(Default)]
+struct BlockFactor {
+    ins: Vec<usize>,
+    outs: Vec<usize>,
+    /// Lower Cholesky factor of N, row-major k × k.
+    n_factor: Vec<f64>,
+    /// `X = N⁻¹·S_IO`, row-major k × o.
+    x: Vec<f64>,
+    /// `S_OI`, row-major o × k.
+    s_oi: Vec<f64>,
+    /// Lower Cholesky factor of T, row-major o × o.
+    t_factor: Vec<f64>,
 }
 
-/// Solves with the factors of [`lu_factor`], overwriting `b`.
-fn lu_solve(lu: &[f64], perm: &[usize], m: usize, b: &mut [f64]) {
-    let mut y: Vec<f64> = perm.iter().map(|&p| b[p]).collect();
-    for i in 0..m {
-        for j in 0..i {
-            y[i] -= lu[i * m + j] * y[j];
+impl BlockFactor {
+    /// Factors the row-major `m × m` matrix `s` whose rows and columns `is_out` marks as Out; None unless
+    /// N and T are numerically positive definite.
+    fn new(s: &[f64], is_out: &[bool]) -> Option<Self> {
+        let m = is_out.len();
+        let ins: Vec<usize> = (0..m).filter(|&a| !is_out[a]).collect();
+        let outs: Vec<usize> = (0..m).filter(|&a| is_out[a]).collect();
+        let (k, o) = (ins.len(), outs.len());
+        let mut n_factor: Vec<f64> = ins.iter().flat_map(|&a| ins.iter().map(move |&b| -s[a * m + b])).collect();
+        if !cholesky(&mut n_factor, k) {
+            return None;
         }
+        let s_oi: Vec<f64> = outs.iter().flat_map(|&a| ins.iter().map(move |&b| s[a * m + b])).collect();
+        // X = N⁻¹·S_IO, column by column (S_IO = S_OIᵀ).
+        let mut x = vec![0.0; k * o];
+        let mut column = vec![0.0; k];
+        for c in 0..o {
+            for r in 0..k {
+                column[r] = s_oi[c * k + r];
+            }
+            cholesky_solve(&n_factor, k, &mut column);
+            for r in 0..k {
+                x[r * o + c] = column[r];
+            }
+        }
+        let mut t_factor = vec![0.0; o * o];
+        for (a, &ia) in outs.iter().enumerate() {
+            for (b, &ib) in outs.iter().enumerate() {
+                let coupling: f64 = (0..k).map(|r| s_oi[a * k + r] * x[r * o + b]).sum();
+                t_factor[a * o + b] = s[ia * m + ib] + coupling;
+            }
+        }
+        if !cholesky(&mut t_factor, o) {
+            return None;
+        }
+        Some(Self { ins, outs, n_factor, x, s_oi, t_factor })
+    }
+
+    /// Overwrites `b` (length m) with `S⁻¹·b`.
+    fn solve(&self, b: &mut [f64]) {
+        let (k, o) = (self.ins.len(), self.outs.len());
+        // y = N⁻¹·r_I; z = T⁻¹·(r_O + S_OI·y); a = X·z − y.
+        let mut y: Vec<f64> = self.ins.iter().map(|&a| b[a]).collect();
+        cholesky_solve(&self.n_factor, k, &mut y);
+        let mut z: Vec<f64> =
+            (0..o).map(|a| b[self.outs[a]] + (0..k).map(|r| self.s_oi[a * k + r] * y[r]).sum::<f64>()).collect();
+        cholesky_solve(&self.t_factor, o, &mut z);
+        for (r, &ia) in self.ins.iter().enumerate() {
+            b[ia] = (0..o).map(|c| self.x[r * o + c] * z[c]).sum::<f64>() - y[r];
+        }
+        for (c, &ia) in self.outs.iter().enumerate() {
+            b[ia] = z[c];
+        }
+    }
+}
+
+/// In-place lower Cholesky factor of the row-major symmetric `m × m` matrix `a`; false if a pivot is not
+/// positive against the matrix's diagonal (the matrix is not numerically positive definite).
+fn cholesky(a: &mut [f64], m: usize) -> bool {
+    let size = (0..m).fold(0.0f64, |s, i| s.max(a[i * m + i].abs()));
+    for j in 0..m {
+        let mut d = a[j * m + j];
+        for p in 0..j {
+            d -= a[j * m + p] * a[j * m + p];
+        }
+        if d.is_nan() || d <= 1e-12 * size {
+            return false;
+        }
+        let d = d.sqrt();
+        a[j * m + j] = d;
+        for i in j + 1..m {
+            let mut v = a[i * m + j];
+            for p in 0..j {
+                v -= a[i * m + p] * a[j * m + p];
+            }
+            a[i * m + j] = v / d;
+        }
+    }
+    true
+}
+
+/// Solves `L·Lᵀ·x = b` with the factor of [`cholesky`], overwriting `b`.
+fn cholesky_solve(l: &[f64], m: usize, b: &mut [f64]) {
+    for i in 0..m {
+        for p in 0..i {
+            b[i] -= l[i * m + p] * b[p];
+        }
+        b[i] /= l[i * m + i];
     }
     for i in (0..m).rev() {
-        for j in i + 1..m {
-            y[i] -= lu[i * m + j] * y[j];
+        for p in i + 1..m {
+            b[i] -= l[p * m + i] * b[p];
         }
-        y[i] /= lu[i * m + i];
+        b[i] /= l[i * m + i];
     }
-    b.copy_from_slice(&y);
 }
 
 #[cfg(test)]
@@ -391,18 +460,39 @@ mod tests {
         assert_eq!(update.plan(&base).map(|c| c.len()), Some(0));
     }
 
+    /// Regression (review of the update): Q indefinite although every 2×2 minor is positive, factored on
+    /// the convex face {0, 1}; freeing variable 2 reaches the whole space, which the update must refuse (a
+    /// factorization then reports the problem as not convex) instead of solving for a saddle point.
     #[test]
-    fn dense_lu_solves_a_system_that_needs_pivoting() {
-        // [[0, 2, 1], [1, 1, 0], [3, 0, −1]]·x = b with x = (1, −2, 3).
-        let mut a = vec![0.0, 2.0, 1.0, 1.0, 1.0, 0.0, 3.0, 0.0, -1.0];
+    fn an_update_to_a_non_convex_face_is_refused() {
+        let t = [(0, 0, 1.0), (1, 1, 1.0), (2, 2, 1.0), (0, 1, 0.9), (0, 2, 0.9), (1, 2, -0.9)];
+        let q = SparseSymmetric::from_triplets(3, &t).expect("matrix");
+        let base = [false, false, true];
+        let mut factor = Factor::new(&q).expect("analysis");
+        assert!(factor.factor(&q, &base, &[0.0; 3]).is_ok(), "the face {{0, 1}} is convex");
+        let mut update = Update::new(&base);
+        let changed = update.plan(&[false; 3]).expect("one variable away");
+        assert!(!update.prepare(changed, &mut factor, &FullColumns::new(&q), &q.diagonal()));
+        assert!(factor.factor(&q, &[false; 3], &[0.0; 3]).is_err(), "and a factorization fails too");
+    }
+
+    #[test]
+    fn the_block_factor_solves_s_and_refuses_a_non_convex_face() {
+        // S = [[−2, 1, 0], [1, 3, 1], [0, 1, 2]] with row 0 In (its block negative) and rows 1, 2 Out.
+        let s = vec![-2.0, 1.0, 0.0, 1.0, 3.0, 1.0, 0.0, 1.0, 2.0];
+        let factor = BlockFactor::new(&s, &[false, true, true]).expect("inertia (1 negative, 2 positive)");
         let x = [1.0, -2.0, 3.0];
-        let mut b: Vec<f64> = (0..3).map(|i| (0..3).map(|j| a[i * 3 + j] * x[j]).sum()).collect();
-        let perm = lu_factor(&mut a, 3).expect("regular");
-        lu_solve(&a, &perm, 3, &mut b);
+        let mut b: Vec<f64> = (0..3).map(|i| (0..3).map(|j| s[i * 3 + j] * x[j]).sum()).collect();
+        factor.solve(&mut b);
         for (got, want) in b.iter().zip(x) {
             assert!((got - want).abs() < 1e-14, "{b:?}");
         }
-        let mut singular = vec![1.0, 2.0, 2.0, 4.0];
-        assert!(lu_factor(&mut singular, 2).is_none());
+        // Two negative eigenvalues where only one row is In: T = −0.5 + 0.1²/1 < 0, a non-convex face.
+        let bad = vec![-1.0, 0.1, 0.1, -0.5];
+        assert!(BlockFactor::new(&bad, &[false, true]).is_none());
+        // The coupling itself keeps T positive: S = [[−0.5, 1], [1, 0.1]] has T = 0.1 + 1/0.5.
+        assert!(BlockFactor::new(&[-0.5, 1.0, 1.0, 0.1], &[false, true]).is_some());
+        // An In block that is not negative definite.
+        assert!(BlockFactor::new(&[1.0], &[false]).is_none());
     }
 }
