@@ -479,11 +479,12 @@ fn check_params(params: &FairingParams) -> Result<(), FairingError> {
 
 /// Field targets take over from the OGH curves ([`TargetMode::Auto`]) where the runs through the region,
 /// weighted by their length, are on average this many times longer than the region is wide (twice its
-/// inradius). Round regions measure 0.8–0.9 on the quality benchmark, the elongated scratch's 2.7.
+/// inradius). Round regions measure 0.84–1.0 on the quality benchmark, the elongated scratch 2.9.
 pub const FIELD_ELONGATION: f64 = 1.5;
 
 /// What [`TargetMode::Auto`] resolves to for this region and these runs: [`TargetMode::Field`] where the
 /// runs are much longer than the region is wide (see [`FIELD_ELONGATION`]), else [`TargetMode::Normal`].
+/// The width is twice the inradius, measured in rings from the outside times the mean edge length.
 ///
 /// Why: an OGH curve knows only its two ends. A run whose ends are far apart compared with its distance to
 /// the region's border is better determined by the lines beside it, which the field's bi-harmonic fill
@@ -507,51 +508,12 @@ pub fn choose_target_mode(patch: &Patch, targets: &[RunTarget]) -> TargetMode {
     }
 }
 
-/// The largest distance from a region vertex to the nearest vertex outside the region, along mesh edges
-/// (Dijkstra from the outside vertices next to the region).
+/// The largest distance from a region vertex to the outside: its ring count ([`region::distance_to_outside`])
+/// times the mean edge length.
 fn region_inradius(patch: &Patch) -> f64 {
-    use std::cmp::Reverse;
-    use std::collections::BinaryHeap;
-    #[derive(PartialEq)]
-    struct Key(f64);
-    impl Eq for Key {}
-    impl PartialOrd for Key {
-        fn partial_cmp(&self, other: &Self) -> Option<std::cmp::Ordering> {
-            Some(self.cmp(other))
-        }
-    }
-    impl Ord for Key {
-        fn cmp(&self, other: &Self) -> std::cmp::Ordering {
-            self.0.total_cmp(&other.0)
-        }
-    }
-    let p = patch.surface.mesh().positions();
-    let topology = patch.surface.topology();
-    let inside = |v: u32| patch.region.contains(v);
-    let mut dist = vec![f64::INFINITY; p.len()];
-    let mut heap = BinaryHeap::new();
-    for v in 0..p.len() as u32 {
-        if !inside(v) && topology.neighbors(v as usize).iter().any(|&w| inside(w)) {
-            dist[v as usize] = 0.0;
-            heap.push(Reverse((Key(0.0), v)));
-        }
-    }
-    while let Some(Reverse((Key(d), v))) = heap.pop() {
-        if d > dist[v as usize] {
-            continue;
-        }
-        for &w in topology.neighbors(v as usize) {
-            if !inside(w) {
-                continue;
-            }
-            let next = d + p[v as usize].distance(p[w as usize]);
-            if next < dist[w as usize] {
-                dist[w as usize] = next;
-                heap.push(Reverse((Key(next), w)));
-            }
-        }
-    }
-    (0..p.len() as u32).filter(|&v| inside(v)).map(|v| dist[v as usize]).filter(|d| d.is_finite()).fold(0.0, f64::max)
+    let rings = region::distance_to_outside(&patch.region, patch.surface.topology());
+    let deepest = rings.iter().copied().filter(|&r| r != u32::MAX).max().unwrap_or(0);
+    f64::from(deepest) * patch.surface.mean_edge_length()
 }
 
 /// Algorithm 2 on the patch; returns the final patch positions.
