@@ -171,9 +171,7 @@ struct Run<'a> {
     shift: Vec<f64>,
     tmp: Vec<f64>,
     tmp2: Vec<f64>,
-    /// Relative residual at which a Newton solve's refinement stops (see [`REFINEMENT_FRACTION`]).
-    refinement_target: f64,
-    /// The solve's KKT tolerance.
+    /// The solve's KKT tolerance (set by [`Run::solve`]; the refinement target follows it).
     tolerance: f64,
     /// The set last factored in this solve and the Schur complement of the current set against it.
     update: Option<Update>,
@@ -209,7 +207,6 @@ impl<'a> Run<'a> {
             shift: vec![0.0; n],
             tmp: vec![0.0; n],
             tmp2: vec![0.0; n],
-            refinement_target: REFINEMENT_FLOOR,
             tolerance: 0.0,
             update: None,
             updating: false,
@@ -293,6 +290,11 @@ impl<'a> Run<'a> {
         }
     }
 
+    /// Relative residual at which a Newton solve's refinement stops (see [`REFINEMENT_FRACTION`]).
+    fn refinement_target(&self) -> f64 {
+        (REFINEMENT_FRACTION * self.tolerance).max(REFINEMENT_FLOOR)
+    }
+
     /// Readies [`Run::solve_reduced`] for the reduced system of `active`: through the last factor and a
     /// Schur complement when `active` is near the set factored (and `allow_update`), else by factoring
     /// `active`.
@@ -337,7 +339,7 @@ impl<'a> Run<'a> {
             let res_size = self.refine(active, xt, false)?;
             // Accept the update's solve where it refined as far as a factorization is asked to, or to 1e-12
             // (looser only with a loose tolerance).
-            let accept = self.refinement_target.max(UPDATE_ACCEPT.min(1e-3 * self.tolerance));
+            let accept = self.refinement_target().max(UPDATE_ACCEPT.min(1e-3 * self.tolerance));
             if res_size.0 <= accept * res_size.1 && xt.iter().all(|v| v.is_finite()) {
                 return Ok(());
             }
@@ -367,7 +369,7 @@ impl<'a> Run<'a> {
         let size =
             (0..n).filter(|&i| !active[i]).fold(0.0f64, |m, i| m.max((self.tmp[i] + self.c[i].abs()) * self.weight[i]));
         for _ in 0..MAX_REFINEMENTS {
-            if res <= self.refinement_target * size {
+            if res <= self.refinement_target() * size {
                 break;
             }
             for i in 0..n {
@@ -593,7 +595,6 @@ impl<'a> Run<'a> {
     fn solve(mut self, options: &QpOptions) -> Result<QpSolution, QpError> {
         let n = self.n;
         self.cancelled()?;
-        self.refinement_target = (REFINEMENT_FRACTION * options.tolerance).max(REFINEMENT_FLOOR);
         self.tolerance = options.tolerance;
         let mut status = options.warm_start.clone().unwrap_or_else(|| vec![0; n]);
         let mut active = vec![false; n];

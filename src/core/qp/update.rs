@@ -151,10 +151,8 @@ impl Update {
             for (k, &(i, out)) in block.iter().enumerate() {
                 let w = &mut rhs[k * n..(k + 1) * n];
                 if out {
-                    for (r, v) in q.column(i) {
-                        if !self.base[r] {
-                            w[r] = v;
-                        }
+                    for (r, v) in self.base_free_column(q, i) {
+                        w[r] = v;
                     }
                 } else {
                     w[i] = 1.0;
@@ -170,11 +168,7 @@ impl Update {
         for (a, &(ia, out_a)) in changed.iter().enumerate() {
             for (b, &(ib, out_b)) in changed.iter().enumerate() {
                 let w = &self.columns[&ib];
-                let vw = if out_a {
-                    q.column(ia).filter(|&(r, _)| !self.base[r]).map(|(r, v)| v * w[r]).sum::<f64>()
-                } else {
-                    w[ia]
-                };
+                let vw = if out_a { self.base_free_column(q, ia).map(|(r, v)| v * w[r]).sum::<f64>() } else { w[ia] };
                 let qab = match (out_a && out_b, a == b) {
                     (true, true) => diagonal[ia],
                     (true, false) => q.entry(ia, ib),
@@ -204,6 +198,11 @@ impl Update {
         }
     }
 
+    /// `u_i`: the off-diagonal entries of column `i` of Q on the rows free in the base.
+    fn base_free_column<'q>(&'q self, q: &'q FullColumns, i: usize) -> impl Iterator<Item = (usize, f64)> + 'q {
+        q.column(i).filter(|&(r, _)| !self.base[r])
+    }
+
     /// Overwrites `d` (zero on the current active set) with the reduced solve of the prepared set.
     pub(crate) fn solve(&self, factor: &mut Factor, q: &FullColumns, d: &mut [f64]) {
         // r_Out, then the base system's right-hand side: zero on every base-active row.
@@ -223,13 +222,15 @@ impl Update {
             .changed
             .iter()
             .zip(&r_out)
-            .map(|(&(i, out), &r)| {
-                if out {
-                    r - q.column(i).filter(|&(row, _)| !self.base[row]).map(|(row, v)| v * d[row]).sum::<f64>()
-                } else {
-                    -d[i]
-                }
-            })
+            .map(
+                |(&(i, out), &r)| {
+                    if out {
+                        r - self.base_free_column(q, i).map(|(row, v)| v * d[row]).sum::<f64>()
+                    } else {
+                        -d[i]
+                    }
+                },
+            )
             .collect();
         for (r, e) in rhs.iter_mut().zip(&self.equilibrate) {
             *r *= e;
