@@ -263,32 +263,44 @@ fn willmore_energy_of_a_unit_sphere_is_four_pi_and_scale_invariant() {
     }
 }
 
-/// The default target mode takes the field targets on a region whose runs are much longer than it is wide
-/// (the benchmark's elongated scratch, lines within 4° of its long axis), the OGH curves on a round one,
-/// and names what it chose in the report; on the elongated case that cuts the error about eightfold.
+/// The default target mode predicts the surface without the defect and takes its lines where the two
+/// predictions agree: on the benchmark's smooth panels (the round dent and the elongated scratch, which
+/// the OGH curves followed badly and the bi-Laplacian baseline beat), not on the strongly curved fender,
+/// where a fill bends away from the design and the OGH curves are kept. It names what it chose.
 #[test]
-fn auto_targets_choose_the_field_on_an_elongated_region_and_ogh_on_a_round_one() {
+fn auto_targets_predict_on_smooth_panels_and_keep_ogh_on_the_fender() {
     use sheen::cli::builtin_cases;
     use sheen::core::fairing::TargetMode;
     let cases = builtin_cases().expect("cases");
     let cancel = AtomicBool::new(false);
-    let chosen = |name: &str, mode: TargetMode| {
+    let chosen = |name: &str, mode: TargetMode, method: Method| {
         let case = cases.iter().find(|c| c.name == name).expect("case");
         let surface = Surface::new(case.dented.clone());
-        let params = FairingParams { target_mode: mode, max_iterations: 20, ..FairingParams::default() };
+        let params = FairingParams { target_mode: mode, method, max_iterations: 20, ..FairingParams::default() };
         let out = fair(&surface, &case.region, &case.lights, &params, &mut |_| {}, &cancel).expect("fair");
         let faired = Mesh::new(out.positions.clone(), case.dented.triangles().to_vec()).expect("mesh");
         let clean = Surface::new(case.clean.clone());
         let model = Surface::new(faired).highlight_lines(&case.lights[0]).expect("lines");
         let reference = clean.highlight_lines(&case.lights[0]).expect("lines");
         let error = line_deviation(&model, &reference, inside(&case.region), surface.topology()).rms;
-        (out.report.params.target_mode, error / case.lights[0].spacing())
+        (out.report.params.target_mode, out.report.prediction, error / case.lights[0].spacing())
     };
     assert_eq!(FairingParams::default().target_mode, TargetMode::Auto);
-    let (mode, auto_error) = chosen("elongated-scratch", TargetMode::Auto);
-    assert_eq!(mode, TargetMode::Field);
-    let (mode, ogh_error) = chosen("elongated-scratch", TargetMode::Normal);
-    assert_eq!(mode, TargetMode::Normal, "an explicit mode is kept");
-    assert!(auto_error < 0.25 * ogh_error, "auto {auto_error:.4} s vs OGH {ogh_error:.4} s");
-    assert_eq!(chosen("panel-gauss", TargetMode::Auto).0, TargetMode::Normal);
+    for name in ["panel-gauss", "elongated-scratch", "panel-scratch"] {
+        let (mode, prediction, auto_error) = chosen(name, TargetMode::Auto, Method::Highlight);
+        assert_eq!(mode, TargetMode::Predicted, "{name}: {prediction:?}");
+        let spread = prediction.expect("a prediction").spread;
+        assert!(spread < 0.005, "{name}: spread {spread}");
+        let (mode, _, ogh_error) = chosen(name, TargetMode::Normal, Method::Highlight);
+        assert_eq!(mode, TargetMode::Normal, "an explicit mode is kept");
+        let (_, _, baseline_error) = chosen(name, TargetMode::Auto, Method::Bilaplacian);
+        assert!(auto_error < 0.75 * ogh_error, "{name}: predicted {auto_error:.4} s vs OGH {ogh_error:.4} s");
+        assert!(auto_error < 0.75 * baseline_error, "{name}: {auto_error:.4} s vs baseline {baseline_error:.4} s");
+    }
+    let (mode, prediction, auto_error) = chosen("fender-gauss", TargetMode::Auto, Method::Highlight);
+    assert_eq!(mode, TargetMode::Normal, "{prediction:?}");
+    assert!(prediction.expect("a prediction").spread > 0.05);
+    let (mode, _, forced_error) = chosen("fender-gauss", TargetMode::Predicted, Method::Highlight);
+    assert_eq!(mode, TargetMode::Predicted, "an explicit mode is kept");
+    assert!(auto_error < forced_error, "the fallback pays: {auto_error:.4} s vs {forced_error:.4} s");
 }

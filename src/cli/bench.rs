@@ -56,13 +56,17 @@ pub struct QualityArgs {
     /// Measure node deviations as the paper does (full distance to the target point).
     #[arg(long)]
     pub point_targets: bool,
-    /// Use the highlight distance field as the target instead of OGH curves per line.
-    #[arg(long, conflicts_with_all = ["point_targets", "ogh_targets"])]
+    /// Use the bi-harmonic fill of the highlight distance field as the target instead of OGH curves per
+    /// line.
+    #[arg(long, conflicts_with_all = ["point_targets", "ogh_targets", "predicted_targets"])]
     pub field_targets: bool,
-    /// Use the OGH curves on every region (the default chooses field targets on regions whose runs are
-    /// much longer than the region is wide).
-    #[arg(long, conflicts_with = "point_targets")]
+    /// Use the OGH curves on every region (the default predicts the surface without the defect and takes
+    /// its lines where the prediction can be trusted).
+    #[arg(long, conflicts_with_all = ["point_targets", "predicted_targets"])]
     pub ogh_targets: bool,
+    /// Use the predicted surface's lines on every region, however far its two predictions spread.
+    #[arg(long, conflicts_with = "point_targets")]
+    pub predicted_targets: bool,
 
     /// Use the paper's full curvature vector in f_fair instead of its normal part.
     #[arg(long)]
@@ -114,6 +118,10 @@ pub struct QualityRow {
     pub highlight_movable: Deviation,
     /// Iterations of the highlight fairing.
     pub iterations: usize,
+    /// The target mode the highlight fairing used.
+    pub target_mode: crate::core::fairing::TargetMode,
+    /// The spread of the surface prediction, where one was made (in spacings).
+    pub prediction_spread: Option<f64>,
     /// Seconds of the highlight fairing.
     pub seconds: f64,
     /// Seconds of the bi-Laplacian fairing.
@@ -181,6 +189,8 @@ pub fn run_case(case: &QualityCase, params: &FairingParams) -> Result<QualityRow
         bilaplacian_movable: deviation(&baseline, &clean, &case.region, &case.lights, m)?,
         highlight_movable: deviation(&faired, &clean, &case.region, &case.lights, m)?,
         iterations: hl.report.iterations.len().saturating_sub(1),
+        target_mode: hl.report.params.target_mode,
+        prediction_spread: hl.report.prediction.map(|p| p.spread),
         seconds: hl.report.times.total,
         baseline_seconds: bl.report.times.total,
     })
@@ -377,7 +387,7 @@ fn write_case(dir: &std::path::Path, case: &QualityCase) -> Result<(), CliError>
 }
 
 /// Loads a `make_dent.py` output directory as a case.
-fn case_from_dir(dir: &std::path::Path) -> Result<QualityCase, CliError> {
+pub fn case_from_dir(dir: &std::path::Path) -> Result<QualityCase, CliError> {
     let clean = load_mesh(&dir.join("clean.obj"), None)?;
     let dented = load_mesh(&dir.join("dented.obj"), None)?;
     let region = load_region(&dir.join("region.json"), &dented)?;
@@ -389,6 +399,18 @@ fn case_from_dir(dir: &std::path::Path) -> Result<QualityCase, CliError> {
         region,
         lights: vec![light],
     })
+}
+
+/// The name of a target mode in the table.
+fn mode_name(mode: crate::core::fairing::TargetMode) -> &'static str {
+    use crate::core::fairing::TargetMode;
+    match mode {
+        TargetMode::Point => "point",
+        TargetMode::Normal => "OGH",
+        TargetMode::Field => "field",
+        TargetMode::Predicted => "predicted",
+        TargetMode::Auto => "auto",
+    }
 }
 
 /// Runs the quality benchmark and prints a Markdown table.
@@ -405,6 +427,8 @@ pub fn run(args: BenchArgs) -> Result<(), CliError> {
             crate::core::fairing::TargetMode::Point
         } else if q.field_targets {
             crate::core::fairing::TargetMode::Field
+        } else if q.predicted_targets {
+            crate::core::fairing::TargetMode::Predicted
         } else if q.ogh_targets {
             crate::core::fairing::TargetMode::Normal
         } else {
@@ -431,8 +455,8 @@ pub fn run(args: BenchArgs) -> Result<(), CliError> {
         params.w_fair, params.w_diff, params.max_iterations, params.epsilon
     );
     println!();
-    println!("| case | vertices | movable | defective RMS / max | bi-Laplacian RMS / max | highlight RMS / max | highlight / defective | goal | movable nodes: highlight / defective, bi-Laplacian / defective | iterations | time highlight / bi-Laplacian |");
-    println!("|---|---:|---:|---:|---:|---:|---:|:---:|---:|---:|---:|");
+    println!("| case | vertices | movable | defective RMS / max | bi-Laplacian RMS / max | highlight RMS / max | highlight / defective | goal | movable nodes: highlight / defective, bi-Laplacian / defective | targets (prediction spread) | iterations | time highlight / bi-Laplacian |");
+    println!("|---|---:|---:|---:|---:|---:|---:|:---:|---:|---|---:|---:|");
     let mut all_ok = true;
     for case in &cases {
         let r = run_case(case, &params)?;
@@ -447,7 +471,7 @@ pub fn run(args: BenchArgs) -> Result<(), CliError> {
             }
         };
         println!(
-            "| {} | {} | {} | {:.4} / {:.4} | {:.4} / {:.4} | {:.4} / {:.4} | {:.1}% | {} | {:.1}%, {:.1}% | {} | {:.3} s / {:.3} s |",
+            "| {} | {} | {} | {:.4} / {:.4} | {:.4} / {:.4} | {:.4} / {:.4} | {:.1}% | {} | {:.1}%, {:.1}% | {} | {} | {:.3} s / {:.3} s |",
             r.name,
             r.vertices,
             r.movable,
@@ -461,6 +485,10 @@ pub fn run(args: BenchArgs) -> Result<(), CliError> {
             if ok { "met" } else { "missed" },
             of_defective(&r.highlight_movable),
             of_defective(&r.bilaplacian_movable),
+            match r.prediction_spread {
+                Some(spread) => format!("{} ({spread:.4})", mode_name(r.target_mode)),
+                None => mode_name(r.target_mode).to_string(),
+            },
             r.iterations,
             r.seconds,
             r.baseline_seconds

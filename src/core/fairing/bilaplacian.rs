@@ -19,7 +19,17 @@ use crate::core::qp::{BoxQp, BoxQpSolver, QpOptions, SparseSymmetric};
 /// system solved by sparse Cholesky, once per coordinate with one factorization.
 pub fn solve(patch: &Patch, cancel: &AtomicBool) -> Result<Vec<DVec3>, FairingError> {
     let p = patch.surface.mesh().positions();
-    fill(patch, p, &patch.variable, patch.movable.len(), cancel)
+    fill(patch, p, &patch.variable, patch.movable.len(), Rows::All, cancel)
+}
+
+/// Which vertices' Laplacians the fill's energy sums.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Rows {
+    /// Every vertex whose Laplacian involves a variable (CGAL's choice, the baseline's).
+    All,
+    /// The same without mesh-boundary vertices: their one-sided Laplacian is not a curvature, and driving
+    /// it to zero bends a smooth surface where a region reaches the mesh's border.
+    Interior,
 }
 
 /// Bi-harmonic fill of a vector field `values` (per patch vertex): the vertices with a `variable` index
@@ -30,6 +40,7 @@ pub fn fill(
     values: &[DVec3],
     variable: &[u32],
     n: usize,
+    rows: Rows,
     cancel: &AtomicBool,
 ) -> Result<Vec<DVec3>, FairingError> {
     let mesh = patch.surface.mesh();
@@ -50,7 +61,7 @@ pub fn fill(
     }
     let mut coeffs: Vec<(u32, f64)> = Vec::new();
     for i in 0..mesh.vertex_count() {
-        if !involved[i] || areas[i] <= 0.0 {
+        if !involved[i] || areas[i] <= 0.0 || (rows == Rows::Interior && topo.is_boundary_vertex(i)) {
             continue;
         }
         let scale = 1.0 / (2.0 * areas[i]);

@@ -107,9 +107,14 @@ pub enum TargetMode {
     /// all target lines at once (they cannot cross, and long or strongly bent runs follow the surface's
     /// two-dimensional data instead of two end tangents). Residual `u_v − ũ_v` at the region's vertices.
     Field,
-    /// The default: [`TargetMode::Normal`], or [`TargetMode::Field`] where the runs through the region are
-    /// much longer than the region is wide (`fairing::choose_target_mode`). The fairing report names the
-    /// mode it resolved to.
+    /// Beyond the paper: the target field is the highlight distance of the surface predicted without the
+    /// defect, the bi-Laplacian fill of the region grown by a few rings (`fairing::predict`). Residual
+    /// `u_v − ũ_v` at the region's vertices, as in [`TargetMode::Field`].
+    Predicted,
+    /// The default: [`TargetMode::Predicted`] where the prediction can be trusted (two predictions from
+    /// different margins agree), else [`TargetMode::Normal`], or [`TargetMode::Field`] where the runs
+    /// through the region are much longer than the region is wide (`fairing::choose_target_mode`). The
+    /// fairing report names the mode it resolved to.
     #[default]
     Auto,
 }
@@ -131,7 +136,7 @@ impl TargetMode {
     pub fn project(self, r: DVec3, t: DVec3) -> DVec3 {
         match self {
             TargetMode::Point => r,
-            TargetMode::Normal | TargetMode::Field | TargetMode::Auto => r - t * r.dot(t),
+            TargetMode::Normal | TargetMode::Field | TargetMode::Predicted | TargetMode::Auto => r - t * r.dot(t),
         }
     }
 }
@@ -169,12 +174,19 @@ impl Objective<'_> {
                 let u = &models[f.light].field.u;
                 for (&v, &target) in f.vertices.iter().zip(&f.target) {
                     let r = u[v as usize] - target;
-                    f_diff += areas[v as usize] * r * r / self.region_area;
+                    f_diff += self.field_scale(f.light) * areas[v as usize] * r * r;
                 }
             }
         }
         let total = self.w_fair * f_fair + self.w_diff * f_diff;
         Ok(Evaluation { positions, normals, models, runs, f_fair, f_diff, total })
+    }
+
+    /// The factor of `A_v·(u_v − ũ_v)²` in the field term of light `light`: `1/A_R` makes it a mean over
+    /// the region, and `L_R/s` the length of line per area that the lines of spacing s carry, so that
+    /// `w_diff` weighs the field term as it weighs the per-line term `Σ l_i|r_i|²/(s²·L_R)`.
+    fn field_scale(&self, light: usize) -> f64 {
+        self.length_scale / (self.lights[light].spacing() * self.region_area)
     }
 
     /// Σ A_i |K_i|² with the cotangent weights and areas of `positions`.
@@ -245,7 +257,7 @@ impl Objective<'_> {
                             let jac: Vec<(u32, DVec3)> =
                                 lin.du_dx(v, light).into_iter().map(|(k, d)| (k, DVec3::X * d)).collect();
                             (!jac.is_empty()).then(|| Term {
-                                weight: self.w_diff * areas[v as usize] / self.region_area,
+                                weight: self.w_diff * self.field_scale(f.light) * areas[v as usize],
                                 residual: LinearVec { value: DVec3::X * (u[v as usize] - target), jac },
                             })
                         })

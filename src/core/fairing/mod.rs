@@ -7,6 +7,7 @@ mod bilaplacian;
 pub mod derivatives;
 pub mod energy;
 pub mod patch;
+pub mod predict;
 pub mod quality;
 pub mod region;
 pub mod targets;
@@ -178,6 +179,18 @@ pub struct FairingReport {
     pub times: PhaseTimes,
     /// Largest displacement of any vertex from the input, in model units.
     pub max_displacement: f64,
+    /// The predicted targets' figures, where a prediction was made ([`TargetMode::Auto`] and
+    /// [`TargetMode::Predicted`]), whether or not it was used (`params.target_mode` says).
+    pub prediction: Option<PredictionReport>,
+}
+
+/// How the predicted targets were made and how far the two predictions agreed ([`predict::Prediction`]).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct PredictionReport {
+    /// Rings the region was grown by.
+    pub grow_rings: u32,
+    /// RMS difference from the prediction over twice the margin, in spacings.
+    pub spread: f64,
 }
 
 /// A run without target in report form.
@@ -378,7 +391,7 @@ pub fn field_targets(
             variable[v as usize] = i as u32;
         }
         let values: Vec<DVec3> = field.u.iter().map(|&u| DVec3::new(u, 0.0, 0.0)).collect();
-        let filled = bilaplacian::fill(patch, &values, &variable, vertices.len(), cancel)?;
+        let filled = bilaplacian::fill(patch, &values, &variable, vertices.len(), bilaplacian::Rows::All, cancel)?;
         let target = vertices.iter().map(|&v| filled[v as usize].x).collect();
         fields.push(FieldTarget { light: k, vertices, target });
     }
@@ -416,6 +429,7 @@ pub fn fair(
         converged: false,
         times: prepared.times,
         max_displacement: 0.0,
+        prediction: None,
     };
     let movable_global: Vec<u32> =
         prepared.patch.movable.iter().map(|&v| prepared.patch.global_of_local[v as usize]).collect();
@@ -427,9 +441,17 @@ pub fn fair(
             report.converged = true;
             positions
         }
-        Method::Highlight => {
-            run_highlight(&mut prepared, lights, params, &mut report, &movable_global, progress, cancel)?
-        }
+        Method::Highlight => run_highlight(
+            surface,
+            region,
+            &mut prepared,
+            lights,
+            params,
+            &mut report,
+            &movable_global,
+            progress,
+            cancel,
+        )?,
     };
     let mut positions = surface.mesh().positions().to_vec();
     let before = positions.clone();
@@ -511,14 +533,20 @@ pub fn choose_target_mode(patch: &Patch, targets: &[RunTarget]) -> TargetMode {
 /// The largest distance from a region vertex to the outside: its ring count ([`region::distance_to_outside`])
 /// times the mean edge length.
 fn region_inradius(patch: &Patch) -> f64 {
+    f64::from(region_depth_rings(patch)) * patch.surface.mean_edge_length()
+}
+
+/// The largest ring distance from a region vertex to the outside.
+fn region_depth_rings(patch: &Patch) -> u32 {
     let rings = region::distance_to_outside(&patch.region, patch.surface.topology());
-    let deepest = rings.iter().copied().filter(|&r| r != u32::MAX).max().unwrap_or(0);
-    f64::from(deepest) * patch.surface.mean_edge_length()
+    rings.iter().copied().filter(|&r| r != u32::MAX).max().unwrap_or(0)
 }
 
 /// Algorithm 2 on the patch; returns the final patch positions.
 #[allow(clippy::too_many_arguments)]
 fn run_highlight(
+    surface: &Surface,
+    region: &Region,
     prepared: &mut Prepared,
     lights: &[LightArray],
     params: &FairingParams,
@@ -527,9 +555,25 @@ fn run_highlight(
     progress: &mut dyn FnMut(&Progress),
     cancel: &AtomicBool,
 ) -> Result<Vec<DVec3>, FairingError> {
-    let mut mode = match params.target_mode {
-        TargetMode::Auto => choose_target_mode(&prepared.patch, &prepared.targets),
-        chosen => chosen,
+    let prediction = if matches!(params.target_mode, TargetMode::Auto | TargetMode::Predicted) {
+        let t = Instant::now();
+        let p = predict::predict_targets(surface, region, &prepared.patch, lights, cancel)?;
+        report.times.targets += t.elapsed().as_secs_f64();
+        report.prediction = p.as_ref().map(|p| PredictionReport { grow_rings: p.grow_rings, spread: p.spread });
+        p
+    } else {
+        None
+    };
+    let mut mode = match (params.target_mode, prediction) {
+        // Asked for explicitly, the prediction is used however far the two predictions spread.
+        (TargetMode::Auto, Some(p)) | (TargetMode::Predicted, Some(p))
+            if p.trusted() || params.target_mode == TargetMode::Predicted =>
+        {
+            prepared.fields = p.fields;
+            TargetMode::Predicted
+        }
+        (TargetMode::Auto | TargetMode::Predicted, _) => choose_target_mode(&prepared.patch, &prepared.targets),
+        (chosen, _) => chosen,
     };
     if mode == TargetMode::Field {
         let t = Instant::now();
@@ -546,6 +590,10 @@ fn run_highlight(
         }
     }
     report.params.target_mode = mode;
+    // The energy's field term does not care where its targets came from.
+    if mode == TargetMode::Predicted {
+        mode = TargetMode::Field;
+    }
     let patch = &prepared.patch;
     let objective = Objective {
         patch,
