@@ -149,6 +149,8 @@ pub struct PreviewJob {
     pub region: Region,
     /// The arrays.
     pub lights: Vec<LightArray>,
+    /// The target mode the fairing will be asked for (the preview resolves it the same way).
+    pub target_mode: fairing::TargetMode,
     /// The renderer's model origin.
     pub origin_world: DVec3,
     /// Identifies the request.
@@ -178,8 +180,13 @@ pub struct PreviewResult {
     pub crossing_runs: usize,
     /// One line per run without a target.
     pub untargeted: Vec<String>,
-    /// The target curves.
+    /// The target curves: the OGH curves, or the level sets of the target field (pieces, one per
+    /// triangle) where the fairing will use one.
     pub targets: Vec<SampledTarget>,
+    /// The kind of targets the fairing will use, once resolved.
+    pub target_mode: Option<fairing::TargetMode>,
+    /// The surface prediction's figures, where one was made.
+    pub prediction: Option<fairing::PredictionReport>,
     /// Blue curves and movable marks to draw.
     pub lines: Arc<LineData>,
     /// Why the targets could not be built (the movable set may still exist).
@@ -198,6 +205,8 @@ pub fn preview_region(job: PreviewJob) -> PreviewResult {
         crossing_runs: 0,
         untargeted: Vec::new(),
         targets: Vec::new(),
+        target_mode: None,
+        prediction: None,
         lines: Arc::new(LineData { generation: job.generation, instances: Vec::new() }),
         error: None,
     };
@@ -222,23 +231,52 @@ pub fn preview_region(job: PreviewJob) -> PreviewResult {
     }
     result.movable = Ok(movable);
     if !job.lights.is_empty() {
-        match fairing::prepare(&job.surface, &job.region, &job.lights) {
-            Ok(prepared) => {
+        let cancel = std::sync::atomic::AtomicBool::new(false);
+        let prepared = fairing::prepare(&job.surface, &job.region, &job.lights).and_then(|mut prepared| {
+            let resolved = fairing::resolve_targets(
+                &job.surface,
+                &job.region,
+                &mut prepared,
+                &job.lights,
+                job.target_mode,
+                &cancel,
+            )?;
+            Ok((prepared, resolved))
+        });
+        match prepared {
+            Ok((prepared, (mode, prediction))) => {
                 result.crossing_runs = prepared.targets.len() + prepared.untargeted.len();
+                result.target_mode = Some(mode);
+                result.prediction = prediction;
                 for u in &prepared.untargeted {
                     let r = fairing::UntargetedRunReport::from(u);
                     result.untargeted.push(format!("array {} line {}: {}", r.light + 1, r.m, r.reason));
                 }
-                for t in &prepared.targets {
-                    let points: Vec<DVec3> = (0..=TARGET_SAMPLES)
-                        .map(|i| t.curve.point_at_arc_fraction(i as f64 / TARGET_SAMPLES as f64))
-                        .collect();
-                    for w in points.windows(2) {
+                let curves: Vec<SampledTarget> = if prepared.fields.is_empty() {
+                    prepared
+                        .targets
+                        .iter()
+                        .map(|t| SampledTarget {
+                            light: t.light,
+                            m: t.m,
+                            points: (0..=TARGET_SAMPLES)
+                                .map(|i| t.curve.point_at_arc_fraction(i as f64 / TARGET_SAMPLES as f64))
+                                .collect(),
+                        })
+                        .collect()
+                } else {
+                    fairing::contours::field_contours(&prepared.patch, &prepared.fields, &job.lights)
+                        .into_iter()
+                        .map(|c| SampledTarget { light: c.light, m: c.m, points: c.points })
+                        .collect()
+                };
+                for t in curves {
+                    for w in t.points.windows(2) {
                         instances.push(
                             LineInstance::new(w[0], w[1], job.origin_world, TARGET_COLOR, 1.5).with_depth_pull(6e-5),
                         );
                     }
-                    result.targets.push(SampledTarget { light: t.light, m: t.m, points });
+                    result.targets.push(t);
                 }
             }
             Err(e) => result.error = Some(e.to_string()),
@@ -246,4 +284,63 @@ pub fn preview_region(job: PreviewJob) -> PreviewResult {
     }
     result.lines = Arc::new(LineData { generation: job.generation, instances });
     result
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::core::fairing::quality::point_segment_distance;
+    use crate::core::fairing::TargetMode;
+
+    /// On a smooth panel the preview resolves the default mode to the predicted targets, as the fairing
+    /// does, and its blue curves run where the clean surface's lines run: a tenth of the defect's error.
+    /// The curves lie on the surface as it is, so they are compared seen from above (the panel is a height
+    /// field), not across the dent's depth.
+    #[test]
+    fn the_preview_draws_the_predicted_lines_where_the_fairing_uses_them() {
+        let cases = crate::cli::builtin_cases().expect("cases");
+        let case = cases.iter().find(|c| c.name == "panel-gauss").expect("case");
+        let job = PreviewJob {
+            surface: Arc::new(Surface::new(case.dented.clone())),
+            region: case.region.clone(),
+            lights: case.lights.clone(),
+            target_mode: TargetMode::Auto,
+            origin_world: DVec3::ZERO,
+            generation: 1,
+        };
+        let result = preview_region(job);
+        assert_eq!(result.target_mode, Some(TargetMode::Predicted), "{:?}", result.prediction);
+        assert!(result.error.is_none(), "{:?}", result.error);
+        assert!(result.targets.len() > 100, "{} target pieces", result.targets.len());
+        assert!(result.lines.instances.len() > result.targets.len());
+        let clean = Surface::new(case.clean.clone()).highlight_lines(&case.lights[0]).expect("lines");
+        let dented = Surface::new(case.dented.clone()).highlight_lines(&case.lights[0]).expect("lines");
+        let flat = |p: DVec3| DVec3::new(p.x, p.y, 0.0);
+        let distance = |model: &crate::core::highlight::HighlightModel, m: i64, q: DVec3| {
+            let q = flat(q);
+            model
+                .segments
+                .iter()
+                .filter(|s| s.m == m)
+                .map(|s| {
+                    let [a, b] = s.nodes.map(|n| flat(model.nodes[n as usize].position));
+                    point_segment_distance(q, a, b)
+                })
+                .fold(f64::INFINITY, f64::min)
+        };
+        let (mut to_clean, mut to_dented, mut count) = (0.0, 0.0, 0);
+        for t in &result.targets {
+            assert_eq!(t.points.len(), 2);
+            let mid = (t.points[0] + t.points[1]) / 2.0;
+            to_clean += distance(&clean, t.m, mid).powi(2);
+            to_dented += distance(&dented, t.m, mid).powi(2);
+            count += 1;
+        }
+        let s = case.lights[0].spacing();
+        let (to_clean, to_dented) = ((to_clean / count as f64).sqrt() / s, (to_dented / count as f64).sqrt() / s);
+        assert!(
+            to_clean < 0.1 * to_dented,
+            "targets {to_clean:.4} s from the clean lines, {to_dented:.4} s from the dented"
+        );
+    }
 }

@@ -368,6 +368,8 @@ impl SheenApp {
                 crossing_runs: 0,
                 untargeted: Vec::new(),
                 targets: Vec::new(),
+                target_mode: None,
+                prediction: None,
                 lines: Arc::new(LineData::default()),
                 error: None,
             });
@@ -783,6 +785,7 @@ impl SheenApp {
             surface: Arc::clone(&doc.surface),
             region: self.region.clone(),
             lights,
+            target_mode: self.params.target_mode,
             origin_world: doc.center,
             generation,
         });

@@ -399,7 +399,14 @@ impl SheenApp {
                             ui.colored_label(Color32::LIGHT_RED, format!("no movable vertices: {e}"));
                         }
                     }
-                    ui.label(format!("{} crossing lines, {} targets", p.crossing_runs, p.targets.len()));
+                    ui.label(format!("{} crossing lines", p.crossing_runs));
+                    if let Some(mode) = p.target_mode {
+                        ui.label(target_mode_label(mode, p.prediction)).on_hover_text(
+                            "Predicted: the blue lines are those of the surface predicted without the defect \
+                             from around the region. OGH: one curve per line between its ends outside the \
+                             region (the paper's targets), used where the prediction is unreliable.",
+                        );
+                    }
                     if !p.untargeted.is_empty() {
                         ui.colored_label(Color32::YELLOW, format!("{} runs without targets:", p.untargeted.len()));
                         for u in p.untargeted.iter().take(5) {
@@ -835,4 +842,22 @@ fn path_prompt(ui: &mut egui::Ui, label: &str, confirm: &str, mut text: String) 
         }
     })
     .inner
+}
+
+/// How the region's targets are made, for the region panel.
+fn target_mode_label(
+    mode: crate::core::fairing::TargetMode,
+    prediction: Option<crate::core::fairing::PredictionReport>,
+) -> String {
+    use crate::core::fairing::TargetMode;
+    let spread = prediction.map(|p| format!(" (spread {:.4} s)", p.spread)).unwrap_or_default();
+    match mode {
+        TargetMode::Predicted => format!("targets: predicted surface{spread}"),
+        TargetMode::Normal | TargetMode::Point => match prediction {
+            Some(_) => format!("targets: OGH curves, prediction unreliable{spread}"),
+            None => "targets: OGH curves".to_string(),
+        },
+        TargetMode::Field => "targets: filled highlight field".to_string(),
+        TargetMode::Auto => "targets: automatic".to_string(),
+    }
 }

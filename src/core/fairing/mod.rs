@@ -4,6 +4,7 @@
 //! baseline (what CGAL's `Polygon_mesh_processing::fair` computes) sits beside it in the same API.
 
 mod bilaplacian;
+pub mod contours;
 pub mod derivatives;
 pub mod energy;
 pub mod patch;
@@ -542,6 +543,52 @@ fn region_depth_rings(patch: &Patch) -> u32 {
     rings.iter().copied().filter(|&r| r != u32::MAX).max().unwrap_or(0)
 }
 
+/// Decides the target mode for `requested` and builds what it needs: for [`TargetMode::Auto`] and
+/// [`TargetMode::Predicted`] the surface prediction ([`predict::predict_targets`]), for the field modes
+/// `prepared.fields`. Returns the mode resolved (never `Auto`) and the prediction's figures where one was
+/// made. The fairing and the app's target preview both call it, so the preview shows what the fairing
+/// will aim at.
+pub fn resolve_targets(
+    surface: &Surface,
+    region: &Region,
+    prepared: &mut Prepared,
+    lights: &[LightArray],
+    requested: TargetMode,
+    cancel: &AtomicBool,
+) -> Result<(TargetMode, Option<PredictionReport>), FairingError> {
+    prepared.fields.clear();
+    let prediction = if matches!(requested, TargetMode::Auto | TargetMode::Predicted) && !lights.is_empty() {
+        predict::predict_targets(surface, region, &prepared.patch, lights, cancel)?
+    } else {
+        None
+    };
+    let figures = prediction.as_ref().map(|p| PredictionReport { grow_rings: p.grow_rings, spread: p.spread });
+    let mut mode = match (requested, prediction) {
+        // Asked for explicitly, the prediction is used however far the two predictions spread.
+        (TargetMode::Auto, Some(p)) | (TargetMode::Predicted, Some(p))
+            if p.trusted() || requested == TargetMode::Predicted =>
+        {
+            prepared.fields = p.fields;
+            TargetMode::Predicted
+        }
+        (TargetMode::Auto | TargetMode::Predicted, _) => choose_target_mode(&prepared.patch, &prepared.targets),
+        (chosen, _) => chosen,
+    };
+    if mode == TargetMode::Field {
+        prepared.fields = field_targets(&prepared.patch, lights, cancel)?;
+        // The automatic choice keeps the OGH curves unless every array with runs here has a field target
+        // (the field is left out where the highlight distance is undefined or changes side in the region):
+        // an array without either would lose its highlight term.
+        let with_runs = (0..lights.len()).filter(|&k| prepared.targets.iter().any(|t| t.light == k));
+        let covered = with_runs.clone().all(|k| prepared.fields.iter().any(|f| f.light == k));
+        if requested != TargetMode::Field && !(covered && with_runs.count() > 0) {
+            mode = TargetMode::Normal;
+            prepared.fields.clear();
+        }
+    }
+    Ok((mode, figures))
+}
+
 /// Algorithm 2 on the patch; returns the final patch positions.
 #[allow(clippy::too_many_arguments)]
 fn run_highlight(
@@ -555,40 +602,10 @@ fn run_highlight(
     progress: &mut dyn FnMut(&Progress),
     cancel: &AtomicBool,
 ) -> Result<Vec<DVec3>, FairingError> {
-    let prediction = if matches!(params.target_mode, TargetMode::Auto | TargetMode::Predicted) {
-        let t = Instant::now();
-        let p = predict::predict_targets(surface, region, &prepared.patch, lights, cancel)?;
-        report.times.targets += t.elapsed().as_secs_f64();
-        report.prediction = p.as_ref().map(|p| PredictionReport { grow_rings: p.grow_rings, spread: p.spread });
-        p
-    } else {
-        None
-    };
-    let mut mode = match (params.target_mode, prediction) {
-        // Asked for explicitly, the prediction is used however far the two predictions spread.
-        (TargetMode::Auto, Some(p)) | (TargetMode::Predicted, Some(p))
-            if p.trusted() || params.target_mode == TargetMode::Predicted =>
-        {
-            prepared.fields = p.fields;
-            TargetMode::Predicted
-        }
-        (TargetMode::Auto | TargetMode::Predicted, _) => choose_target_mode(&prepared.patch, &prepared.targets),
-        (chosen, _) => chosen,
-    };
-    if mode == TargetMode::Field {
-        let t = Instant::now();
-        prepared.fields = field_targets(&prepared.patch, lights, cancel)?;
-        report.times.targets += t.elapsed().as_secs_f64();
-        // The automatic choice keeps the OGH curves unless every array with runs here has a field target
-        // (the field is left out where the highlight distance is undefined or changes side in the region):
-        // an array without either would lose its highlight term.
-        let with_runs = (0..lights.len()).filter(|&k| prepared.targets.iter().any(|t| t.light == k));
-        let covered = with_runs.clone().all(|k| prepared.fields.iter().any(|f| f.light == k));
-        if params.target_mode == TargetMode::Auto && !(covered && with_runs.count() > 0) {
-            mode = TargetMode::Normal;
-            prepared.fields.clear();
-        }
-    }
+    let t = Instant::now();
+    let (mut mode, prediction) = resolve_targets(surface, region, prepared, lights, params.target_mode, cancel)?;
+    report.times.targets += t.elapsed().as_secs_f64();
+    report.prediction = prediction;
     report.params.target_mode = mode;
     // The energy's field term does not care where its targets came from.
     if mode == TargetMode::Predicted {
