@@ -35,8 +35,8 @@ pub enum BenchKind {
 #[derive(Debug, Args)]
 pub struct QualityArgs {
     /// Extra cases written by shared/bench/make_dent.py (directories with clean.obj, dented.obj,
-    /// region.json, light.json).
-    #[arg(long = "case-dir", value_name = "DIR")]
+    /// region.json, light.json); several may follow one flag, as a shell glob gives them.
+    #[arg(long = "case-dir", value_name = "DIR", num_args = 1..)]
     pub case_dirs: Vec<PathBuf>,
     /// Skip the built-in generated cases.
     #[arg(long)]

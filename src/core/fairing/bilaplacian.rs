@@ -9,7 +9,7 @@ use glam::DVec3;
 use super::patch::Patch;
 use super::FairingError;
 use crate::core::areas::{cotan_weights, mixed_areas};
-use crate::core::qp::{BoxQp, BoxQpSolver, QpOptions, SparseSymmetric};
+use crate::core::qp::{solve_positive_definite, BoxQp, BoxQpSolver, QpError, QpOptions, SparseSymmetric};
 
 /// Solves for the movable vertices' positions; returns all patch positions.
 ///
@@ -43,6 +43,9 @@ pub fn fill(
     rows: Rows,
     cancel: &AtomicBool,
 ) -> Result<Vec<DVec3>, FairingError> {
+    if cancel.load(std::sync::atomic::Ordering::Relaxed) {
+        return Err(FairingError::Cancelled);
+    }
     let mesh = patch.surface.mesh();
     let topo = patch.surface.topology();
     let geometry = mesh.positions();
@@ -93,20 +96,36 @@ pub fn fill(
     }
     triplets.extend((0..n as u32).map(|k| (k, k, 0.0)));
     let q = SparseSymmetric::from_triplets(n, &triplets)?;
-    let mut solver = BoxQpSolver::new(&q)?;
-    let lo = vec![f64::NEG_INFINITY; n];
-    let hi = vec![f64::INFINITY; n];
     let mut out = p.to_vec();
-    for axis in 0..3 {
-        if c[axis].iter().all(|&x| x == 0.0) && p.iter().all(|v| v[axis] == 0.0) {
-            continue;
-        }
-        let sol = solver.solve(&BoxQp { q: &q, c: &c[axis], lo: &lo, hi: &hi }, &QpOptions::default(), cancel)?;
-        for (v, &k) in variable.iter().enumerate() {
-            if k != u32::MAX {
-                out[v][axis] = sol.x[k as usize];
+    if n == 0 {
+        return Ok(out);
+    }
+    // Minimizing ½xᵀQx + cᵀx: Q·x = −c for the three coordinates at once.
+    let mut rhs: Vec<f64> = c.iter().flat_map(|column| column.iter().map(|&v| -v)).collect();
+    match solve_positive_definite(&q, &mut rhs, 3) {
+        Ok(()) => {
+            for (v, &k) in variable.iter().enumerate() {
+                if k != u32::MAX {
+                    out[v] = DVec3::new(rhs[k as usize], rhs[n + k as usize], rhs[2 * n + k as usize]);
+                }
             }
         }
+        // A singular operator (a movable vertex whose Laplacians all vanish): the box QP solver copes.
+        Err(QpError::NotConvex(_)) => {
+            let mut solver = BoxQpSolver::new(&q)?;
+            let lo = vec![f64::NEG_INFINITY; n];
+            let hi = vec![f64::INFINITY; n];
+            for axis in 0..3 {
+                let options = QpOptions::default();
+                let sol = solver.solve(&BoxQp { q: &q, c: &c[axis], lo: &lo, hi: &hi }, &options, cancel)?;
+                for (v, &k) in variable.iter().enumerate() {
+                    if k != u32::MAX {
+                        out[v][axis] = sol.x[k as usize];
+                    }
+                }
+            }
+        }
+        Err(e) => return Err(e.into()),
     }
     Ok(out)
 }

@@ -80,11 +80,13 @@
 //!   rays; other unbounded problems (only possible with infinite bounds and singular Q) end in
 //!   `NoConvergence`.
 
+mod direct;
 mod factor;
 mod matrix;
 mod solver;
 mod update;
 
+pub use direct::solve_positive_definite;
 pub use matrix::SparseSymmetric;
 pub use solver::BoxQpSolver;
 
