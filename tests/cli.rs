@@ -282,6 +282,10 @@ fn fair_writes_the_mesh_and_the_report() {
         assert!(doc["times"][key].is_f64(), "{key}");
     }
     assert_eq!(doc["converged"], true);
+    // The smooth panel's prediction is trusted, and the report says so.
+    assert_eq!(doc["params"]["target_mode"], "predicted", "{}", doc["prediction"]);
+    assert!(doc["prediction"]["spread"].as_f64().is_some_and(|s| s < 0.015), "{}", doc["prediction"]);
+    assert!(doc["prediction"]["grow_rings"].as_u64().is_some_and(|r| r >= 4));
     // Only v lines changed; comments, groups and faces are kept byte for byte, same vertex count.
     let before = std::fs::read_to_string(&obj).expect("read");
     let after = std::fs::read_to_string(&out).expect("read");
@@ -304,6 +308,27 @@ fn fair_writes_the_mesh_and_the_report() {
     let o = sheen(&["fair", &s(&obj), "--region", &s(&vregion), "--method", "bilaplacian", "--out", &s(&out2)]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     assert!(out2.exists());
+    // The paper's targets on request: no prediction made.
+    let out3 = dir.path().join("ogh.obj");
+    let report3 = dir.path().join("ogh.json");
+    let o = sheen(&[
+        "fair",
+        &s(&obj),
+        "--region",
+        &s(&region),
+        "--light",
+        &s(&light),
+        "--targets",
+        "ogh",
+        "--out",
+        &s(&out3),
+        "--report",
+        &s(&report3),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let doc: serde_json::Value = serde_json::from_slice(&std::fs::read(&report3).expect("read")).expect("json");
+    assert_eq!(doc["params"]["target_mode"], "normal");
+    assert!(doc["prediction"].is_null());
 }
 
 #[test]

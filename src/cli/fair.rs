@@ -7,7 +7,7 @@ use std::sync::atomic::AtomicBool;
 use clap::{Args, ValueEnum};
 
 use super::{check_not_input, load_light, load_mesh, CliError};
-use crate::core::fairing::{fair, FairingParams, Method, Progress, Region};
+use crate::core::fairing::{fair, FairingParams, Method, Progress, Region, TargetMode};
 use crate::core::io::{write_files_atomically, LoadedMesh, OutputFile, SaveOptions};
 use crate::core::session::Session;
 use crate::core::surface::Surface;
@@ -19,6 +19,20 @@ pub enum MethodArg {
     Highlight,
     /// Bi-Laplacian fairing of the movable vertices (the CGAL baseline).
     Bilaplacian,
+}
+
+/// The kinds of targets of the highlight method, as named on the command line.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum TargetsArg {
+    /// The predicted surface's lines where its two predictions agree, else the OGH curves (or the filled
+    /// field on an elongated region).
+    Auto,
+    /// The lines of the surface predicted without the defect, however far its predictions spread.
+    Predicted,
+    /// One OGH curve per line between its ends outside the region (the paper's targets).
+    Ogh,
+    /// The bi-harmonic fill of the highlight distance field from the region's border.
+    Field,
 }
 
 /// Arguments of `sheen fair`.
@@ -61,6 +75,9 @@ pub struct FairArgs {
     /// Merge vertices closer than this distance first (for CAD exports with cracked seams).
     #[arg(long, value_name = "EPS")]
     pub weld: Option<f64>,
+    /// What the highlight lines are faired towards (default: auto).
+    #[arg(long, value_enum)]
+    pub targets: Option<TargetsArg>,
 }
 
 /// Reads REGION.json and maps it onto the loaded mesh.
@@ -99,6 +116,13 @@ pub fn run(args: FairArgs) -> Result<(), CliError> {
         w_diff: args.w_diff.unwrap_or(defaults.w_diff),
         max_iterations: args.max_iter.unwrap_or(defaults.max_iterations),
         epsilon: args.epsilon.unwrap_or(defaults.epsilon),
+        target_mode: match args.targets {
+            Some(TargetsArg::Auto) => TargetMode::Auto,
+            Some(TargetsArg::Predicted) => TargetMode::Predicted,
+            Some(TargetsArg::Ogh) => TargetMode::Normal,
+            Some(TargetsArg::Field) => TargetMode::Field,
+            None => defaults.target_mode,
+        },
         ..defaults
     };
     let lights = match (&session, args.light.is_empty()) {

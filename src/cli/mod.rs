@@ -30,7 +30,7 @@ pub enum Command {
     Info(info::InfoArgs),
     /// Benchmarks that are not timings: `sheen bench quality` scores fairing against known ground truth.
     Bench(bench::BenchArgs),
-    /// Fair a region: highlight lines follow OGH targets (or the bi-Laplacian baseline), then save the mesh.
+    /// Fair a region: highlight lines follow their targets (or the bi-Laplacian baseline), then save the mesh.
     Fair(fair::FairArgs),
     /// Compute the highlight line model of a mesh for a light array and write it as JSON, OBJ or SVG.
     Lines(lines::LinesArgs),

@@ -1,5 +1,6 @@
 //! Removing local irregularities (method.md §2–6, the paper's Algorithm 2): a region, target highlight
-//! lines from OGH curves, and a sequence of bound-constrained QPs that move the region's vertices along their
+//! lines (from OGH curves, or beyond the paper from the surface predicted without the defect, `predict`),
+//! and a sequence of bound-constrained QPs that move the region's vertices along their
 //! normals until the highlight lines inside follow the targets and the surface is fair. A bi-Laplacian
 //! baseline (what CGAL's `Polygon_mesh_processing::fair` computes) sits beside it in the same API.
 
@@ -34,7 +35,8 @@ use crate::core::surface::Surface;
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
 #[serde(rename_all = "lowercase")]
 pub enum Method {
-    /// The paper's method: highlight lines follow OGH targets, fairness as a regularizer.
+    /// The paper's method: highlight lines follow their targets (OGH curves, or the predicted surface's lines),
+    /// fairness as a regularizer.
     Highlight,
     /// Bi-Laplacian fairing of the movable vertices (the CGAL baseline): fair, but blind to highlight lines.
     Bilaplacian,
