@@ -342,5 +342,22 @@ mod tests {
             to_clean < 0.1 * to_dented,
             "targets {to_clean:.4} s from the clean lines, {to_dented:.4} s from the dented"
         );
+        // Fairing (as the app's worker does, default parameters) brings the lines onto these curves, as the
+        // summary after a fairing measures it.
+        let before = Surface::new(case.dented.clone());
+        let cancel = std::sync::atomic::AtomicBool::new(false);
+        let params = fairing::FairingParams::default();
+        let out = fairing::fair(&before, &case.region, &case.lights, &params, &mut |_| {}, &cancel).expect("fair");
+        assert_eq!(out.report.params.target_mode, TargetMode::Predicted);
+        let mut after = before.clone();
+        after.set_positions(out.positions).expect("positions");
+        let summary =
+            super::super::QualitySummary::measure(&before, &after, &case.region, &case.lights, &result.targets, 0.0);
+        assert!(
+            summary.target_rms_after < 0.25 * summary.target_rms_before,
+            "deviation from the targets {:.4} s -> {:.4} s",
+            summary.target_rms_before,
+            summary.target_rms_after
+        );
     }
 }
