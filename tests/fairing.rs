@@ -304,3 +304,50 @@ fn auto_targets_predict_on_smooth_panels_and_keep_ogh_on_the_fender() {
     assert_eq!(mode, TargetMode::Predicted, "an explicit mode is kept");
     assert!(auto_error < forced_error, "the fallback pays: {auto_error:.4} s vs {forced_error:.4} s");
 }
+
+/// The trust test on curved shapes, at both ends of its calibration: a dent in a cylinder of radius 2
+/// (gently curved at the region's scale) takes the predicted targets and beats the OGH curves; in a
+/// cylinder of radius 0.5 the two predictions spread, and the default keeps the OGH curves, which do
+/// better there.
+#[test]
+fn auto_targets_on_cylinders_trust_the_prediction_only_where_the_curvature_allows() {
+    use sheen::core::fairing::TargetMode;
+    let cancel = AtomicBool::new(false);
+    for (radius, segments, expected) in [(2.0f64, 320usize, TargetMode::Predicted), (0.5, 240, TargetMode::Normal)] {
+        let clean = shapes::cylinder_x(radius, (-1.5, 1.5), segments, 120).expect("mesh");
+        let center = DVec3::new(0.1, 0.0, radius);
+        let dented_positions: Vec<DVec3> = clean
+            .positions()
+            .iter()
+            .map(|&q| {
+                let n = DVec3::new(0.0, q.y, q.z).normalize();
+                q - n * 0.004 * (-(q.distance(center) / 0.12).powi(2)).exp()
+            })
+            .collect();
+        let dented = Mesh::new(dented_positions, clean.triangles().to_vec()).expect("mesh");
+        let region = Region::from_sphere(dented.positions(), center, 0.264).expect("region");
+        let light =
+            LightArray::new(DVec3::new(0.0, 0.0, 3.0), DVec3::Z, DVec3::new(1.0, 0.3, 0.0), 0.04, None).expect("light");
+        let surface = Surface::new(dented.clone());
+        let reference = Surface::new(clean.clone()).highlight_lines(&light).expect("lines");
+        let error = |mode: TargetMode| {
+            let params = FairingParams { target_mode: mode, ..FairingParams::default() };
+            let out = fair(&surface, &region, &[light], &params, &mut |_| {}, &cancel).expect("fair");
+            let faired = Surface::new(Mesh::new(out.positions, dented.triangles().to_vec()).expect("mesh"));
+            let model = faired.highlight_lines(&light).expect("lines");
+            let e = line_deviation(&model, &reference, inside(&region), faired.topology()).rms / light.spacing();
+            (out.report.params.target_mode, e)
+        };
+        let (mode, auto) = error(TargetMode::Auto);
+        assert_eq!(mode, expected, "radius {radius}");
+        let (_, predicted) = error(TargetMode::Predicted);
+        let (_, ogh) = error(TargetMode::Normal);
+        match expected {
+            TargetMode::Predicted => {
+                assert!(predicted < 0.75 * ogh, "radius {radius}: {predicted:.4} s vs OGH {ogh:.4} s")
+            }
+            _ => assert!(ogh < predicted, "radius {radius}: OGH {ogh:.4} s vs predicted {predicted:.4} s"),
+        }
+        assert!(auto <= ogh.min(predicted) + 1e-12, "radius {radius}: auto {auto:.4} s");
+    }
+}

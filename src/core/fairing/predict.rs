@@ -45,9 +45,12 @@ pub const GROW_FRACTION: f64 = 0.25;
 pub const BORDER_RINGS: u32 = 3;
 
 /// [`TargetMode::Auto`] takes the predicted targets only where the predictions from the margin and from
-/// twice the margin agree to this RMS, in spacings. On the benchmark the smooth panels spread 0.0004–0.003,
-/// the strongly curved fender 0.09–0.15, the coarse 45 × 45 panel 0.14.
-pub const SPREAD_LIMIT: f64 = 0.015;
+/// twice the margin agree to this RMS, in spacings. Calibrated on the quality benchmark and on dents in
+/// cylinders and spheres: where the predicted targets beat the OGH curves the spread was 0.0002–0.008 on
+/// the panels, 0.015–0.034 on the coarse panel, a sphere of radius 1.5 and a cylinder of radius 1; where
+/// the OGH curves won it was 0.08 or more (the strongly curved fender, the demo's dent beside its crown
+/// line, a unit sphere, a cylinder of radius 0.75).
+pub const SPREAD_LIMIT: f64 = 0.05;
 
 /// The predicted target field of each light array, with how far it can be trusted.
 #[derive(Debug, Clone)]
