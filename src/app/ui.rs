@@ -403,8 +403,9 @@ impl SheenApp {
                     if let Some(mode) = p.target_mode {
                         ui.label(target_mode_label(mode, p.prediction)).on_hover_text(
                             "Predicted: the blue lines are those of the surface predicted without the defect \
-                             from around the region. OGH: one curve per line between its ends outside the \
-                             region (the paper's targets), used where the prediction is unreliable.",
+                             from around the region. OGH curves: one curve per line between its ends outside \
+                             the region (the paper's targets), used where two predictions from different \
+                             margins disagree by more than 0.05 spacings (the spread).",
                         );
                     }
                     if !p.untargeted.is_empty() {
@@ -844,20 +845,17 @@ fn path_prompt(ui: &mut egui::Ui, label: &str, confirm: &str, mut text: String) 
     .inner
 }
 
-/// How the region's targets are made, for the region panel.
+/// How the region's targets are made, for the region panel (one line; the hover text explains).
 fn target_mode_label(
     mode: crate::core::fairing::TargetMode,
     prediction: Option<crate::core::fairing::PredictionReport>,
 ) -> String {
     use crate::core::fairing::TargetMode;
-    let spread = prediction.map(|p| format!(" (spread {:.4} s)", p.spread)).unwrap_or_default();
+    let spread = prediction.map(|p| format!(" (spread {:.3} s)", p.spread)).unwrap_or_default();
     match mode {
-        TargetMode::Predicted => format!("targets: predicted surface{spread}"),
-        TargetMode::Normal | TargetMode::Point => match prediction {
-            Some(_) => format!("targets: OGH curves, prediction unreliable{spread}"),
-            None => "targets: OGH curves".to_string(),
-        },
-        TargetMode::Field => "targets: filled highlight field".to_string(),
+        TargetMode::Predicted => format!("targets: predicted{spread}"),
+        TargetMode::Normal | TargetMode::Point => format!("targets: OGH curves{spread}"),
+        TargetMode::Field => "targets: filled field".to_string(),
         TargetMode::Auto => "targets: automatic".to_string(),
     }
 }
