@@ -285,7 +285,7 @@ fn fair_writes_the_mesh_and_the_report() {
     // The smooth panel's prediction is trusted, and the report says so.
     assert_eq!(doc["params"]["target_mode"], "predicted", "{}", doc["prediction"]);
     assert!(doc["prediction"]["spread"].as_f64().is_some_and(|s| s < 0.015), "{}", doc["prediction"]);
-    assert!(doc["prediction"]["grow_rings"].as_u64().is_some_and(|r| r >= 4));
+    assert!(doc["prediction"]["grow_rings"].as_u64().is_some_and(|r| (4..=16).contains(&r)));
     // Only v lines changed; comments, groups and faces are kept byte for byte, same vertex count.
     let before = std::fs::read_to_string(&obj).expect("read");
     let after = std::fs::read_to_string(&out).expect("read");

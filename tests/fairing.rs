@@ -297,6 +297,12 @@ fn auto_targets_predict_on_smooth_panels_and_keep_ogh_on_the_fender() {
         assert!(auto_error < 0.75 * ogh_error, "{name}: predicted {auto_error:.4} s vs OGH {ogh_error:.4} s");
         assert!(auto_error < 0.75 * baseline_error, "{name}: {auto_error:.4} s vs baseline {baseline_error:.4} s");
     }
+    // Asked for explicitly, the field targets are kept, and on the elongated region they still beat the
+    // OGH curves, which two end tangents cannot steer along the long runs.
+    let (mode, _, field_error) = chosen("elongated-scratch", TargetMode::Field, Method::Highlight);
+    assert_eq!(mode, TargetMode::Field);
+    let (_, _, ogh_error) = chosen("elongated-scratch", TargetMode::Normal, Method::Highlight);
+    assert!(field_error < 0.25 * ogh_error, "field {field_error:.4} s vs OGH {ogh_error:.4} s");
     let (mode, prediction, auto_error) = chosen("fender-gauss", TargetMode::Auto, Method::Highlight);
     assert_eq!(mode, TargetMode::Normal, "{prediction:?}");
     assert!(prediction.expect("a prediction").spread > 0.05);
@@ -348,6 +354,23 @@ fn auto_targets_on_cylinders_trust_the_prediction_only_where_the_curvature_allow
             }
             _ => assert!(ogh < predicted, "radius {radius}: OGH {ogh:.4} s vs predicted {predicted:.4} s"),
         }
+        // Auto is the better of the two here.
         assert!(auto <= ogh.min(predicted) + 1e-12, "radius {radius}: auto {auto:.4} s");
     }
+}
+
+/// Predicted targets asked for where no prediction can be made (a light array whose plane stands almost
+/// upright on the panel, so that the normals turn from one side of it to the other inside the region and
+/// the highlight distance jumps through infinity): the fairing falls back to the OGH curves and says so
+/// in the report, instead of failing.
+#[test]
+fn predicted_targets_without_a_prediction_fall_back_to_the_ogh_curves() {
+    use sheen::core::fairing::TargetMode;
+    let case = dent_case(40, 1.0);
+    let grazing = LightArray::new(DVec3::new(0.0, 0.0, 1.0), DVec3::X, DVec3::Y, 0.04, None).expect("light");
+    let params = FairingParams { target_mode: TargetMode::Predicted, max_iterations: 5, ..FairingParams::default() };
+    let surface = Surface::new(case.dented.clone());
+    let out = fair(&surface, &case.region, &[grazing], &params, &mut |_| {}, &AtomicBool::new(false)).expect("fair");
+    assert_eq!(out.report.params.target_mode, TargetMode::Normal);
+    assert!(out.report.prediction.is_none());
 }

@@ -785,7 +785,11 @@ impl SheenApp {
             surface: Arc::clone(&doc.surface),
             region: self.region.clone(),
             lights,
-            target_mode: self.params.target_mode,
+            // The baseline follows no targets: the preview shows the OGH curves then, without predicting.
+            target_mode: match self.params.method {
+                crate::core::fairing::Method::Bilaplacian => crate::core::fairing::TargetMode::Normal,
+                crate::core::fairing::Method::Highlight => self.params.target_mode,
+            },
             origin_world: doc.center,
             generation,
         });

@@ -433,10 +433,15 @@ impl SheenApp {
         ui.heading("Fairing");
         let running = self.fair.is_some();
         ui.add_enabled_ui(!running, |ui| {
+            let method_before = self.params.method;
             ui.horizontal(|ui| {
                 ui.selectable_value(&mut self.params.method, Method::Highlight, "Highlight lines");
                 ui.selectable_value(&mut self.params.method, Method::Bilaplacian, "Bi-Laplacian");
             });
+            // The preview's targets depend on the method (the baseline follows none).
+            if self.params.method != method_before && !self.region.is_empty() {
+                self.request_preview();
+            }
             ui.add(egui::Slider::new(&mut self.params.w_fair, 0.01..=100.0).logarithmic(true).text("w1 (fair)"));
             ui.add(egui::Slider::new(&mut self.params.w_diff, 0.01..=1000.0).logarithmic(true).text("w2 (lines)"));
             ui.add(egui::Slider::new(&mut self.params.max_iterations, 1..=200).text("N max"));

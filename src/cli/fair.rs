@@ -173,6 +173,15 @@ pub fn run(args: FairArgs) -> Result<(), CliError> {
     if let Some(bar) = &bar {
         bar.finish_and_clear();
     }
+    if params.method == Method::Highlight
+        && params.target_mode == TargetMode::Predicted
+        && outcome.report.params.target_mode != TargetMode::Predicted
+    {
+        eprintln!(
+            "sheen: warning: no surface prediction could be made for this region (it reaches non-manifold \
+             edges, or the light grazes the surface there); the lines were faired towards the OGH curves"
+        );
+    }
     if outcome.report.crease_edges > 0 {
         eprintln!(
             "sheen: warning: the region spans a sharp crease ({} edges sharper than {}°); fairing rounds it off",

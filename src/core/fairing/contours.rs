@@ -8,6 +8,9 @@ use super::patch::Patch;
 use crate::core::highlight::HighlightField;
 use crate::core::light::LightArray;
 
+/// Most levels one triangle may span to be contoured.
+const MAX_LEVELS_PER_TRIANGLE: f64 = 64.0;
+
 /// A piece of the target line of source `m` of array `light`: where the fairing wants the line to run.
 #[derive(Debug, Clone, PartialEq)]
 pub struct TargetCurve {
@@ -40,7 +43,9 @@ pub fn field_contours(patch: &Patch, fields: &[FieldTarget], lights: &[LightArra
             let values = tri.map(|v| u[v as usize]);
             let lo = values.iter().copied().fold(f64::INFINITY, f64::min);
             let hi = values.iter().copied().fold(f64::NEG_INFINITY, f64::max);
-            if !(lo.is_finite() && hi.is_finite()) {
+            // A triangle spanning very many levels lies where the normal grazes the light plane: nothing
+            // to draw there, and no bound on the work otherwise.
+            if !(lo.is_finite() && hi.is_finite()) || hi - lo > MAX_LEVELS_PER_TRIANGLE {
                 continue;
             }
             for m in lo.ceil() as i64..=hi.floor() as i64 {
@@ -72,9 +77,10 @@ mod tests {
     use crate::core::shapes;
     use crate::core::surface::Surface;
 
-    /// On a plane with the field set to the current u, the contours are the highlight lines themselves.
+    /// With the target set to the current u plus one, listed in reverse vertex order (so that a mix-up of
+    /// list positions and vertices shows), the contour of level m is the highlight line of index m − 1.
     #[test]
-    fn contours_of_the_current_field_lie_on_the_highlight_lines() {
+    fn contours_of_a_shifted_field_lie_on_the_neighbouring_highlight_lines() {
         let mesh = shapes::height_field(31, 31, (-1.0, 1.0), (-1.0, 1.0), 0.3, 2, |x, y| 0.1 * x * x + 0.05 * y)
             .expect("mesh");
         let surface = Surface::new(mesh);
@@ -84,8 +90,8 @@ mod tests {
         let light =
             LightArray::new(DVec3::new(0.0, 0.0, 1.0), DVec3::Z, DVec3::new(1.0, 0.3, 0.0), 0.05, None).expect("light");
         let model = patch.surface.highlight_lines(&light).expect("lines");
-        let vertices: Vec<u32> = (0..patch.surface.mesh().vertex_count() as u32).collect();
-        let target = vertices.iter().map(|&v| model.field.u[v as usize]).collect();
+        let vertices: Vec<u32> = (0..patch.surface.mesh().vertex_count() as u32).rev().collect();
+        let target = vertices.iter().map(|&v| model.field.u[v as usize] + 1.0).collect();
         let fields = [FieldTarget { light: 0, vertices, target }];
         let curves = field_contours(&patch, &fields, &[light]);
         assert!(curves.len() > 50);
@@ -95,7 +101,7 @@ mod tests {
                 let nearest = model
                     .nodes
                     .iter()
-                    .filter(|n| n.m == c.m)
+                    .filter(|n| n.m == c.m - 1)
                     .map(|n| n.position.distance(q))
                     .fold(f64::INFINITY, f64::min);
                 assert!(nearest < 1e-9, "line {}: {q} is {nearest} from its nodes", c.m);

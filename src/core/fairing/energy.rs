@@ -183,8 +183,9 @@ impl Objective<'_> {
     }
 
     /// The factor of `A_v·(u_v − ũ_v)²` in the field term of light `light`: `1/A_R` makes it a mean over
-    /// the region, and `L_R/s` the length of line per area that the lines of spacing s carry, so that
-    /// `w_diff` weighs the field term as it weighs the per-line term `Σ l_i|r_i|²/(s²·L_R)`.
+    /// the region, and `L_R/s` (with `L_R = √A_R`) is what the per-line term `Σ l_i|r_i|²/(s²·L_R)` comes
+    /// to for a deviation δ spread evenly: lines of spacing s carry a length `A_R/s`, so that term is about
+    /// `(A_R/s)·δ²/(s²·L_R) = (L_R/s)·(δ/s)²`. With the factor, `w_diff` weighs both terms alike.
     fn field_scale(&self, light: usize) -> f64 {
         self.length_scale / (self.lights[light].spacing() * self.region_area)
     }

@@ -559,8 +559,12 @@ pub fn resolve_targets(
     cancel: &AtomicBool,
 ) -> Result<(TargetMode, Option<PredictionReport>), FairingError> {
     prepared.fields.clear();
+    // The arrays with runs through the region (with a target or not).
+    let with_runs: Vec<bool> = (0..lights.len())
+        .map(|k| prepared.targets.iter().any(|t| t.light == k) || prepared.untargeted.iter().any(|u| u.light == k))
+        .collect();
     let prediction = if matches!(requested, TargetMode::Auto | TargetMode::Predicted) && !lights.is_empty() {
-        predict::predict_targets(surface, region, &prepared.patch, lights, cancel)?
+        predict::predict_targets(surface, region, &prepared.patch, lights, &with_runs, cancel)?
     } else {
         None
     };
@@ -577,7 +581,12 @@ pub fn resolve_targets(
         (chosen, _) => chosen,
     };
     if mode == TargetMode::Field {
-        prepared.fields = field_targets(&prepared.patch, lights, cancel)?;
+        prepared.fields = match field_targets(&prepared.patch, lights, cancel) {
+            Ok(fields) => fields,
+            Err(e) if requested == TargetMode::Field || e == FairingError::Cancelled => return Err(e),
+            // Chosen automatically: a fill that fails leaves the OGH curves, below.
+            Err(_) => Vec::new(),
+        };
         // The automatic choice keeps the OGH curves unless every array with runs here has a field target
         // (the field is left out where the highlight distance is undefined or changes side in the region):
         // an array without either would lose its highlight term.

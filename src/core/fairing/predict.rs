@@ -76,16 +76,19 @@ pub fn grow_rings_for(depth: u32) -> u32 {
     ((f64::from(depth) * GROW_FRACTION).round() as u32).clamp(MIN_GROW_RINGS, MAX_GROW_RINGS)
 }
 
-/// Predicts the target field of every light array for the fairing `patch` around `region` of `surface`.
+/// Predicts the target field of the light arrays with runs through the region (`with_runs[k]`) for the
+/// fairing `patch` around `region` of `surface`; arrays without runs get no field, as they get no term
+/// from the OGH curves either.
 ///
 /// `Ok(None)` where there is no usable prediction: the grown region has no movable vertex or is otherwise
-/// unusable (it reached non-manifold edges, for example), its fill failed, or the highlight distance is
-/// undefined or changes side somewhere in the region for some array that has runs there.
+/// unusable (it reached non-manifold edges, for example), its fill failed, no array has runs, or the
+/// highlight distance is undefined or changes side somewhere in the region for an array that has runs.
 pub fn predict_targets(
     surface: &Surface,
     region: &Region,
     patch: &Patch,
     lights: &[LightArray],
+    with_runs: &[bool],
     cancel: &AtomicBool,
 ) -> Result<Option<Prediction>, FairingError> {
     let depth = distance_to_outside(&patch.region, patch.surface.topology());
@@ -115,6 +118,9 @@ pub fn predict_targets(
     let (mut sum_sq, mut weight) = (0.0, 0.0);
     let mut fields = Vec::with_capacity(lights.len());
     for (k, light) in lights.iter().enumerate() {
+        if !with_runs.get(k).copied().unwrap_or(false) {
+            continue;
+        }
         let now = HighlightField::new(patch.surface.mesh().positions(), patch.surface.normals(), light);
         let near_field = HighlightField::new(&near, &near_normals, light);
         let far_field = HighlightField::new(&far, &far_normals, light);
@@ -134,14 +140,22 @@ pub fn predict_targets(
         let target = vertices.iter().map(|&v| near_field.u[v as usize]).collect();
         fields.push(FieldTarget { light: k, vertices: vertices.clone(), target });
     }
-    let spread = if weight > 0.0 { (sum_sq / weight).sqrt() } else { 0.0 };
+    if fields.is_empty() || !(weight > 0.0) {
+        return Ok(None);
+    }
+    let spread = (sum_sq / weight).sqrt();
+    if !spread.is_finite() {
+        return Ok(None);
+    }
     Ok(Some(Prediction { fields, grow_rings, spread }))
 }
 
 /// The positions of the vertices of `patch` (the fairing's patch around `region`) on the predicted
 /// surface: the bi-Laplacian fill of the region grown by `grow_rings` (but not closer than
 /// [`BORDER_RINGS`] to the mesh's border), with the Laplacians of interior vertices only
-/// ([`Rows::Interior`]); every vertex outside that as it is. `Ok(None)` where the grown region cannot be
+/// ([`Rows::Interior`]); every vertex outside that as it is. Like any fill of this crate it keeps the
+/// grown region's outer two rings fixed ([`movable_vertices`]), so the data it rests on lie
+/// `grow_rings − 2` to `grow_rings` rings past the region. `Ok(None)` where the grown region cannot be
 /// filled.
 pub fn predicted_positions(
     surface: &Surface,
@@ -259,10 +273,18 @@ mod tests {
         assert!(moved > patch.movable.len());
         let light =
             LightArray::new(DVec3::new(0.0, 0.0, 1.0), DVec3::Z, DVec3::new(1.0, 0.3, 0.0), 0.04, None).expect("light");
-        let prediction = predict_targets(&surface, &region, &patch, &[light], &cancel).expect("predict").expect("some");
+        let prediction =
+            predict_targets(&surface, &region, &patch, &[light], &[true], &cancel).expect("predict").expect("some");
         assert!(prediction.trusted(), "spread {}", prediction.spread);
         assert_eq!(prediction.fields.len(), 1);
         assert!(!prediction.fields[0].vertices.is_empty());
+        // An array without runs through the region gets no field and does not stop the prediction.
+        let both = predict_targets(&surface, &region, &patch, &[light, light], &[false, true], &cancel)
+            .expect("predict")
+            .expect("some");
+        assert_eq!(both.fields.len(), 1);
+        assert_eq!(both.fields[0].light, 1);
+        assert!(predict_targets(&surface, &region, &patch, &[light], &[false], &cancel).expect("predict").is_none());
     }
 
     /// Next to the mesh's border the margin is given up: vertices within [`BORDER_RINGS`] of it keep their

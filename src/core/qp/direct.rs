@@ -9,9 +9,9 @@ use super::QpError;
 /// Overwrites the `columns` column-major right-hand sides in `rhs` (`n·columns` values, at most 32
 /// columns) with `Q⁻¹·rhs`, by sparse Cholesky and one step of iterative refinement.
 ///
-/// Fails with [`QpError::NotConvex`] where Q is not numerically positive definite (the caller can fall
-/// back to the box QP solver, which handles semidefinite Q), and with [`QpError::InvalidInput`] on
-/// mismatched sizes or a non-finite result.
+/// Fails with [`QpError::NotConvex`] where Q is not numerically positive definite or the solution is not
+/// accurate (non-finite, or a relative residual above 1e-8), so the caller can fall back to the box QP
+/// solver, which handles semidefinite Q; with [`QpError::InvalidInput`] on mismatched sizes.
 pub fn solve_positive_definite(q: &SparseSymmetric, rhs: &mut [f64], columns: usize) -> Result<(), QpError> {
     let n = q.n();
     if columns == 0 || columns > BLOCK_COLUMNS || rhs.len() != n * columns {
@@ -43,12 +43,24 @@ pub fn solve_positive_definite(q: &SparseSymmetric, rhs: &mut [f64], columns: us
     for (x, r) in rhs.iter_mut().zip(&residual) {
         *x += r;
     }
-    if rhs.iter().all(|x| x.is_finite()) {
+    // A nearly singular Q can factor with a tiny pivot and give a large, wrong answer: check the residual,
+    // and report a failure the caller can fall back from.
+    let mut worst: f64 = 0.0;
+    for k in 0..columns {
+        q.mul_vec(&rhs[k * n..(k + 1) * n], &mut product);
+        let norm_b = b[k * n..(k + 1) * n].iter().map(|v| v * v).sum::<f64>().sqrt();
+        let norm_r = (0..n).map(|i| (b[k * n + i] - product[i]).powi(2)).sum::<f64>().sqrt();
+        worst = worst.max(if norm_b > 0.0 { norm_r / norm_b } else { norm_r });
+    }
+    if rhs.iter().all(|x| x.is_finite()) && worst <= RESIDUAL_LIMIT {
         Ok(())
     } else {
-        Err(QpError::InvalidInput("the solution is not finite".into()))
+        Err(QpError::NotConvex(format!("the direct solve left a relative residual of {worst:e}")))
     }
 }
+
+/// Largest relative residual `‖Q·x − b‖ / ‖b‖` a direct solve accepts.
+const RESIDUAL_LIMIT: f64 = 1e-8;
 
 #[cfg(test)]
 mod tests {
