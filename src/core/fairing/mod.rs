@@ -383,10 +383,7 @@ pub fn field_targets(
         let field = &model.field;
         let vertices: Vec<u32> =
             (0..depth.len() as u32).filter(|&v| depth[v as usize] >= 2 && depth[v as usize] != u32::MAX).collect();
-        let side = vertices.first().map(|&v| field.side[v as usize]).unwrap_or(0);
-        let consistent = side != 0
-            && (0..depth.len()).filter(|&v| depth[v] >= 1 && depth[v] != u32::MAX).all(|v| field.side[v] == side);
-        if !consistent {
+        if vertices.is_empty() || region_side(&field.side, &depth).is_none() {
             continue;
         }
         let mut variable = vec![u32::MAX; depth.len()];
@@ -399,6 +396,15 @@ pub fn field_targets(
         fields.push(FieldTarget { light: k, vertices, target });
     }
     Ok(fields)
+}
+
+/// The side of the light plane every normal in the region faces (`depth`: rings to the outside, 0 outside
+/// the region), or `None` where the highlight distance is undefined at some region vertex or changes side
+/// inside the region (it jumps through infinity there, so no field of it can be filled or targeted).
+fn region_side(side: &[i8], depth: &[u32]) -> Option<i8> {
+    let mut inside = (0..depth.len()).filter(|&v| depth[v] >= 1 && depth[v] != u32::MAX);
+    let first = side[inside.next()?];
+    (first != 0 && inside.all(|v| side[v] == first)).then_some(first)
 }
 
 /// Fairs `region` of `surface` against `lights` (the highlight method) or with the bi-Laplacian baseline.
@@ -536,13 +542,9 @@ pub fn choose_target_mode(patch: &Patch, targets: &[RunTarget]) -> TargetMode {
 /// The largest distance from a region vertex to the outside: its ring count ([`region::distance_to_outside`])
 /// times the mean edge length.
 fn region_inradius(patch: &Patch) -> f64 {
-    f64::from(region_depth_rings(patch)) * patch.surface.mean_edge_length()
-}
-
-/// The largest ring distance from a region vertex to the outside.
-fn region_depth_rings(patch: &Patch) -> u32 {
     let rings = region::distance_to_outside(&patch.region, patch.surface.topology());
-    rings.iter().copied().filter(|&r| r != u32::MAX).max().unwrap_or(0)
+    let deepest = rings.iter().copied().filter(|&r| r != u32::MAX).max().unwrap_or(0);
+    f64::from(deepest) * patch.surface.mean_edge_length()
 }
 
 /// Decides the target mode for `requested` and builds what it needs: for [`TargetMode::Auto`] and

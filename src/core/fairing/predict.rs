@@ -21,7 +21,7 @@ use super::energy::FieldTarget;
 use super::energy::TargetMode;
 use super::patch::{Patch, PATCH_RINGS};
 use super::region::{distance_to_outside, movable_vertices, rings_from, Region};
-use super::FairingError;
+use super::{region_side, FairingError};
 use crate::core::areas::barycentric_areas;
 use crate::core::highlight::HighlightField;
 use crate::core::light::LightArray;
@@ -124,12 +124,11 @@ pub fn predict_targets(
         let now = HighlightField::new(patch.surface.mesh().positions(), patch.surface.normals(), light);
         let near_field = HighlightField::new(&near, &near_normals, light);
         let far_field = HighlightField::new(&far, &far_normals, light);
-        let side = vertices.first().map(|&v| now.side[v as usize]).unwrap_or(0);
-        let consistent = side != 0
-            && (0..depth.len())
-                .filter(|&v| (1..u32::MAX).contains(&depth[v]))
-                .all(|v| now.side[v] == side && near_field.side[v] == side && far_field.side[v] == side);
-        if !consistent {
+        let side = region_side(&now.side, &depth);
+        if side.is_none()
+            || region_side(&near_field.side, &depth) != side
+            || region_side(&far_field.side, &depth) != side
+        {
             return Ok(None);
         }
         for &v in &vertices {
@@ -140,7 +139,7 @@ pub fn predict_targets(
         let target = vertices.iter().map(|&v| near_field.u[v as usize]).collect();
         fields.push(FieldTarget { light: k, vertices: vertices.clone(), target });
     }
-    if fields.is_empty() || !(weight > 0.0) {
+    if fields.is_empty() || weight <= 0.0 {
         return Ok(None);
     }
     let spread = (sum_sq / weight).sqrt();
@@ -199,20 +198,13 @@ pub fn predicted_positions(
     if filled.iter().any(|p| !p.is_finite()) {
         return Ok(None);
     }
-    let mut moved: Vec<(u32, DVec3)> =
-        wide.movable.iter().map(|&v| (wide.global_of_local[v as usize], filled[v as usize])).collect();
-    moved.sort_unstable_by_key(|m| m.0);
-    Ok(Some(
-        patch
-            .global_of_local
-            .iter()
-            .zip(patch.surface.mesh().positions())
-            .map(|(&g, &p)| match moved.binary_search_by_key(&g, |m| m.0) {
-                Ok(i) => moved[i].1,
-                Err(_) => p,
-            })
-            .collect(),
-    ))
+    let mut predicted = patch.surface.mesh().positions().to_vec();
+    for &v in &wide.movable {
+        if let Some(l) = patch.local(wide.global_of_local[v as usize]) {
+            predicted[l as usize] = filled[v as usize];
+        }
+    }
+    Ok(Some(predicted))
 }
 
 #[cfg(test)]
