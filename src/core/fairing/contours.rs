@@ -97,7 +97,7 @@ mod tests {
         assert!(curves.len() > 50);
         for c in &curves {
             for &q in &c.points {
-                // Each contour point is a node of the line of the same index.
+                // Each contour point is a node of the line one index below.
                 let nearest = model
                     .nodes
                     .iter()

@@ -94,6 +94,9 @@ pub fn predict_targets(
     let depth = distance_to_outside(&patch.region, patch.surface.topology());
     let deepest = depth.iter().copied().filter(|&d| d != u32::MAX).max().unwrap_or(0);
     let grow_rings = grow_rings_for(deepest);
+    if !with_runs.iter().any(|&r| r) {
+        return Ok(None);
+    }
     // The two fills are independent: one per core.
     let (near, far) = rayon::join(
         || predicted_positions(surface, region, patch, grow_rings, cancel),
@@ -114,14 +117,14 @@ pub fn predict_targets(
         positions.iter().zip(normals).zip(predicted).map(|((&p, &n), &q)| p + n * (q - p).dot(n)).collect()
     };
     let (near, far) = (along_normal(&near), along_normal(&far));
-    let areas = barycentric_areas(patch.surface.mesh().positions(), triangles);
+    let areas = barycentric_areas(positions, triangles);
     let (mut sum_sq, mut weight) = (0.0, 0.0);
     let mut fields = Vec::with_capacity(lights.len());
     for (k, light) in lights.iter().enumerate() {
         if !with_runs.get(k).copied().unwrap_or(false) {
             continue;
         }
-        let now = HighlightField::new(patch.surface.mesh().positions(), patch.surface.normals(), light);
+        let now = HighlightField::new(positions, normals, light);
         let near_field = HighlightField::new(&near, &near_normals, light);
         let far_field = HighlightField::new(&far, &far_normals, light);
         let side = region_side(&now.side, &depth);
