@@ -265,10 +265,14 @@ fn willmore_energy_of_a_unit_sphere_is_four_pi_and_scale_invariant() {
 
 /// The default target mode predicts the surface without the defect and takes its lines where the two
 /// predictions agree: on the benchmark's smooth panels (the round dent and the elongated scratch, which
-/// the OGH curves followed badly and the bi-Laplacian baseline beat), not on the strongly curved fender,
-/// where a fill bends away from the design and the OGH curves are kept. It names what it chose.
+/// the OGH curves followed badly and the bi-Laplacian baseline beat) and on the strongly curved fender,
+/// whose fill runs along the ridge. It names what it chose.
+///
+/// Regression: with an isotropic fill the fender's prediction rounded the ridge off (its two predictions
+/// spread 0.084 s), the default kept the OGH curves, and the result was twice the baseline's error
+/// (0.0351 s against 0.0184 s).
 #[test]
-fn auto_targets_predict_on_smooth_panels_and_keep_ogh_on_the_fender() {
+fn auto_targets_predict_on_smooth_panels_and_along_the_fender_ridge() {
     use sheen::cli::builtin_cases;
     use sheen::core::fairing::TargetMode;
     let cases = builtin_cases().expect("cases");
@@ -286,16 +290,25 @@ fn auto_targets_predict_on_smooth_panels_and_keep_ogh_on_the_fender() {
         (out.report.params.target_mode, out.report.prediction, error / case.lights[0].spacing())
     };
     assert_eq!(FairingParams::default().target_mode, TargetMode::Auto);
-    for name in ["panel-gauss", "elongated-scratch", "panel-scratch"] {
+    for (name, max_spread) in
+        [("panel-gauss", 0.005), ("elongated-scratch", 0.005), ("panel-scratch", 0.005), ("fender-gauss", 0.02)]
+    {
         let (mode, prediction, auto_error) = chosen(name, TargetMode::Auto, Method::Highlight);
         assert_eq!(mode, TargetMode::Predicted, "{name}: {prediction:?}");
-        let spread = prediction.expect("a prediction").spread;
-        assert!(spread < 0.005, "{name}: spread {spread}");
+        let prediction = prediction.expect("a prediction");
+        assert!(prediction.spread < max_spread, "{name}: spread {}", prediction.spread);
         let (mode, _, ogh_error) = chosen(name, TargetMode::Normal, Method::Highlight);
         assert_eq!(mode, TargetMode::Normal, "an explicit mode is kept");
         let (_, _, baseline_error) = chosen(name, TargetMode::Auto, Method::Bilaplacian);
         assert!(auto_error < 0.75 * ogh_error, "{name}: predicted {auto_error:.4} s vs OGH {ogh_error:.4} s");
         assert!(auto_error < 0.75 * baseline_error, "{name}: {auto_error:.4} s vs baseline {baseline_error:.4} s");
+        if name == "fender-gauss" {
+            // The fender bends ten times more across its ridge than along it: the fill is soft across.
+            assert!(prediction.stiffness_ratio < 0.2, "fender: {prediction:?}");
+        } else {
+            // The panels bend gently both ways.
+            assert!(prediction.stiffness_ratio > 0.25, "{name}: {prediction:?}");
+        }
     }
     // Asked for explicitly, the field targets are kept, and on the elongated region they still beat the
     // OGH curves, which two end tangents cannot steer along the long runs.
@@ -303,33 +316,31 @@ fn auto_targets_predict_on_smooth_panels_and_keep_ogh_on_the_fender() {
     assert_eq!(mode, TargetMode::Field);
     let (_, _, ogh_error) = chosen("elongated-scratch", TargetMode::Normal, Method::Highlight);
     assert!(field_error < 0.25 * ogh_error, "field {field_error:.4} s vs OGH {ogh_error:.4} s");
-    let (mode, prediction, auto_error) = chosen("fender-gauss", TargetMode::Auto, Method::Highlight);
-    assert_eq!(mode, TargetMode::Normal, "{prediction:?}");
-    assert!(prediction.expect("a prediction").spread > 0.05);
-    let (mode, _, forced_error) = chosen("fender-gauss", TargetMode::Predicted, Method::Highlight);
-    assert_eq!(mode, TargetMode::Predicted, "an explicit mode is kept");
-    assert!(auto_error < forced_error, "the fallback pays: {auto_error:.4} s vs {forced_error:.4} s");
 }
 
-/// The trust test on curved shapes, at both ends of its calibration: a dent in a cylinder of radius 2
-/// (gently curved at the region's scale) takes the predicted targets and beats the OGH curves; in a
-/// cylinder of radius 0.5 the two predictions spread, and the default keeps the OGH curves, which do
-/// better there.
+/// The trust test on curved shapes. Dents in cylinders of radius 2 and 0.5 take the predicted targets,
+/// filled along the axis, and beat the OGH curves (with an isotropic fill the radius-0.5 cylinder's two
+/// predictions spread 0.28 s and it kept the OGH curves). On a sphere of radius 0.75, which bends alike in
+/// every direction, the fill cannot follow it at the region's scale: the two predictions spread, and the
+/// default keeps the OGH curves, which do better there.
 #[test]
-fn auto_targets_on_cylinders_trust_the_prediction_only_where_the_curvature_allows() {
+fn auto_targets_on_curved_shapes_trust_the_prediction_only_where_the_fill_follows_the_shape() {
     use sheen::core::fairing::TargetMode;
     let cancel = AtomicBool::new(false);
-    for (radius, segments, expected) in [(2.0f64, 320usize, TargetMode::Predicted), (0.5, 240, TargetMode::Normal)] {
+    let dent = |q: DVec3, n: DVec3, center: DVec3| q - n * 0.004 * (-(q.distance(center) / 0.12).powi(2)).exp();
+    let mut shapes_cases = Vec::new();
+    for (radius, segments) in [(2.0f64, 320usize), (0.5, 240)] {
         let clean = shapes::cylinder_x(radius, (-1.5, 1.5), segments, 120).expect("mesh");
         let center = DVec3::new(0.1, 0.0, radius);
-        let dented_positions: Vec<DVec3> = clean
-            .positions()
-            .iter()
-            .map(|&q| {
-                let n = DVec3::new(0.0, q.y, q.z).normalize();
-                q - n * 0.004 * (-(q.distance(center) / 0.12).powi(2)).exp()
-            })
-            .collect();
+        let dented: Vec<DVec3> =
+            clean.positions().iter().map(|&q| dent(q, DVec3::new(0.0, q.y, q.z).normalize(), center)).collect();
+        shapes_cases.push((format!("cylinder of radius {radius}"), clean, dented, center, TargetMode::Predicted));
+    }
+    let clean = shapes::uv_sphere(DVec3::ZERO, 0.75, 75, 150).expect("mesh");
+    let center = DVec3::new(0.3, 0.0, 1.0).normalize() * 0.75;
+    let dented: Vec<DVec3> = clean.positions().iter().map(|&q| dent(q, q.normalize(), center)).collect();
+    shapes_cases.push(("sphere of radius 0.75".to_string(), clean, dented, center, TargetMode::Normal));
+    for (name, clean, dented_positions, center, expected) in shapes_cases {
         let dented = Mesh::new(dented_positions, clean.triangles().to_vec()).expect("mesh");
         let region = Region::from_sphere(dented.positions(), center, 0.264).expect("region");
         let light =
@@ -342,21 +353,61 @@ fn auto_targets_on_cylinders_trust_the_prediction_only_where_the_curvature_allow
             let faired = Surface::new(Mesh::new(out.positions, dented.triangles().to_vec()).expect("mesh"));
             let model = faired.highlight_lines(&light).expect("lines");
             let e = line_deviation(&model, &reference, inside(&region), faired.topology()).rms / light.spacing();
-            (out.report.params.target_mode, e)
+            (out.report.params.target_mode, out.report.prediction, e)
         };
-        let (mode, auto) = error(TargetMode::Auto);
-        assert_eq!(mode, expected, "radius {radius}");
-        let (_, predicted) = error(TargetMode::Predicted);
-        let (_, ogh) = error(TargetMode::Normal);
+        let (mode, prediction, auto) = error(TargetMode::Auto);
+        assert_eq!(mode, expected, "{name}: {prediction:?}");
+        let (_, _, predicted) = error(TargetMode::Predicted);
+        let (_, _, ogh) = error(TargetMode::Normal);
         match expected {
             TargetMode::Predicted => {
-                assert!(predicted < 0.75 * ogh, "radius {radius}: {predicted:.4} s vs OGH {ogh:.4} s")
+                assert!(predicted < 0.75 * ogh, "{name}: {predicted:.4} s vs OGH {ogh:.4} s")
             }
-            _ => assert!(ogh < predicted, "radius {radius}: OGH {ogh:.4} s vs predicted {predicted:.4} s"),
+            _ => assert!(ogh < predicted, "{name}: OGH {ogh:.4} s vs predicted {predicted:.4} s"),
         }
         // Auto is the better of the two here.
-        assert!(auto <= ogh.min(predicted) + 1e-12, "radius {radius}: auto {auto:.4} s");
+        assert!(auto <= ogh.min(predicted) + 1e-12, "{name}: auto {auto:.4} s");
     }
+}
+
+/// A dent on the fender's flank, where the cross-section's curvature changes sign: the fill still runs
+/// along the ridge and beats the baseline.
+///
+/// Regression: the stiffness tensor came from a quadratic fitted to the band around the region, whose
+/// curvature across averaged out over the flank (ratio 0.36): the two predictions spread 0.09 s, and the
+/// default kept the OGH curves at twice the baseline's error (0.0532 s against 0.0263 s).
+#[test]
+fn a_dent_on_the_fender_flank_is_predicted_along_the_ridge() {
+    use sheen::core::fairing::TargetMode;
+    use sheen::core::shapes::Defect;
+    fn fender(x: f64, y: f64) -> f64 {
+        0.45 * (-(x * x) / 0.35).exp() * (1.0 - 0.15 * y * y) + 0.05 * y
+    }
+    let (cx, cy) = (0.42, -0.2);
+    let defect = Defect::Gauss { amp: 0.004, rho: 0.12 };
+    let grid = |f: &dyn Fn(f64, f64) -> f64| shapes::height_field(140, 140, (-1.0, 1.0), (-1.0, 1.0), 0.3, 11, f);
+    let clean = grid(&fender).expect("mesh");
+    let dented = grid(&|x, y| fender(x, y) + defect.dz((cx, cy), x, y)).expect("mesh");
+    let region = Region::from_sphere(dented.positions(), DVec3::new(cx, cy, fender(cx, cy)), 0.264).expect("region");
+    let light =
+        LightArray::new(DVec3::new(0.0, 0.0, 1.0), DVec3::Z, DVec3::new(1.0, 0.3, 0.0), 0.04, None).expect("light");
+    let surface = Surface::new(dented.clone());
+    let reference = Surface::new(clean).highlight_lines(&light).expect("lines");
+    let cancel = AtomicBool::new(false);
+    let run = |method: Method| {
+        let params = FairingParams { method, ..FairingParams::default() };
+        let out = fair(&surface, &region, &[light], &params, &mut |_| {}, &cancel).expect("fair");
+        let faired = Surface::new(Mesh::new(out.positions, dented.triangles().to_vec()).expect("mesh"));
+        let model = faired.highlight_lines(&light).expect("lines");
+        let e = line_deviation(&model, &reference, inside(&region), faired.topology()).rms / light.spacing();
+        (out.report, e)
+    };
+    let (report, auto) = run(Method::Highlight);
+    let (_, baseline) = run(Method::Bilaplacian);
+    assert_eq!(report.params.target_mode, TargetMode::Predicted, "{:?}", report.prediction);
+    let prediction = report.prediction.expect("a prediction");
+    assert!(prediction.stiffness_ratio < 0.2 && prediction.spread < 0.02, "{prediction:?}");
+    assert!(auto < 0.75 * baseline, "{auto:.4} s vs baseline {baseline:.4} s");
 }
 
 /// Predicted targets asked for where no prediction can be made (a light array whose plane stands almost

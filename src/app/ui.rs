@@ -403,7 +403,8 @@ impl SheenApp {
                     if let Some(mode) = p.target_mode {
                         ui.label(target_mode_label(mode, p.prediction)).on_hover_text(
                             "Predicted: the blue lines are those of the surface predicted without the defect \
-                             from around the region. OGH curves: one curve per line between its ends outside \
+                             from around the region (filled mostly along the part where it bends much more \
+                             one way than the other, as across a fender). OGH curves: one curve per line between its ends outside \
                              the region (the paper's targets), used where two predictions from different \
                              margins disagree by more than 0.05 spacings (the spread).",
                         );

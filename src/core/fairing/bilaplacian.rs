@@ -6,9 +6,10 @@ use std::sync::atomic::AtomicBool;
 
 use glam::DVec3;
 
+use super::anisotropy::Anisotropy;
 use super::patch::Patch;
 use super::FairingError;
-use crate::core::areas::{cotan_weights, mixed_areas};
+use crate::core::areas::mixed_areas;
 use crate::core::qp::{solve_positive_definite, BoxQp, BoxQpSolver, QpError, QpOptions, SparseSymmetric};
 
 /// Solves for the movable vertices' positions; returns all patch positions.
@@ -19,7 +20,7 @@ use crate::core::qp::{solve_positive_definite, BoxQp, BoxQpSolver, QpError, QpOp
 /// system solved by sparse Cholesky, once per coordinate with one factorization.
 pub fn solve(patch: &Patch, cancel: &AtomicBool) -> Result<Vec<DVec3>, FairingError> {
     let p = patch.surface.mesh().positions();
-    fill(patch, p, &patch.variable, patch.movable.len(), Rows::All, cancel)
+    fill(patch, p, &patch.variable, patch.movable.len(), Rows::All, Anisotropy::ISOTROPIC, cancel)
 }
 
 /// Which vertices' Laplacians the fill's energy sums.
@@ -34,13 +35,15 @@ pub enum Rows {
 
 /// Bi-harmonic fill of a vector field `values` (per patch vertex): the vertices with a `variable` index
 /// (`0..n`) get the values minimizing `Σ_i A_i |L_i f|²` (`Δ²f = 0` there), the others keep theirs. The
-/// operator is built on the patch's current geometry.
+/// operator is built on the patch's current geometry, with the Laplacian of `anisotropy` (the
+/// cotangent Laplacian where it is isotropic).
 pub fn fill(
     patch: &Patch,
     values: &[DVec3],
     variable: &[u32],
     n: usize,
     rows: Rows,
+    anisotropy: Anisotropy,
     cancel: &AtomicBool,
 ) -> Result<Vec<DVec3>, FairingError> {
     if cancel.load(std::sync::atomic::Ordering::Relaxed) {
@@ -49,7 +52,7 @@ pub fn fill(
     let mesh = patch.surface.mesh();
     let topo = patch.surface.topology();
     let geometry = mesh.positions();
-    let weights = cotan_weights(geometry, mesh.triangles(), topo);
+    let weights = anisotropy.edge_weights(geometry, mesh.triangles(), topo);
     let areas = mixed_areas(geometry, mesh.triangles());
     let p = values;
     let mut triplets: Vec<(u32, u32, f64)> = Vec::new();

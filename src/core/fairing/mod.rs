@@ -4,6 +4,7 @@
 //! normals until the highlight lines inside follow the targets and the surface is fair. A bi-Laplacian
 //! baseline (what CGAL's `Polygon_mesh_processing::fair` computes) sits beside it in the same API.
 
+pub mod anisotropy;
 mod bilaplacian;
 pub mod contours;
 pub mod derivatives;
@@ -194,6 +195,9 @@ pub struct PredictionReport {
     pub grow_rings: u32,
     /// RMS difference from the prediction over twice the margin, in spacings.
     pub spread: f64,
+    /// The fill's stiffness across the part's most curved direction relative to along it (1: the
+    /// isotropic bi-Laplacian; see [`anisotropy::Anisotropy`]).
+    pub stiffness_ratio: f64,
 }
 
 /// A run without target in report form.
@@ -391,7 +395,15 @@ pub fn field_targets(
             variable[v as usize] = i as u32;
         }
         let values: Vec<DVec3> = field.u.iter().map(|&u| DVec3::new(u, 0.0, 0.0)).collect();
-        let filled = bilaplacian::fill(patch, &values, &variable, vertices.len(), bilaplacian::Rows::All, cancel)?;
+        let filled = bilaplacian::fill(
+            patch,
+            &values,
+            &variable,
+            vertices.len(),
+            bilaplacian::Rows::All,
+            anisotropy::Anisotropy::ISOTROPIC,
+            cancel,
+        )?;
         let target = vertices.iter().map(|&v| filled[v as usize].x).collect();
         fields.push(FieldTarget { light: k, vertices, target });
     }
@@ -570,7 +582,11 @@ pub fn resolve_targets(
     } else {
         None
     };
-    let figures = prediction.as_ref().map(|p| PredictionReport { grow_rings: p.grow_rings, spread: p.spread });
+    let figures = prediction.as_ref().map(|p| PredictionReport {
+        grow_rings: p.grow_rings,
+        spread: p.spread,
+        stiffness_ratio: p.anisotropy.ratio,
+    });
     let mut mode = match (requested, prediction) {
         // Asked for explicitly, the prediction is used however far the two predictions spread.
         (TargetMode::Auto, Some(p)) | (TargetMode::Predicted, Some(p))

@@ -7,14 +7,19 @@
 //! bi-Laplacian fill of the region grown by a few rings, so it rests on surface data past that tail and uses
 //! the whole border in two dimensions. Its targets are 5–20 times closer to the true lines (BENCHMARKS.md).
 //!
-//! A fill is only as good as the surface is smooth at the scale of the region: on a strongly curved part
-//! or a coarse mesh it bends away from the design. The prediction is therefore made twice, from twice the
-//! margin as well, and the spread between the two says how far it can be trusted.
+//! A fill is only as good as the surface is smooth at the scale of the region: across a strongly curved
+//! ridge an isotropic fill rounds the design off. Where the part bends much more one way than the other
+//! the fill's Laplacian is made soft across the bend ([`Anisotropy`], estimated from the surface around the
+//! region), so that it interpolates along the ridge, where the surface is nearly straight. Where the fill
+//! still cannot follow the shape (a small sphere, a coarse mesh) it bends away from the design, so the
+//! prediction is made twice, from twice the margin as well, and the spread between the two says how far
+//! it can be trusted.
 
 use std::sync::atomic::AtomicBool;
 
 use glam::DVec3;
 
+use super::anisotropy::Anisotropy;
 use super::bilaplacian::{self, Rows};
 use super::energy::FieldTarget;
 #[cfg(doc)]
@@ -47,9 +52,9 @@ pub const BORDER_RINGS: u32 = 3;
 /// [`TargetMode::Auto`] takes the predicted targets only where the predictions from the margin and from
 /// twice the margin agree to this RMS, in spacings. Calibrated on the quality benchmark and on dents in
 /// cylinders and spheres: where the predicted targets beat the OGH curves the spread was 0.0002–0.008 on
-/// the panels, 0.015–0.034 on the coarse panel, a sphere of radius 1.5 and a cylinder of radius 1; where
-/// the OGH curves won it was 0.08 or more (the strongly curved fender, the demo's dent beside its crown
-/// line, a unit sphere, a cylinder of radius 0.75).
+/// the panels, 0.007–0.011 on the fender, 0.015–0.017 on the coarse panel, a sphere of radius 1.5 and a
+/// cylinder of radius 0.5; where the OGH curves won it was 0.08 or more (the demo's dent beside its crown
+/// line, a unit sphere, a sphere of radius 0.75).
 pub const SPREAD_LIMIT: f64 = 0.05;
 
 /// The predicted target field of each light array, with how far it can be trusted.
@@ -59,6 +64,8 @@ pub struct Prediction {
     pub fields: Vec<FieldTarget>,
     /// Rings the region was grown by for the prediction.
     pub grow_rings: u32,
+    /// The fills' Laplacian, from the surface around the region.
+    pub anisotropy: Anisotropy,
     /// Area-weighted RMS difference, in spacings, between the predicted highlight distance and the one
     /// predicted from twice the margin, over the vertices whose distance the fairing can change.
     pub spread: f64,
@@ -97,10 +104,12 @@ pub fn predict_targets(
     if !with_runs.iter().any(|&r| r) {
         return Ok(None);
     }
+    // One operator for both fills, from the surface both rest on.
+    let anisotropy = band_anisotropy(patch, deepest, 2 * grow_rings);
     // The two fills are independent: one per core.
     let (near, far) = rayon::join(
-        || predicted_positions(surface, region, patch, grow_rings, cancel),
-        || predicted_positions(surface, region, patch, 2 * grow_rings, cancel),
+        || predicted_positions(surface, region, patch, grow_rings, anisotropy, cancel),
+        || predicted_positions(surface, region, patch, 2 * grow_rings, anisotropy, cancel),
     );
     let (Some(near), Some(far)) = (near?, far?) else { return Ok(None) };
     // The vertices whose u the fairing can change: two or more edges inside (method.md §2).
@@ -149,13 +158,24 @@ pub fn predict_targets(
     if !spread.is_finite() {
         return Ok(None);
     }
-    Ok(Some(Prediction { fields, grow_rings, spread }))
+    Ok(Some(Prediction { fields, grow_rings, anisotropy, spread }))
+}
+
+/// The fill's stiffness tensor for the region of `patch` whose deepest vertex is `depth` rings from the
+/// outside, estimated from the band of `band_rings` rings around it: the surface the fills rest on.
+fn band_anisotropy(patch: &Patch, depth: u32, band_rings: u32) -> Anisotropy {
+    let positions = patch.surface.mesh().positions();
+    let normals = patch.surface.normals();
+    let band: Vec<usize> = (0..positions.len()).filter(|&v| (1..=band_rings).contains(&patch.rings_out[v])).collect();
+    let p: Vec<DVec3> = band.iter().map(|&v| positions[v]).collect();
+    let n: Vec<DVec3> = band.iter().map(|&v| normals[v]).collect();
+    Anisotropy::estimate(&p, &n, f64::from(depth.max(1)) * patch.surface.mean_edge_length())
 }
 
 /// The positions of the vertices of `patch` (the fairing's patch around `region`) on the predicted
-/// surface: the bi-Laplacian fill of the region grown by `grow_rings` (but not closer than
-/// [`BORDER_RINGS`] to the mesh's border), with the Laplacians of interior vertices only
-/// ([`Rows::Interior`]); every vertex outside that as it is. Like any fill of this crate it keeps the
+/// surface: the bi-Laplacian fill, with the Laplacian of `anisotropy`, of the region grown by `grow_rings`
+/// (but not closer than [`BORDER_RINGS`] to the mesh's border), with the Laplacians of interior vertices
+/// only ([`Rows::Interior`]); every vertex outside that as it is. Like any fill of this crate it keeps the
 /// grown region's outer two rings fixed ([`movable_vertices`]), so the data it rests on lie
 /// `grow_rings − 2` to `grow_rings` rings past the region. `Ok(None)` where the grown region cannot be
 /// filled.
@@ -164,6 +184,7 @@ pub fn predicted_positions(
     region: &Region,
     patch: &Patch,
     grow_rings: u32,
+    anisotropy: Anisotropy,
     cancel: &AtomicBool,
 ) -> Result<Option<Vec<DVec3>>, FairingError> {
     let topology = surface.topology();
@@ -194,10 +215,11 @@ pub fn predicted_positions(
             Err(e) => return usable(e.into()),
         };
     let p = wide.surface.mesh().positions();
-    let filled = match bilaplacian::fill(&wide, p, &wide.variable, wide.movable.len(), Rows::Interior, cancel) {
-        Ok(f) => f,
-        Err(e) => return usable(e),
-    };
+    let filled =
+        match bilaplacian::fill(&wide, p, &wide.variable, wide.movable.len(), Rows::Interior, anisotropy, cancel) {
+            Ok(f) => f,
+            Err(e) => return usable(e),
+        };
     if filled.iter().any(|p| !p.is_finite()) {
         return Ok(None);
     }
@@ -250,7 +272,9 @@ mod tests {
         let region = Region::from_sphere(surface.mesh().positions(), DVec3::ZERO, 0.25).expect("region");
         let patch = patch_of(&surface, &region);
         let cancel = AtomicBool::new(false);
-        let predicted = predicted_positions(&surface, &region, &patch, 4, &cancel).expect("fill").expect("usable");
+        let predicted = predicted_positions(&surface, &region, &patch, 4, Anisotropy::ISOTROPIC, &cancel)
+            .expect("fill")
+            .expect("usable");
         let input = patch.surface.mesh().positions();
         let mut moved = 0;
         for (v, (p, q)) in input.iter().zip(&predicted).enumerate() {
@@ -291,7 +315,9 @@ mod tests {
         let region = Region::from_sphere(p, DVec3::new(0.62, 0.0, plane(0.62, 0.0)), 0.25).expect("region");
         let patch = patch_of(&surface, &region);
         let cancel = AtomicBool::new(false);
-        let predicted = predicted_positions(&surface, &region, &patch, 8, &cancel).expect("fill").expect("usable");
+        let predicted = predicted_positions(&surface, &region, &patch, 8, Anisotropy::ISOTROPIC, &cancel)
+            .expect("fill")
+            .expect("usable");
         let topology = surface.topology();
         let border: Vec<u32> = (0..p.len() as u32).filter(|&v| topology.is_boundary_vertex(v as usize)).collect();
         let from_border = rings_from(topology, border, BORDER_RINGS);
