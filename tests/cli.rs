@@ -286,6 +286,9 @@ fn fair_writes_the_mesh_and_the_report() {
     assert_eq!(doc["params"]["target_mode"], "predicted", "{}", doc["prediction"]);
     assert!(doc["prediction"]["spread"].as_f64().is_some_and(|s| s < 0.015), "{}", doc["prediction"]);
     assert!(doc["prediction"]["grow_rings"].as_u64().is_some_and(|r| (4..=16).contains(&r)));
+    // The panel bends gently both ways: the fill is only mildly anisotropic.
+    let ratio = doc["prediction"]["stiffness_ratio"].as_f64().expect("stiffness_ratio");
+    assert!(ratio > 0.2 && ratio <= 1.0, "{}", doc["prediction"]);
     // Only v lines changed; comments, groups and faces are kept byte for byte, same vertex count.
     let before = std::fs::read_to_string(&obj).expect("read");
     let after = std::fs::read_to_string(&out).expect("read");

@@ -357,6 +357,12 @@ fn auto_targets_on_curved_shapes_trust_the_prediction_only_where_the_fill_follow
         };
         let (mode, prediction, auto) = error(TargetMode::Auto);
         assert_eq!(mode, expected, "{name}: {prediction:?}");
+        // Filled along the cylinders' axis; the sphere's fill is isotropic.
+        let ratio = prediction.expect("a prediction").stiffness_ratio;
+        match expected {
+            TargetMode::Predicted => assert!(ratio < 0.2, "{name}: {prediction:?}"),
+            _ => assert!(ratio > 0.9, "{name}: {prediction:?}"),
+        }
         let (_, _, predicted) = error(TargetMode::Predicted);
         let (_, _, ogh) = error(TargetMode::Normal);
         match expected {

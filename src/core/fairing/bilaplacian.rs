@@ -35,8 +35,9 @@ pub enum Rows {
 
 /// Bi-harmonic fill of a vector field `values` (per patch vertex): the vertices with a `variable` index
 /// (`0..n`) get the values minimizing `Σ_i A_i |L_i f|²` (`Δ²f = 0` there), the others keep theirs. The
-/// operator is built on the patch's current geometry, with the Laplacian of `anisotropy` (the
-/// cotangent Laplacian where it is isotropic).
+/// operator is built on the patch's current geometry, with the Laplacian `L = div(D ∇)` of `anisotropy`
+/// (the cotangent Laplacian where it is isotropic; the energy stays a sum of squares, so the system stays
+/// positive definite either way).
 pub fn fill(
     patch: &Patch,
     values: &[DVec3],

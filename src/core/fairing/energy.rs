@@ -108,7 +108,8 @@ pub enum TargetMode {
     /// two-dimensional data instead of two end tangents). Residual `u_v − ũ_v` at the region's vertices.
     Field,
     /// Beyond the paper: the target field is the highlight distance of the surface predicted without the
-    /// defect, the bi-Laplacian fill of the region grown by a few rings (`fairing::predict`). Residual
+    /// defect, the bi-Laplacian fill of the region grown by a few rings, soft across the part's bend
+    /// where it bends much more one way than the other (`fairing::predict`, `fairing::anisotropy`). Residual
     /// `u_v − ũ_v` at the region's vertices, as in [`TargetMode::Field`].
     Predicted,
     /// The default: [`TargetMode::Predicted`] where the prediction can be trusted (two predictions from

@@ -585,7 +585,7 @@ pub fn resolve_targets(
     let figures = prediction.as_ref().map(|p| PredictionReport {
         grow_rings: p.grow_rings,
         spread: p.spread,
-        stiffness_ratio: p.anisotropy.ratio,
+        stiffness_ratio: p.anisotropy.ratio(),
     });
     let mut mode = match (requested, prediction) {
         // Asked for explicitly, the prediction is used however far the two predictions spread.

@@ -52,9 +52,9 @@ pub const BORDER_RINGS: u32 = 3;
 /// [`TargetMode::Auto`] takes the predicted targets only where the predictions from the margin and from
 /// twice the margin agree to this RMS, in spacings. Calibrated on the quality benchmark and on dents in
 /// cylinders and spheres: where the predicted targets beat the OGH curves the spread was 0.0002–0.008 on
-/// the panels, 0.007–0.011 on the fender, 0.015–0.017 on the coarse panel, a sphere of radius 1.5 and a
-/// cylinder of radius 0.5; where the OGH curves won it was 0.08 or more (the demo's dent beside its crown
-/// line, a unit sphere, a sphere of radius 0.75).
+/// the panels, 0.0008–0.005 on cylinders of radius 0.5–2, 0.007–0.012 on the fender, 0.015–0.017 on the
+/// coarse panel and a sphere of radius 1.5; where the OGH curves won it was 0.06 or more (the demo's dent
+/// beside its crown line with some lassos, a unit sphere, a sphere of radius 0.75).
 pub const SPREAD_LIMIT: f64 = 0.05;
 
 /// The predicted target field of each light array, with how far it can be trusted.
@@ -104,8 +104,8 @@ pub fn predict_targets(
     if !with_runs.iter().any(|&r| r) {
         return Ok(None);
     }
-    // One operator for both fills, from the surface both rest on.
-    let anisotropy = band_anisotropy(patch, deepest, 2 * grow_rings);
+    // One operator for both fills, from the surface around the region.
+    let anisotropy = band_anisotropy(patch, deepest);
     // The two fills are independent: one per core.
     let (near, far) = rayon::join(
         || predicted_positions(surface, region, patch, grow_rings, anisotropy, cancel),
@@ -162,13 +162,15 @@ pub fn predict_targets(
 }
 
 /// The fill's stiffness tensor for the region of `patch` whose deepest vertex is `depth` rings from the
-/// outside, estimated from the band of `band_rings` rings around it: the surface the fills rest on.
-fn band_anisotropy(patch: &Patch, depth: u32, band_rings: u32) -> Anisotropy {
+/// outside, estimated from the patch's rings around the region ([`PATCH_RINGS`] of them), where the
+/// surface is the design's but for the defect's faint tail. (Bands reaching out to the far fill's data,
+/// twice the margin, gave the same results on the benchmark to ±0.0001 s, at the cost of a search over the
+/// whole mesh.)
+fn band_anisotropy(patch: &Patch, depth: u32) -> Anisotropy {
     let positions = patch.surface.mesh().positions();
     let normals = patch.surface.normals();
-    let band: Vec<usize> = (0..positions.len()).filter(|&v| (1..=band_rings).contains(&patch.rings_out[v])).collect();
-    let p: Vec<DVec3> = band.iter().map(|&v| positions[v]).collect();
-    let n: Vec<DVec3> = band.iter().map(|&v| normals[v]).collect();
+    let (p, n): (Vec<DVec3>, Vec<DVec3>) =
+        (0..positions.len()).filter(|&v| patch.rings_out[v] >= 1).map(|v| (positions[v], normals[v])).unzip();
     Anisotropy::estimate(&p, &n, f64::from(depth.max(1)) * patch.surface.mean_edge_length())
 }
 
