@@ -1,6 +1,7 @@
 //! The two computations that follow the user's edits off the UI thread: the exact highlight polylines for
 //! the current light, and the region preview (movable vertices, crossing runs, the blue target curves).
 
+use std::sync::atomic::AtomicBool;
 use std::sync::Arc;
 use std::time::Instant;
 
@@ -196,8 +197,8 @@ pub struct PreviewResult {
 /// Points per drawn target curve.
 const TARGET_SAMPLES: usize = 48;
 
-/// Runs a [`PreviewJob`].
-pub fn preview_region(job: PreviewJob) -> PreviewResult {
+/// Runs a [`PreviewJob`]; `cancel` (a newer preview was asked for) stops its surface prediction early.
+pub fn preview_region(job: PreviewJob, cancel: &AtomicBool) -> PreviewResult {
     let mut result = PreviewResult {
         generation: job.generation,
         region_vertices: job.region.len(),
@@ -231,15 +232,17 @@ pub fn preview_region(job: PreviewJob) -> PreviewResult {
     }
     result.movable = Ok(movable);
     if !job.lights.is_empty() {
-        let cancel = std::sync::atomic::AtomicBool::new(false);
         let prepared = fairing::prepare(&job.surface, &job.region, &job.lights).and_then(|mut prepared| {
+            if cancel.load(std::sync::atomic::Ordering::Relaxed) {
+                return Err(fairing::FairingError::Cancelled);
+            }
             let resolved = fairing::resolve_targets(
                 &job.surface,
                 &job.region,
                 &mut prepared,
                 &job.lights,
                 job.target_mode,
-                &cancel,
+                cancel,
             )?;
             Ok((prepared, resolved))
         });
@@ -308,7 +311,7 @@ mod tests {
             origin_world: DVec3::ZERO,
             generation: 1,
         };
-        let result = preview_region(job);
+        let result = preview_region(job, &std::sync::atomic::AtomicBool::new(false));
         assert_eq!(result.target_mode, Some(TargetMode::Predicted), "{:?}", result.prediction);
         assert!(result.error.is_none(), "{:?}", result.error);
         assert!(result.targets.len() > 100, "{} target pieces", result.targets.len());

@@ -361,7 +361,7 @@ impl SheenApp {
                 irregularities: None,
             });
         let preview_worker =
-            LatestWorker::spawn("sheen preview", Arc::clone(&waker), preview_region, |msg| PreviewResult {
+            LatestWorker::spawn_cancellable("sheen preview", Arc::clone(&waker), preview_region, |msg| PreviewResult {
                 generation: 0,
                 region_vertices: 0,
                 movable: Err(format!("region preview failed: {msg}")),

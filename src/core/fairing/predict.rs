@@ -112,6 +112,9 @@ pub fn predict_targets(
         || predicted_positions(surface, region, patch, 2 * grow_rings, anisotropy, cancel),
     );
     let (Some(near), Some(far)) = (near?, far?) else { return Ok(None) };
+    if cancel.load(std::sync::atomic::Ordering::Relaxed) {
+        return Err(FairingError::Cancelled);
+    }
     // The vertices whose u the fairing can change: two or more edges inside (method.md §2).
     let vertices: Vec<u32> = (0..depth.len() as u32).filter(|&v| (2..u32::MAX).contains(&depth[v as usize])).collect();
     let triangles = patch.surface.mesh().triangles();
