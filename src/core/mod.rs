@@ -3,6 +3,7 @@
 //! tests all drive the same code.
 
 pub mod areas;
+pub mod dense;
 pub mod export;
 pub mod fairing;
 pub mod fuzzing;

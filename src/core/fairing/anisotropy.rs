@@ -14,6 +14,7 @@
 use glam::DVec3;
 
 use crate::core::areas::{cotan_weights, MAX_COT};
+use crate::core::dense::solve_dense;
 use crate::core::topology::Topology;
 
 /// The smallest stiffness ratio across the curved direction: with a smaller one the rows of the fill along
@@ -133,7 +134,10 @@ impl Anisotropy {
         if !(narrow.is_finite() && narrow > 0.01 * wide) {
             return Self::ISOTROPIC;
         }
-        let Some(c) = solve_dense(ata, atb) else { return Self::ISOTROPIC };
+        let scale = ata.iter().flatten().fold(0.0f64, |m, v| m.max(v.abs()));
+        let Some(c) = solve_dense(ata, atb, 1e-12 * scale).filter(|c| c.iter().all(|v| v.is_finite())) else {
+            return Self::ISOTROPIC;
+        };
         // Mean of H² over the samples, H in unscaled units (curvatures: the slope is small in the frame
         // of the mean normal).
         let (mut t11, mut t12, mut t22) = (0.0, 0.0, 0.0);
@@ -198,37 +202,6 @@ impl Anisotropy {
 
 /// Terms of a cubic in two variables.
 const CUBIC_TERMS: usize = 10;
-
-/// Solves a small dense system by Gaussian elimination with partial pivoting; `None` where it is singular.
-fn solve_dense<const N: usize>(mut a: [[f64; N]; N], mut b: [f64; N]) -> Option<[f64; N]> {
-    let scale = a.iter().flatten().fold(0.0f64, |m, v| m.max(v.abs()));
-    if !(scale > 0.0 && scale.is_finite()) {
-        return None;
-    }
-    for col in 0..N {
-        let pivot = (col..N).max_by(|&i, &j| a[i][col].abs().total_cmp(&a[j][col].abs()))?;
-        if a[pivot][col].abs() <= 1e-12 * scale {
-            return None;
-        }
-        a.swap(col, pivot);
-        b.swap(col, pivot);
-        let (above, below) = a.split_at_mut(col + 1);
-        let pivot_row = &above[col];
-        for (offset, row) in below.iter_mut().enumerate() {
-            let f = row[col] / pivot_row[col];
-            for (x, p) in row[col..].iter_mut().zip(&pivot_row[col..]) {
-                *x -= f * p;
-            }
-            b[col + 1 + offset] -= f * b[col];
-        }
-    }
-    let mut x = [0.0; N];
-    for row in (0..N).rev() {
-        let s: f64 = (row + 1..N).map(|k| a[row][k] * x[k]).sum();
-        x[row] = (b[row] - s) / a[row][row];
-    }
-    x.iter().all(|v| v.is_finite()).then_some(x)
-}
 
 #[cfg(test)]
 mod tests {
@@ -349,20 +322,5 @@ mod tests {
         assert!(Anisotropy::new(DVec3::X, 2.0).is_isotropic());
         assert_eq!(Anisotropy::new(DVec3::X, -1.0).ratio(), MIN_RATIO);
         assert_eq!(Anisotropy::new(DVec3::new(0.0, 3.0, 0.0), 0.5).along(), DVec3::Y);
-    }
-
-    #[test]
-    fn the_dense_solve_solves_and_refuses_singular_systems() {
-        let a = [[2.0, 1.0, 0.0], [1.0, 3.0, 1.0], [0.0, 1.0, 4.0]];
-        let x = solve_dense(a, [3.0, 5.0, 5.0]).expect("regular");
-        for (got, want) in x.iter().zip([1.0, 1.0, 1.0]) {
-            assert!((got - want).abs() < 1e-12, "{x:?}");
-        }
-        // A zero pivot first: partial pivoting swaps rows.
-        let x = solve_dense([[0.0, 1.0], [1.0, 0.0]], [2.0, 3.0]).expect("regular");
-        assert_eq!(x, [3.0, 2.0]);
-        assert!(solve_dense([[1.0, 2.0], [2.0, 4.0]], [1.0, 2.0]).is_none());
-        assert!(solve_dense([[0.0; 2]; 2], [0.0; 2]).is_none());
-        assert!(solve_dense([[f64::NAN, 0.0], [0.0, 1.0]], [1.0, 1.0]).is_none());
     }
 }

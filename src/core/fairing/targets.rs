@@ -4,6 +4,7 @@
 use glam::DVec3;
 
 use super::patch::Patch;
+use crate::core::dense::solve_dense;
 use crate::core::highlight::{HighlightModel, NodeSite};
 use crate::core::ogh::Ogh;
 
@@ -128,7 +129,13 @@ fn end_tangent_of_degree(p0: DVec3, outside: &[DVec3], window: f64, degree: Opti
                 }
             }
         }
-        let c = solve_small(&mut normal, &mut rhs, degree)?;
+        // Singular relative to the fitted block's largest diagonal entry; the unused rows (beyond
+        // `degree`) are that entry times the identity, so their unknowns come out zero.
+        let scale = (0..degree).map(|i| normal[i][i].abs()).fold(0.0, f64::max);
+        for (k, row) in normal.iter_mut().enumerate().skip(degree) {
+            row[k] = scale;
+        }
+        let c = solve_dense(normal, rhs, 1e-13 * scale)?;
         let rss = ts
             .iter()
             .zip(&weights)
@@ -163,38 +170,6 @@ fn end_tangent_of_degree(p0: DVec3, outside: &[DVec3], window: f64, degree: Opti
 /// significance test instead (an F statistic) grows with the number of nodes in the window and took the
 /// cubic on every fine mesh: the zigzag of the nodes is not independent noise.
 pub const CUBIC_SHARE: f64 = 0.8;
-
-/// Solves the `n × n` (n ≤ 3) system by Gaussian elimination with partial pivoting; returns the unknowns
-/// (zero beyond `n`), or `None` when the system is singular.
-fn solve_small(a: &mut [[f64; 3]; 3], b: &mut [DVec3; 3], n: usize) -> Option<[DVec3; 3]> {
-    let scale = (0..n).map(|i| a[i][i].abs()).fold(0.0, f64::max);
-    for col in 0..n {
-        let pivot = (col..n).max_by(|&x, &y| a[x][col].abs().total_cmp(&a[y][col].abs()))?;
-        if a[pivot][col].abs() <= 1e-13 * scale {
-            return None;
-        }
-        a.swap(col, pivot);
-        b.swap(col, pivot);
-        for row in col + 1..n {
-            let f = a[row][col] / a[col][col];
-            let pivot_row = a[col];
-            for (x, p) in a[row][col..n].iter_mut().zip(&pivot_row[col..n]) {
-                *x -= f * p;
-            }
-            let bc = b[col];
-            b[row] -= bc * f;
-        }
-    }
-    let mut x = [DVec3::ZERO; 3];
-    for row in (0..n).rev() {
-        let mut v = b[row];
-        for k in row + 1..n {
-            v -= x[k] * a[row][k];
-        }
-        x[row] = v / a[row][row];
-    }
-    Some(x)
-}
 
 /// Arc length of outside line fitted for each end tangent, as a fraction of the run's chord (at least three
 /// mean edge lengths): long enough to average the zigzag of the nodes, short enough for a parabola to follow

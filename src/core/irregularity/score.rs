@@ -5,6 +5,7 @@ use glam::DVec3;
 use rayon::prelude::*;
 
 use super::smoothing::{smooth, Ends};
+use crate::core::dense::solve_dense;
 use crate::core::highlight::{HighlightModel, NodeSite, Polyline};
 use crate::core::topology::Topology;
 
@@ -365,45 +366,13 @@ fn refit_without_outliers(
             if inliers < (half + 1).max(8) {
                 return None;
             }
-            solve4(ata, atb).map(|coef| (i, coef[0]))
+            solve_dense(ata, atb, 1e-12).map(|coef| (i, coef[0]))
         })
         .collect();
     for (i, p) in refit {
         fit[i] = p;
     }
     fit
-}
-
-/// Solves the 4×4 system `a·x = b` (three right-hand sides) by Gaussian elimination with partial pivoting;
-/// `None` if it is singular.
-fn solve4(mut a: [[f64; 4]; 4], mut b: [DVec3; 4]) -> Option<[DVec3; 4]> {
-    for col in 0..4 {
-        let pivot = (col..4).max_by(|&x, &y| a[x][col].abs().total_cmp(&a[y][col].abs()))?;
-        a.swap(col, pivot);
-        b.swap(col, pivot);
-        let diag = a[col][col];
-        if diag.is_nan() || diag.abs() <= 1e-12 {
-            return None;
-        }
-        for r in col + 1..4 {
-            let f = a[r][col] / diag;
-            let pivot_row = a[col];
-            for (x, p) in a[r].iter_mut().zip(pivot_row.iter()).skip(col) {
-                *x -= f * p;
-            }
-            let sub = b[col] * f;
-            b[r] -= sub;
-        }
-    }
-    let mut x = [DVec3::ZERO; 4];
-    for r in (0..4).rev() {
-        let mut v = b[r];
-        for k in r + 1..4 {
-            v -= x[k] * a[r][k];
-        }
-        x[r] = v / a[r][r];
-    }
-    Some(x)
 }
 
 #[cfg(test)]
