@@ -311,7 +311,7 @@ mod tests {
             origin_world: DVec3::ZERO,
             generation: 1,
         };
-        let result = preview_region(job, &std::sync::atomic::AtomicBool::new(false));
+        let result = preview_region(job, &AtomicBool::new(false));
         assert_eq!(result.target_mode, Some(TargetMode::Predicted), "{:?}", result.prediction);
         assert!(result.error.is_none(), "{:?}", result.error);
         assert!(result.targets.len() > 100, "{} target pieces", result.targets.len());
