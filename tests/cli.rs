@@ -9,6 +9,15 @@ fn sheen(args: &[&str]) -> std::process::Output {
     Command::new(env!("CARGO_BIN_EXE_sheen")).args(args).output().expect("run sheen")
 }
 
+/// `sheen fair MESH --region REGION --light LIGHT --out OUT` followed by `extra`.
+fn fair(mesh: &Path, region: &Path, light: &Path, out: &Path, extra: &[&str]) -> std::process::Output {
+    let path = |p: &Path| p.to_str().unwrap_or_default().to_string();
+    let (mesh, region, light, out) = (path(mesh), path(region), path(light), path(out));
+    let mut args = vec!["fair", &mesh, "--region", &region, "--light", &light, "--out", &out];
+    args.extend_from_slice(extra);
+    sheen(&args)
+}
+
 fn write_panel(dir: &Path) -> (PathBuf, PathBuf) {
     let mesh = shapes::height_field(25, 25, (-1.0, 1.0), (-1.0, 1.0), 0.3, 9, shapes::panel_height).expect("mesh");
     let mut text = String::new();
@@ -257,18 +266,7 @@ fn fair_writes_the_mesh_and_the_report() {
     let out = dir.path().join("faired.obj");
     let report = dir.path().join("report.json");
     let s = |p: &PathBuf| p.to_str().unwrap_or_default().to_string();
-    let o = sheen(&[
-        "fair",
-        &s(&obj),
-        "--region",
-        &s(&region),
-        "--light",
-        &s(&light),
-        "--out",
-        &s(&out),
-        "--report",
-        &s(&report),
-    ]);
+    let o = fair(&obj, &region, &light, &out, &["--report", &s(&report)]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let doc: serde_json::Value = serde_json::from_slice(&std::fs::read(&report).expect("read")).expect("json");
     assert!(doc["movable_vertices"].as_u64().is_some_and(|m| m > 20));
@@ -314,20 +312,7 @@ fn fair_writes_the_mesh_and_the_report() {
     // The paper's targets on request: no prediction made.
     let out3 = dir.path().join("ogh.obj");
     let report3 = dir.path().join("ogh.json");
-    let o = sheen(&[
-        "fair",
-        &s(&obj),
-        "--region",
-        &s(&region),
-        "--light",
-        &s(&light),
-        "--targets",
-        "ogh",
-        "--out",
-        &s(&out3),
-        "--report",
-        &s(&report3),
-    ]);
+    let o = fair(&obj, &region, &light, &out3, &["--targets", "ogh", "--report", &s(&report3)]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let doc: serde_json::Value = serde_json::from_slice(&std::fs::read(&report3).expect("read")).expect("json");
     assert_eq!(doc["params"]["target_mode"], "normal");
@@ -339,7 +324,6 @@ fn fair_errors_write_nothing_and_non_convergence_warns() {
     let dir = tempfile::tempdir().expect("tempdir");
     let (obj, light, region) = write_dent(dir.path());
     let out = dir.path().join("faired.obj");
-    let s = |p: &PathBuf| p.to_str().unwrap_or_default().to_string();
     let cases = [
         (r#"{"vertices":[1,2,999999]}"#, "does not exist"),
         (r#"{"sphere":{"center":[5,5,5],"radius":0.1}}"#, "no vertices"),
@@ -350,30 +334,16 @@ fn fair_errors_write_nothing_and_non_convergence_warns() {
     for (i, (text, needle)) in cases.iter().enumerate() {
         let r = dir.path().join(format!("r{i}.json"));
         std::fs::write(&r, text).expect("write");
-        let o = sheen(&["fair", &s(&obj), "--region", &s(&r), "--light", &s(&light), "--out", &s(&out)]);
+        let o = fair(&obj, &r, &light, &out, &[]);
         assert_eq!(o.status.code(), Some(1), "{text}");
         let err = String::from_utf8_lossy(&o.stderr);
         assert!(err.contains(needle), "{text}: {err}");
         assert!(!out.exists());
     }
-    let o =
-        sheen(&["fair", &s(&obj), "--region", &s(&region), "--light", &s(&light), "--out", &s(&out), "--w-diff=-1"]);
+    let o = fair(&obj, &region, &light, &out, &["--w-diff=-1"]);
     assert_eq!(o.status.code(), Some(1));
     assert!(!out.exists());
-    let o = sheen(&[
-        "fair",
-        &s(&obj),
-        "--region",
-        &s(&region),
-        "--light",
-        &s(&light),
-        "--out",
-        &s(&out),
-        "--max-iter",
-        "1",
-        "--epsilon",
-        "1e-12",
-    ]);
+    let o = fair(&obj, &region, &light, &out, &["--max-iter", "1", "--epsilon", "1e-12"]);
     assert_eq!(o.status.code(), Some(0));
     assert!(String::from_utf8_lossy(&o.stderr).contains("not converged"));
     assert!(out.exists());
@@ -386,18 +356,7 @@ fn fair_with_a_session_uses_its_region_lights_and_parameters() {
     let s = |p: &PathBuf| p.to_str().unwrap_or_default().to_string();
     // The explicit run.
     let explicit = dir.path().join("explicit.obj");
-    let o = sheen(&[
-        "fair",
-        &s(&obj),
-        "--region",
-        &s(&region),
-        "--light",
-        &s(&light),
-        "--out",
-        &s(&explicit),
-        "--w-diff",
-        "20",
-    ]);
+    let o = fair(&obj, &region, &light, &explicit, &["--w-diff", "20"]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     // The same through a session file (as the app writes it), with the region as file vertices.
     let loaded = sheen::core::io::load(&obj, Default::default()).expect("load");
@@ -460,7 +419,7 @@ fn inspect_lists_spots_and_suggests_a_region_that_fair_accepts() {
     let vertices = r["vertices"].as_array().expect("vertices");
     assert!(vertices.len() > 100 && vertices.len() < 2500, "{} vertices", vertices.len());
     let out = dir.path().join("faired.obj");
-    let o = sheen(&["fair", &s(&obj), "--region", &s(&region), "--light", &s(&light), "--out", &s(&out)]);
+    let o = fair(&obj, &region, &light, &out, &[]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     // Fairing the suggestion removes the spot.
     let after = dir.path().join("after.json");
