@@ -8,7 +8,7 @@ seconds="${1:-600}"
 export RUSTC_BOOTSTRAP=1
 cargo fuzz build -O
 mkdir -p logs
-targets=(load_obj load_gltf load_stl load_ply load_off light_region_json mesh_pipeline)
+targets=(load_obj load_gltf load_stl load_ply load_off light_region_json mesh_pipeline gltf_buffer_uri output_paths)
 run() {
   local t=$1
   mkdir -p "corpus/$t"

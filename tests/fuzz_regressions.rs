@@ -109,3 +109,46 @@ fn an_isolated_vertex_inside_the_region_is_not_movable_and_does_not_panic_the_pa
     let movable = movable_vertices(&region, &topology).expect("movable");
     assert!(!movable.contains(&(mesh.vertex_count() as u32 - 1)));
 }
+
+/// The file-system targets' seeds and the URIs and output names the adversarial run used: no URI reads the
+/// secret beside the glTF's folder, and no pair of outputs that passes the check overlaps or hits the input.
+#[test]
+fn buffer_uris_and_output_names_of_the_adversarial_run_pass_the_file_system_checks() {
+    use sheen::core::fuzzing::{exercise_buffer_uri, exercise_output_paths};
+    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("fuzz/seeds");
+    for (target, run) in
+        [("gltf_buffer_uri", exercise_buffer_uri as fn(&[u8])), ("output_paths", exercise_output_paths)]
+    {
+        for entry in std::fs::read_dir(dir.join(target)).expect("seed dir") {
+            run(&std::fs::read(entry.expect("entry").path()).expect("seed"));
+        }
+    }
+    for uri in [
+        "../secret.bin",
+        "..%2Fsecret.bin",
+        "%2e%2e%2fsecret.bin",
+        "lnk/../../secret.bin",
+        "link.bin",
+        "lnk/link.bin",
+        "sub/../../secret.bin",
+        "./../secret.bin",
+        "tri.bin",
+        "lnk/tri.bin",
+        "/proc/self/environ",
+        "%2Fetc%2Fpasswd",
+    ] {
+        exercise_buffer_uri(uri.as_bytes());
+    }
+    for names in [
+        "o.obj\0./o.obj",
+        "hard.obj\0r.json",
+        "input.obj\0x",
+        "lnk/r.json\0r.json",
+        "sub\0a",
+        "lnk/lnk/a\0a",
+        "a\0b",
+        "sub/a\0lnk/sub/a",
+    ] {
+        exercise_output_paths(names.as_bytes());
+    }
+}

@@ -87,10 +87,7 @@ impl Document {
         if self.is_demo {
             return false;
         }
-        match (std::fs::canonicalize(&self.loaded.path), std::fs::canonicalize(path)) {
-            (Ok(a), Ok(b)) => a == b,
-            _ => self.loaded.path == path,
-        }
+        crate::core::io::same_file(&self.loaded.path, path)
     }
 
     /// Saves the current geometry to `path` (atomically; the input only with `overwrite_input`). Returns the

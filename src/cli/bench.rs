@@ -11,6 +11,7 @@ use crate::core::fairing::quality::{line_deviation, Deviation};
 use crate::core::fairing::region::movable_vertices;
 use crate::core::fairing::{fair, FairingParams, Method, Region};
 use crate::core::highlight::NodeSite;
+use crate::core::io::{write_files_atomically, OutputFile};
 use crate::core::light::LightArray;
 use crate::core::mesh::Mesh;
 use crate::core::shapes::{self, Defect};
@@ -360,10 +361,18 @@ pub fn builtin_cases() -> Result<Vec<QualityCase>, CliError> {
     Ok(cases)
 }
 
-/// Writes a case as a `make_dent.py`-style directory.
+/// Writes a case as a `make_dent.py`-style directory: all its files at once (atomically), never through a
+/// symbolic link (a link planted where a case folder or file goes is refused or replaced, never followed).
 fn write_case(dir: &std::path::Path, case: &QualityCase) -> Result<(), CliError> {
     let io = |e: std::io::Error| CliError(format!("{}: {e}", dir.display()));
-    std::fs::create_dir_all(dir).map_err(io)?;
+    match std::fs::symlink_metadata(dir) {
+        Ok(meta) if meta.file_type().is_symlink() => {
+            return Err(CliError(format!("{}: is a symbolic link; refusing to write a case through it", dir.display())))
+        }
+        Ok(meta) if !meta.is_dir() => return Err(CliError(format!("{}: exists and is not a folder", dir.display()))),
+        Ok(_) => {}
+        Err(_) => std::fs::create_dir_all(dir).map_err(io)?,
+    }
     let obj = |m: &Mesh| {
         let mut s = String::new();
         for p in m.positions() {
@@ -374,15 +383,18 @@ fn write_case(dir: &std::path::Path, case: &QualityCase) -> Result<(), CliError>
         }
         s
     };
-    std::fs::write(dir.join("clean.obj"), obj(&case.clean)).map_err(io)?;
-    std::fs::write(dir.join("dented.obj"), obj(&case.dented)).map_err(io)?;
     let region = serde_json::json!({ "vertices": case.region.vertices() });
-    std::fs::write(dir.join("region.json"), region.to_string()).map_err(io)?;
+    let mut files = vec![
+        OutputFile { path: dir.join("clean.obj"), bytes: obj(&case.clean).into_bytes() },
+        OutputFile { path: dir.join("dented.obj"), bytes: obj(&case.dented).into_bytes() },
+        OutputFile { path: dir.join("region.json"), bytes: region.to_string().into_bytes() },
+    ];
     for (k, light) in case.lights.iter().enumerate() {
         let name = if k == 0 { "light.json".to_string() } else { format!("light{}.json", k + 1) };
         let text = serde_json::to_string(&light.to_json()).map_err(|e| CliError(e.to_string()))?;
-        std::fs::write(dir.join(name), text).map_err(io)?;
+        files.push(OutputFile { path: dir.join(name), bytes: text.into_bytes() });
     }
+    write_files_atomically(&files)?;
     Ok(())
 }
 

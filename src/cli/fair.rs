@@ -6,9 +6,9 @@ use std::sync::atomic::AtomicBool;
 
 use clap::{Args, ValueEnum};
 
-use super::{check_not_input, load_light, load_mesh, CliError};
+use super::{check_outputs, load_light, load_mesh, write_outputs, CliError};
 use crate::core::fairing::{fair, FairingParams, Method, Progress, Region, TargetMode};
-use crate::core::io::{write_files_atomically, LoadedMesh, OutputFile, SaveOptions};
+use crate::core::io::{LoadedMesh, OutputFile, SaveOptions};
 use crate::core::session::Session;
 use crate::core::surface::Surface;
 
@@ -89,17 +89,13 @@ pub(crate) fn load_region(path: &Path, loaded: &LoadedMesh) -> Result<Region, Cl
 
 /// Runs the fairing and writes the mesh (and the report).
 pub fn run(args: FairArgs) -> Result<(), CliError> {
-    let mut inputs = vec![&args.mesh];
-    inputs.extend(args.region.iter());
-    inputs.extend(args.session.iter());
-    inputs.extend(args.light.iter());
-    check_not_input(&args.out, &inputs)?;
-    if let Some(report) = &args.report {
-        check_not_input(report, &inputs)?;
-        if report == &args.out {
-            return Err(CliError(format!("{}: the report and the mesh need different files", report.display())));
-        }
-    }
+    let mut inputs: Vec<&Path> = vec![&args.mesh];
+    inputs.extend(args.region.iter().map(PathBuf::as_path));
+    inputs.extend(args.session.iter().map(PathBuf::as_path));
+    inputs.extend(args.light.iter().map(PathBuf::as_path));
+    let mut outputs: Vec<&Path> = vec![&args.out];
+    outputs.extend(args.report.iter().map(PathBuf::as_path));
+    check_outputs(&outputs, &inputs)?;
     let session = match &args.session {
         Some(path) => Some((path, Session::load(path).map_err(|e| CliError(e.to_string()))?)),
         None => None,
@@ -201,11 +197,16 @@ pub fn run(args: FairArgs) -> Result<(), CliError> {
         }
         None => None,
     };
-    for w in loaded.save(&faired, &args.out, SaveOptions::default())? {
-        eprintln!("sheen: warning: {}: {w}", args.out.display());
-    }
+    // The mesh (with any glTF buffer) and the report land together or not at all.
+    let mut save = loaded.prepare_save(&faired, &args.out, SaveOptions::default())?;
     if let Some((path, bytes)) = report_bytes {
-        write_files_atomically(&[OutputFile { path, bytes }])?;
+        save.files.push(OutputFile { path, bytes });
+    }
+    let mesh_inputs = loaded.input_files();
+    inputs.extend(mesh_inputs.iter().map(PathBuf::as_path));
+    write_outputs(&save.files, &inputs)?;
+    for w in &save.warnings {
+        eprintln!("sheen: warning: {}: {w}", args.out.display());
     }
     let r = &outcome.report;
     if !r.converged {

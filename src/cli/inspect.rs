@@ -1,13 +1,13 @@
 //! `sheen inspect MESH --light LIGHT.json [--threshold T] [--out SPOTS.json] [--suggest REGION.json]`: the
 //! irregularity finder, headless, for checking a revised mesh in batch.
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 use clap::Args;
 
-use super::{check_not_input, load_light, load_mesh, CliError};
+use super::{check_outputs, load_light, load_mesh, write_outputs, CliError};
 use crate::core::highlight::HighlightModel;
-use crate::core::io::{write_files_atomically, OutputFile};
+use crate::core::io::OutputFile;
 use crate::core::irregularity::{
     find_spots, score_lines, suggest_region, touching, widen_with_crossing_arrays, LineScores, Spot, DEFAULT_THRESHOLD,
 };
@@ -64,15 +64,9 @@ pub fn run(args: InspectArgs) -> Result<(), CliError> {
     if !(args.threshold.is_finite() && args.threshold > 0.0) {
         return Err(CliError(format!("--threshold must be a positive number, not {}", args.threshold)));
     }
-    let inputs: Vec<&PathBuf> = std::iter::once(&args.mesh).chain(&args.light).collect();
-    for out in args.out.iter().chain(&args.suggest) {
-        check_not_input(out, &inputs)?;
-    }
-    if let (Some(a), Some(b)) = (&args.out, &args.suggest) {
-        if a == b {
-            return Err(CliError(format!("{}: --out and --suggest name the same file", a.display())));
-        }
-    }
+    let inputs: Vec<&Path> = std::iter::once(&args.mesh).chain(&args.light).map(PathBuf::as_path).collect();
+    let outputs: Vec<&Path> = args.out.iter().chain(&args.suggest).map(PathBuf::as_path).collect();
+    check_outputs(&outputs, &inputs)?;
     let lights = args.light.iter().map(|p| load_light(p)).collect::<Result<Vec<_>, _>>()?;
     let mut loaded = load_mesh(&args.mesh, args.weld)?;
     let source_of_vertex = std::mem::take(&mut loaded.source_of_vertex);
@@ -163,6 +157,6 @@ pub fn run(args: InspectArgs) -> Result<(), CliError> {
         );
         files.push(OutputFile { path: path.clone(), bytes });
     }
-    write_files_atomically(&files)?;
+    write_outputs(&files, &inputs)?;
     Ok(())
 }

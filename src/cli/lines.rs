@@ -4,9 +4,9 @@ use std::path::PathBuf;
 
 use clap::Args;
 
-use super::{check_not_input, load_light, load_mesh, CliError};
+use super::{check_outputs, load_light, load_mesh, write_outputs, CliError};
 use crate::core::export;
-use crate::core::io::{write_files_atomically, OutputFile};
+use crate::core::io::OutputFile;
 use crate::core::surface::Surface;
 
 /// Arguments of `sheen lines`.
@@ -46,7 +46,8 @@ pub fn run(args: LinesArgs) -> Result<(), CliError> {
             )))
         }
     };
-    check_not_input(&args.out, &[&args.mesh, &args.light])?;
+    let inputs = [args.mesh.as_path(), args.light.as_path()];
+    check_outputs(&[args.out.as_path()], &inputs)?;
     let light = load_light(&args.light)?;
     let mut loaded = load_mesh(&args.mesh, args.weld)?;
     let source_of_vertex = std::mem::take(&mut loaded.source_of_vertex);
@@ -66,7 +67,7 @@ pub fn run(args: LinesArgs) -> Result<(), CliError> {
         LinesFormat::Obj => export::model_to_obj(&model),
         LinesFormat::Svg => export::model_to_svg(&model, &light),
     };
-    write_files_atomically(&[OutputFile { path: args.out.clone(), bytes }])?;
+    write_outputs(&[OutputFile { path: args.out.clone(), bytes }], &inputs)?;
     eprintln!(
         "sheen: {} nodes, {} segments, {} polylines -> {}",
         model.nodes.len(),

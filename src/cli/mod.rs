@@ -87,16 +87,18 @@ pub(crate) fn load_light(path: &Path) -> Result<LightArray, CliError> {
     LightArray::from_json(&text).map_err(|e| CliError(format!("{}: {e}", path.display())))
 }
 
-/// Refuses an output path that would replace an input file.
-pub(crate) fn check_not_input(out: &Path, inputs: &[&PathBuf]) -> Result<(), CliError> {
-    for input in inputs {
-        let same = match (std::fs::canonicalize(input), std::fs::canonicalize(out)) {
-            (Ok(a), Ok(b)) => a == b,
-            _ => *input == out,
-        };
-        if same {
-            return Err(CliError(format!("{}: refusing to overwrite an input file", out.display())));
-        }
-    }
+/// Checks, before any work, every path a command will write: each folder exists and is writable, no output
+/// is a folder, another output or one of `inputs` (however it is spelled: links, `./`, hard links and bind
+/// mounts are resolved).
+pub(crate) fn check_outputs(outputs: &[&Path], inputs: &[&Path]) -> Result<(), CliError> {
+    io::check_output_paths(outputs, inputs).map_err(CliError::from)
+}
+
+/// Writes a command's files all or nothing, after checking them against `inputs` once more (a glTF save
+/// adds a buffer file whose name is known only now).
+pub(crate) fn write_outputs(files: &[io::OutputFile], inputs: &[&Path]) -> Result<(), CliError> {
+    let paths: Vec<&Path> = files.iter().map(|f| f.path.as_path()).collect();
+    io::check_output_paths(&paths, inputs)?;
+    io::write_files_atomically(files)?;
     Ok(())
 }

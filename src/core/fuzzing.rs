@@ -160,3 +160,93 @@ fn exercise_irregularity(surface: &Surface, light: &LightArray) {
         }
     }
 }
+
+/// A fixed folder for the file-system targets: `model/` holds a valid triangle buffer `tri.bin`, a link
+/// `link.bin` to the `secret.bin` beside the folder (a different triangle), a sub-folder `sub/` and `lnk` (a
+/// link to `model/` itself); `input.obj` is an input with a hard link `hard.obj`.
+fn sandbox() -> Option<&'static std::path::Path> {
+    static DIR: std::sync::OnceLock<Option<std::path::PathBuf>> = std::sync::OnceLock::new();
+    DIR.get_or_init(|| {
+        let root = std::env::temp_dir().join(format!("sheen-fuzz-{}", std::process::id()));
+        let model = root.join("model");
+        std::fs::create_dir_all(model.join("sub")).ok()?;
+        let bin = |v: [f32; 9]| v.iter().flat_map(|c| c.to_le_bytes()).collect::<Vec<u8>>();
+        std::fs::write(model.join("tri.bin"), bin([0., 0., 0., 1., 0., 0., 0., 1., 0.])).ok()?;
+        std::fs::write(root.join("secret.bin"), bin([5., 5., 5., 6., 5., 5., 5., 6., 5.])).ok()?;
+        #[cfg(unix)]
+        {
+            let _ = std::os::unix::fs::symlink(root.join("secret.bin"), model.join("link.bin"));
+            let _ = std::os::unix::fs::symlink(&model, model.join("lnk"));
+        }
+        std::fs::write(model.join("input.obj"), "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n").ok()?;
+        let _ = std::fs::hard_link(model.join("input.obj"), model.join("hard.obj"));
+        Some(root)
+    })
+    .as_deref()
+}
+
+/// A glTF in the sandbox whose one buffer's URI is `data`: loading gives a mesh only from a file inside the
+/// glTF's folder, never the secret beside it (through `..`, an absolute path, an encoding or a link).
+pub fn exercise_buffer_uri(data: &[u8]) {
+    let Some(root) = sandbox() else { return };
+    let Ok(uri) = std::str::from_utf8(data) else { return };
+    let json = format!(
+        r#"{{"asset":{{"version":"2.0"}},"scene":0,"scenes":[{{"nodes":[0]}}],"nodes":[{{"mesh":0}}],
+"meshes":[{{"primitives":[{{"attributes":{{"POSITION":0}}}}]}}],
+"accessors":[{{"bufferView":0,"componentType":5126,"count":3,"type":"VEC3"}}],
+"bufferViews":[{{"buffer":0,"byteLength":36}}],"buffers":[{{"uri":{},"byteLength":36}}]}}"#,
+        serde_json::Value::String(uri.to_string())
+    );
+    let path = root.join("model").join("m.gltf");
+    if let Ok(loaded) = io::load_from_bytes(json.as_bytes(), &path, FileFormat::Gltf, LoadOptions::default()) {
+        assert!(
+            loaded.mesh.positions().iter().all(|p| p.x < 4.0),
+            "the URI {uri:?} read the secret outside the glTF's folder"
+        );
+    }
+}
+
+/// Two output names from `data` (split at the first NUL; `..` and roots dropped, so everything stays in the
+/// sandbox) checked against the sandbox's input: when the check passes, the two are different files, neither
+/// reaches the input, and writing them lands both and leaves no temporary.
+pub fn exercise_output_paths(data: &[u8]) {
+    let Some(root) = sandbox() else { return };
+    let model = root.join("model");
+    let text = String::from_utf8_lossy(data);
+    let mut names = text.splitn(2, '\0').map(|s| {
+        let clean: std::path::PathBuf = std::path::Path::new(s)
+            .components()
+            .filter(|c| matches!(c, std::path::Component::Normal(_) | std::path::Component::CurDir))
+            .collect();
+        model.join(clean)
+    });
+    let (Some(a), Some(b)) = (names.next(), names.next()) else { return };
+    let input = model.join("input.obj");
+    let before = std::fs::read(&input).unwrap_or_default();
+    if io::check_output_paths(&[&a, &b], &[&input]).is_err() {
+        return;
+    }
+    assert!(!io::same_file(&a, &b), "{a:?} and {b:?} passed as two outputs");
+    assert!(!io::same_file(&a, &input) && !io::same_file(&b, &input), "an output reaches the input");
+    let files = [
+        io::OutputFile { path: a.clone(), bytes: b"a".to_vec() },
+        io::OutputFile { path: b.clone(), bytes: b"b".to_vec() },
+    ];
+    if io::write_files_atomically(&files).is_ok() {
+        assert_eq!(std::fs::read(&a).ok().as_deref(), Some(&b"a"[..]));
+        assert_eq!(std::fs::read(&b).ok().as_deref(), Some(&b"b"[..]));
+    }
+    assert_eq!(std::fs::read(&input).unwrap_or_default(), before, "the input changed");
+    for p in [&a, &b] {
+        let keep = ["tri.bin", "input.obj", "hard.obj", "link.bin", "lnk", "sub"];
+        if p.file_name().and_then(|n| n.to_str()).is_some_and(|n| !keep.contains(&n)) {
+            let _ = std::fs::remove_file(p);
+        }
+    }
+    for dir in [model.clone(), model.join("sub")] {
+        for entry in std::fs::read_dir(&dir).into_iter().flatten().flatten() {
+            let name = entry.file_name().to_string_lossy().into_owned();
+            assert!(!name.contains(".sheen-"), "a temporary was left: {name}");
+        }
+    }
+}

@@ -146,6 +146,29 @@ impl Mesh {
     }
 }
 
+/// The distance between two points, without the overflow or underflow of squaring (a model at 1e160 or at
+/// 1e-200 has representable edge lengths whose squares are not): the difference is scaled by its largest
+/// component first where the plain formula would leave the range.
+pub fn robust_distance(a: DVec3, b: DVec3) -> f64 {
+    let d = b - a;
+    let l2 = d.length_squared();
+    if l2 > 1e-280 && l2 < 1e280 {
+        return l2.sqrt();
+    }
+    if !d.is_finite() {
+        // The difference itself overflowed: halve first (the result may still be +inf, correctly).
+        let h = b * 0.5 - a * 0.5;
+        let m = h.abs().max_element();
+        return if m == 0.0 { 0.0 } else { 2.0 * m * (h / m).length() };
+    }
+    let m = d.abs().max_element();
+    if m == 0.0 {
+        0.0
+    } else {
+        m * (d / m).length()
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -160,5 +183,18 @@ mod tests {
         bad[1].y = f64::NAN;
         assert!(matches!(Mesh::new(bad, vec![[0, 1, 2]]), Err(MeshError::NonFinite { vertex: 1, .. })));
         assert!(Mesh::new(p, vec![[0, 1, 2]]).is_ok());
+    }
+
+    /// `sheen info` printed `inf` for an edge near 1e160 and 0 near 1e-200.
+    #[test]
+    fn distances_at_extreme_scales_neither_overflow_nor_underflow() {
+        let d = robust_distance(DVec3::splat(1e160), DVec3::new(1e160 + 3e157, 1e160 + 4e157, 1e160));
+        assert!((d / 5e157 - 1.0).abs() < 1e-12, "{d}");
+        let d = robust_distance(DVec3::ZERO, DVec3::new(3e-200, 4e-200, 0.0));
+        assert!((d / 5e-200 - 1.0).abs() < 1e-12, "{d}");
+        assert_eq!(robust_distance(DVec3::ONE, DVec3::ONE), 0.0);
+        let far = robust_distance(DVec3::splat(-1.5e308), DVec3::splat(1.5e308));
+        assert!(far.is_infinite(), "{far}");
+        assert!((robust_distance(DVec3::ZERO, DVec3::new(0.0, 3.0, 4.0)) - 5.0).abs() < 1e-15);
     }
 }

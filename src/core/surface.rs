@@ -4,7 +4,7 @@ use glam::DVec3;
 
 use super::highlight::{self, HighlightError, HighlightModel};
 use super::light::LightArray;
-use super::mesh::{Mesh, MeshError};
+use super::mesh::{robust_distance, Mesh, MeshError};
 use super::normals::vertex_normals;
 use super::topology::Topology;
 
@@ -64,13 +64,20 @@ impl Surface {
         highlight::extract(self.mesh.positions(), self.mesh.triangles(), &self.topology, &self.normals, light)
     }
 
-    /// Mean length of the unique edges.
+    /// Mean length of the unique edges (computed without overflow or underflow at any representable scale).
     pub fn mean_edge_length(&self) -> f64 {
         let edges = self.topology.edges();
         if edges.is_empty() {
             return 0.0;
         }
         let p = self.mesh.positions();
-        edges.iter().map(|&[a, b]| p[a as usize].distance(p[b as usize])).sum::<f64>() / edges.len() as f64
+        let n = edges.len() as f64;
+        let length = |&[a, b]: &[u32; 2]| robust_distance(p[a as usize], p[b as usize]);
+        let sum: f64 = edges.iter().map(length).sum();
+        if sum.is_finite() {
+            sum / n
+        } else {
+            edges.iter().map(|e| length(e) / n).sum()
+        }
     }
 }

@@ -102,7 +102,26 @@ pub enum FairingError {
     /// Parameters out of range.
     #[error("{0}")]
     Parameters(String),
+    /// The region's lengths are outside what the fairing's arithmetic can represent.
+    #[error(
+        "the region's mean edge length is {mean_edge_length:e} and its extent {extent:e}: fairing works with up \
+         to fourth powers of lengths, which f64 cannot represent outside {min:e} to {max:e}; rescale the mesh",
+        min = FAIRING_LENGTHS.0,
+        max = FAIRING_LENGTHS.1
+    )]
+    Scale {
+        /// The region's mean edge length.
+        mean_edge_length: f64,
+        /// The diagonal of the patch's bounding box.
+        extent: f64,
+    },
 }
+
+/// The lengths (mean edge length and extent of the fairing patch) the fairing accepts. The energies and
+/// their derivatives hold up to fourth powers of lengths and of their inverses, so beyond about 1e±75 they
+/// overflow or underflow f64; these bounds leave a wide margin and refuse a model at 1e-200 rather than
+/// report NaN.
+pub const FAIRING_LENGTHS: (f64, f64) = (1e-60, 1e60);
 
 impl From<QpError> for FairingError {
     fn from(e: QpError) -> Self {
@@ -318,11 +337,17 @@ pub fn prepare(surface: &Surface, region: &Region, lights: &[LightArray]) -> Res
     let (mut sum, mut count) = (0.0, 0usize);
     for &[a, b] in ptopo.edges() {
         if patch.region.contains_edge(a, b) {
-            sum += p[a as usize].distance(p[b as usize]);
+            sum += crate::core::mesh::robust_distance(p[a as usize], p[b as usize]);
             count += 1;
         }
     }
     let mean_edge_length = if count > 0 { sum / count as f64 } else { patch.surface.mean_edge_length() };
+    let (lo, hi) = pmesh.bounding_box();
+    let extent = crate::core::mesh::robust_distance(lo, hi);
+    let representable = |x: f64| (FAIRING_LENGTHS.0..=FAIRING_LENGTHS.1).contains(&x);
+    if !representable(mean_edge_length) || !representable(extent) {
+        return Err(FairingError::Scale { mean_edge_length, extent });
+    }
     let area: f64 = pmesh
         .triangles()
         .iter()

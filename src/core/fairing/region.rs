@@ -37,6 +37,18 @@ pub enum RegionError {
         /// How many such edges lie in the region.
         count: usize,
     },
+    /// The region covers a whole connected part of the mesh, so nothing around it stays fixed: the
+    /// bi-Laplacian has no boundary condition there (it collapsed a closed sphere to a point) and the
+    /// highlight method has no lines outside to continue.
+    #[error(
+        "the region covers a whole connected part of the mesh ({vertices} vertices with no vertex outside the \
+         region around them): fairing needs a fixed border; leave a band of at least three rings of that part \
+         outside the region"
+    )]
+    NoFixedBorder {
+        /// How many region vertices have no outside vertex in their part of the mesh.
+        vertices: usize,
+    },
     /// A sphere or lasso description is unusable.
     #[error("{0}")]
     Invalid(String),
@@ -135,8 +147,14 @@ impl Region {
                 "a region sphere needs a finite centre and a positive radius (got centre {center}, radius {radius})"
             )));
         }
+        // The squares underflow or overflow at extreme scales: compare plain distances there.
         let r2 = radius * radius;
-        Ok(Self { inside: positions.iter().map(|p| p.distance_squared(center) < r2).collect() })
+        if r2.is_normal() && r2 < 1e280 && r2 > 1e-280 {
+            Ok(Self { inside: positions.iter().map(|p| p.distance_squared(center) < r2).collect() })
+        } else {
+            let d = crate::core::mesh::robust_distance;
+            Ok(Self { inside: positions.iter().map(|p| d(*p, center) < radius).collect() })
+        }
     }
 
     /// The vertices whose projection by `clip_from_world` falls inside `polygon_ndc` (normalized device
@@ -267,6 +285,10 @@ pub fn movable_vertices(region: &Region, topology: &Topology) -> Result<Vec<u32>
         return Err(RegionError::NonManifold { count });
     }
     let depth = distance_to_outside(region, topology);
+    let enclosed = (0..n).filter(|&v| depth[v] == u32::MAX && !topology.vertex_triangles(v).is_empty()).count();
+    if enclosed > 0 {
+        return Err(RegionError::NoFixedBorder { vertices: enclosed });
+    }
     // A vertex of no triangle has no star to fair (and no place in the patch): never movable.
     let movable: Vec<u32> = (0..n as u32)
         .filter(|&v| {

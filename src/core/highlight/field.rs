@@ -14,7 +14,8 @@ use crate::core::light::LightArray;
 pub struct HighlightField {
     /// `d/s` per vertex; meaningless where `side` is 0.
     pub u: Vec<f64>,
-    /// Sign of `Z·N` per vertex: +1 or −1, or 0 where the distance is undefined (normal zero or in the plane).
+    /// Sign of `Z·N` per vertex: +1 or −1, or 0 where the distance is undefined (normal zero or in the plane,
+    /// or `|u|` beyond the i32 range of source indices).
     pub side: Vec<i8>,
 }
 
@@ -26,7 +27,8 @@ impl HighlightField {
             .par_iter()
             .zip(normals.par_iter())
             .map(|(p, n)| match light.highlight_distance(*p, *n) {
-                Some(d) if (d * inv_s).is_finite() => {
+                // Beyond the i32 range of source indices the normal all but lies in the plane: undefined.
+                Some(d) if (d * inv_s).abs() <= super::model::MAX_SOURCE_INDEX => {
                     (d * inv_s, if light.plane_normal().dot(*n) > 0.0 { 1 } else { -1 })
                 }
                 _ => (0.0, 0),

@@ -10,6 +10,8 @@ mod node;
 mod polyline;
 
 pub use field::HighlightField;
-pub use model::{extract, node_budget, HighlightError, HighlightModel, Segment, MAX_NODES};
+pub use model::{
+    check_index_range, extract, node_budget, HighlightError, HighlightModel, Segment, MAX_NODES, MAX_SOURCE_INDEX,
+};
 pub use node::{Node, NodeSite};
 pub use polyline::Polyline;

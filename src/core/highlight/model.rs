@@ -34,9 +34,52 @@ pub enum HighlightError {
         /// The budget that was exceeded.
         limit: usize,
     },
+    /// The light sources over the mesh would be numbered beyond what an `i32` holds: the spacing is tiny
+    /// against the model's distance from the array's origin (a spacing of 1e-300, an origin at 1e300).
+    #[error(
+        "the light array numbers its sources beyond ±2^31 over this mesh (spacing {spacing:e}, model up to \
+         {reach:e} from the array's origin): increase the spacing or move the origin to the model"
+    )]
+    IndexRange {
+        /// The array's spacing.
+        spacing: f64,
+        /// The largest distance from the origin to a corner of the mesh's bounding box.
+        reach: f64,
+    },
     /// The inputs do not belong together.
     #[error("{0}")]
     Mismatch(String),
+}
+
+/// Largest |m| a light source index may take over a mesh (the indices are stored and written as i64, but
+/// beyond i32 they only arise from nonsense arrays and would fill the model with meaningless levels).
+pub const MAX_SOURCE_INDEX: f64 = 2_147_483_647.0;
+
+/// Refuses a light array whose source indices over the bounding box of `positions` leave the i32 range: the
+/// highlight distance of eq. 1 is the distance from the origin to the point's normal line, measured in the
+/// plane, over `Z·N`; its numerator is at most the distance from the origin to the box's farthest corner.
+pub fn check_index_range(positions: &[DVec3], light: &LightArray) -> Result<(), HighlightError> {
+    let (lo, hi) =
+        positions.iter().fold((DVec3::INFINITY, DVec3::NEG_INFINITY), |(lo, hi), p| (lo.min(*p), hi.max(*p)));
+    if positions.is_empty() {
+        return Ok(());
+    }
+    let origin = light.origin();
+    let reach = (0..8)
+        .map(|k| {
+            let corner = DVec3::new(
+                if k & 1 == 0 { lo.x } else { hi.x },
+                if k & 2 == 0 { lo.y } else { hi.y },
+                if k & 4 == 0 { lo.z } else { hi.z },
+            );
+            crate::core::mesh::robust_distance(origin, corner)
+        })
+        .fold(0.0, f64::max);
+    let spacing = light.spacing();
+    if !(reach / spacing <= MAX_SOURCE_INDEX) {
+        return Err(HighlightError::IndexRange { spacing, reach });
+    }
+    Ok(())
 }
 
 /// A straight piece of a highlight line inside one triangle, between two nodes of the same index.
@@ -127,6 +170,7 @@ pub fn extract(
     if positions.len() != topology.vertex_count() || normals.len() != positions.len() {
         return Err(HighlightError::Mismatch("positions, normals and topology disagree in size".into()));
     }
+    check_index_range(positions, light)?;
     let field = HighlightField::new(positions, normals, light);
     let (m_lo, m_hi) = light.index_range();
     let edges = topology.edges();

@@ -94,6 +94,19 @@ pub(crate) struct GltfBacking {
     source_path: PathBuf,
 }
 
+impl GltfBacking {
+    /// The external buffer files that were read (so an output never replaces one).
+    pub(crate) fn external_files(&self) -> Vec<PathBuf> {
+        self.buffers
+            .iter()
+            .filter_map(|b| match &b.source {
+                BufferSource::External { path, .. } => Some(path.clone()),
+                _ => None,
+            })
+            .collect()
+    }
+}
+
 /// The two packagings of glTF.
 #[derive(Debug, Clone)]
 enum Container {
@@ -146,6 +159,11 @@ enum BufferSource {
         path: PathBuf,
         /// Its URI, percent-decoded, as it resolves relative to the output's directory.
         relative: PathBuf,
+    },
+    /// A buffer the loaded geometry does not read: never opened or decoded, kept in the file as it is.
+    Unloaded {
+        /// Its URI as a relative file name, when it is one (a save must not write a file over it).
+        relative: Option<PathBuf>,
     },
     /// A base64 `data:` URI; `prefix` is everything up to and including the comma.
     DataUri {
@@ -205,6 +223,7 @@ pub(crate) fn parse(bytes: &[u8], path: &Path) -> Result<RawMesh, String> {
     check_document(&root)?;
     let document = gltf::Document::from_json_without_validation(root);
     let is_glb = matches!(container, Container::Glb { .. });
+    let used = used_buffers(&document)?;
     // The first BIN chunk's data moves into the buffer that uses it (and stays raw if none does).
     let bin_chunk = match &mut container {
         Container::Glb { chunks } => chunks.iter_mut().find(|c| c.kind == CHUNK_BIN),
@@ -216,14 +235,14 @@ pub(crate) fn parse(bytes: &[u8], path: &Path) -> Result<RawMesh, String> {
                 ChunkData::Raw(data) => Some(data),
                 _ => None,
             };
-            let (buffers, bin_user, unused) = load_buffers(&document, data, is_glb, path)?;
+            let (buffers, bin_user, unused) = load_buffers(&document, data, is_glb, path, &used)?;
             chunk.data = match (bin_user, unused) {
                 (Some(buffer), _) => ChunkData::Bin(buffer),
                 (None, data) => ChunkData::Raw(data.unwrap_or_default()),
             };
             buffers
         }
-        None => load_buffers(&document, None, is_glb, path)?.0,
+        None => load_buffers(&document, None, is_glb, path, &used)?.0,
     };
     finish(container, json_bytes, &document, buffers, path)
 }
@@ -425,15 +444,51 @@ fn check_document(root: &json::Root) -> Result<(), String> {
 /// What [`load_buffers`] gives: the buffers, which one took the BIN chunk, and the BIN data if none did.
 type LoadedBuffers = (Vec<BufferData>, Option<usize>, Option<Vec<u8>>);
 
-/// Loads every buffer of the document; tells which buffer (if any) took the GLB BIN chunk's data `bin`, and
-/// gives that data back when none did.
+/// The buffers that the loaded geometry reads: those behind the POSITION, NORMAL and index accessors
+/// (sparse parts included) of the triangle primitives that the scene places. Only these are loaded, so a
+/// buffer nothing loads (perhaps naming a device or a private file) is never opened.
+fn used_buffers(document: &gltf::Document) -> Result<BTreeSet<usize>, String> {
+    let mut used = BTreeSet::new();
+    let mut add = |accessor: Option<gltf::Accessor<'_>>| {
+        let Some(accessor) = accessor else { return };
+        if let Some(view) = accessor.view() {
+            used.insert(view.buffer().index());
+        }
+        if let Some(sparse) = accessor.sparse() {
+            used.insert(sparse.indices().view().buffer().index());
+            used.insert(sparse.values().view().buffer().index());
+        }
+    };
+    let mut meshes = BTreeSet::new();
+    for (_, _, mesh) in placements(document, &mut Vec::new())? {
+        if !meshes.insert(mesh.index()) {
+            continue;
+        }
+        for primitive in mesh.primitives() {
+            if !matches!(primitive.mode(), Mode::Triangles | Mode::TriangleStrip | Mode::TriangleFan) {
+                continue;
+            }
+            add(primitive.get(&gltf::Semantic::Positions));
+            add(primitive.get(&gltf::Semantic::Normals));
+            add(primitive.indices());
+        }
+    }
+    Ok(used)
+}
+
+/// Loads the buffers in `used` (the others stay empty, [`BufferSource::Unloaded`]); tells which buffer (if
+/// any) took the GLB BIN chunk's data `bin`, and gives that data back when none did.
 fn load_buffers(
     document: &gltf::Document,
     mut bin: Option<Vec<u8>>,
     is_glb: bool,
     path: &Path,
+    used: &BTreeSet<usize>,
 ) -> Result<LoadedBuffers, String> {
-    let dir = path.parent().unwrap_or_else(|| Path::new(""));
+    let dir = match path.parent() {
+        Some(d) if !d.as_os_str().is_empty() => d,
+        _ => Path::new("."),
+    };
     let mut buffers = Vec::new();
     let mut bin_user = None;
     for buffer in document.buffers() {
@@ -452,19 +507,22 @@ fn load_buffers(
                 bin_user = Some(i);
                 (bytes, BufferSource::Bin)
             }
+            gltf::buffer::Source::Uri(uri) if !used.contains(&i) => {
+                let relative = if uri.starts_with("data:") { None } else { relative_path(uri).ok() };
+                (Vec::new(), BufferSource::Unloaded { relative })
+            }
             gltf::buffer::Source::Uri(uri) if uri.starts_with("data:") => {
                 let (prefix, bytes) = decode_data_uri(uri).map_err(|e| format!("buffer {i}: {e}"))?;
                 (bytes, BufferSource::DataUri { prefix })
             }
             gltf::buffer::Source::Uri(uri) => {
                 let relative = relative_path(uri).map_err(|e| format!("buffer {i}: {e}"))?;
-                let file = dir.join(&relative);
-                let bytes =
-                    std::fs::read(&file).map_err(|e| format!("buffer {i}: cannot read {}: {e}", file.display()))?;
+                let (file, bytes) =
+                    read_confined(dir, &relative, buffer.length()).map_err(|e| format!("buffer {i}: {e}"))?;
                 (bytes, BufferSource::External { path: file, relative })
             }
         };
-        if bytes.len() < buffer.length() {
+        if bytes.len() < buffer.length() && !matches!(source, BufferSource::Unloaded { .. }) {
             return Err(format!(
                 "buffer {i} is truncated: it declares {} bytes but holds {}",
                 buffer.length(),
@@ -474,6 +532,69 @@ fn load_buffers(
         buffers.push(BufferData { bytes, source });
     }
     Ok((buffers, bin_user, bin))
+}
+
+/// Reads the first `length` bytes of the external buffer file `relative` (a checked relative path), which
+/// must resolve, links followed, to a regular file inside `dir`, and hold at least `length` bytes. Returns
+/// the file's path and its bytes.
+fn read_confined(dir: &Path, relative: &Path, length: usize) -> Result<(PathBuf, Vec<u8>), String> {
+    use std::io::Read;
+    let shown = relative.display();
+    let root = std::fs::canonicalize(dir).map_err(|e| format!("cannot resolve the folder {}: {e}", dir.display()))?;
+    let file = root.join(relative);
+    let canonical = std::fs::canonicalize(&file).map_err(|e| format!("cannot read {}: {e}", file.display()))?;
+    if !canonical.starts_with(&root) {
+        return Err(format!(
+            "refused '{shown}': it leads (through a link) to {}, outside the glTF file's folder",
+            canonical.display()
+        ));
+    }
+    let mut options = std::fs::OpenOptions::new();
+    options.read(true);
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::OpenOptionsExt;
+        // Never block on a FIFO or a device while opening; what was opened is checked below.
+        options.custom_flags(libc_flags::NONBLOCK_NOFOLLOW);
+    }
+    let mut opened = options.open(&canonical).map_err(|e| format!("cannot read {}: {e}", canonical.display()))?;
+    let meta = opened.metadata().map_err(|e| format!("cannot read {}: {e}", canonical.display()))?;
+    if !meta.is_file() {
+        return Err(format!("refused '{shown}': {} is not a regular file", canonical.display()));
+    }
+    if meta.len() < length as u64 {
+        return Err(format!(
+            "the file {} is shorter ({} bytes) than the {length} bytes the buffer declares",
+            canonical.display(),
+            meta.len()
+        ));
+    }
+    if length as u64 > super::MAX_FILE_BYTES {
+        return Err(format!("the buffer declares {length} bytes, more than Sheen reads (16 GiB)"));
+    }
+    let mut bytes = Vec::with_capacity(length);
+    (&mut opened)
+        .take(length as u64)
+        .read_to_end(&mut bytes)
+        .map_err(|e| format!("cannot read {}: {e}", canonical.display()))?;
+    if bytes.len() < length {
+        return Err(format!(
+            "the file {} is shorter ({} bytes) than the {length} bytes the buffer declares",
+            canonical.display(),
+            bytes.len()
+        ));
+    }
+    Ok((canonical, bytes))
+}
+
+/// Open flags for external buffers on Unix: `O_NONBLOCK | O_NOFOLLOW` (values of the platform's libc).
+#[cfg(unix)]
+mod libc_flags {
+    #[cfg(target_os = "linux")]
+    pub(super) const NONBLOCK_NOFOLLOW: i32 = libc::O_NONBLOCK | libc::O_NOFOLLOW;
+    // macOS and the BSDs: O_NONBLOCK 0x4, O_NOFOLLOW 0x100.
+    #[cfg(not(target_os = "linux"))]
+    pub(super) const NONBLOCK_NOFOLLOW: i32 = 0x0004 | 0x0100;
 }
 
 /// Splits a base64 `data:` URI into its prefix (up to and including the comma) and its decoded bytes.
@@ -492,12 +613,12 @@ fn decode_data_uri(uri: &str) -> Result<(String, Vec<u8>), String> {
     Ok((head.to_string(), bytes))
 }
 
-/// The relative file path a buffer URI names (percent-decoded); other URI schemes are refused.
+/// The relative file path a buffer URI names (percent-decoded). Other URI schemes, absolute paths and paths
+/// that climb out of the glTF file's folder (`..`) are refused, with the reason.
 fn relative_path(uri: &str) -> Result<PathBuf, String> {
     let before_slash = uri.split('/').next().unwrap_or("");
     if let Some(colon) = before_slash.find(':') {
         let scheme = &before_slash[..colon];
-        // A single letter is a Windows drive ("C:"), not a scheme.
         if scheme.len() > 1 {
             return Err(format!("URI scheme '{scheme}:' is not supported (only relative file names and data URIs)"));
         }
@@ -507,7 +628,21 @@ fn relative_path(uri: &str) -> Result<PathBuf, String> {
     if decoded.is_empty() {
         return Err("empty URI".into());
     }
-    Ok(PathBuf::from(decoded))
+    let refuse = |why: &str| Err(format!("refused the URI '{uri}': {why} (only files inside the glTF file's folder)"));
+    if decoded.contains('\\') || decoded.contains('\0') {
+        return refuse("it contains a backslash or a NUL character");
+    }
+    if decoded.starts_with('/') || decoded.as_bytes().get(1) == Some(&b':') {
+        return refuse("it is an absolute path");
+    }
+    let relative = PathBuf::from(&decoded);
+    if relative.has_root() || relative.is_absolute() {
+        return refuse("it is an absolute path");
+    }
+    if relative.components().any(|c| matches!(c, std::path::Component::ParentDir)) {
+        return refuse("it climbs out of the folder with '..'");
+    }
+    Ok(relative)
 }
 
 /// Decodes `%XX` escapes; a `%` not followed by two hex digits is kept as it is.
@@ -942,7 +1077,7 @@ pub(crate) fn write(backing: &GltfBacking, ctx: &SaveContext, out: &Path) -> Res
     let mut files = Vec::new();
     for &k in &changed {
         let uri = match &backing.buffers[k].source {
-            BufferSource::Bin => continue,
+            BufferSource::Bin | BufferSource::Unloaded { .. } => continue,
             BufferSource::DataUri { prefix } => {
                 format!("{prefix}{}", base64::engine::general_purpose::STANDARD.encode(&buffers[k]))
             }
@@ -1070,9 +1205,13 @@ fn bounds(buffers: &[Vec<u8>], layout: &AccessorLayout) -> Result<([f32; 3], [f3
 fn check_bin_target(backing: &GltfBacking, target: &Path, buffer: usize, replacing_input: bool) -> Result<(), String> {
     let dir = target.parent().unwrap_or_else(|| Path::new(""));
     for (k, b) in backing.buffers.iter().enumerate() {
-        let BufferSource::External { path, relative } = &b.source else { continue };
+        let (path, relative) = match &b.source {
+            BufferSource::External { path, relative } => (Some(path), relative),
+            BufferSource::Unloaded { relative: Some(relative) } => (None, relative),
+            _ => continue,
+        };
         if k == buffer {
-            if !replacing_input && super::same_file(path, target) {
+            if !replacing_input && path.is_some_and(|p| super::same_file(p, target)) {
                 return Err(format!(
                     "saving would overwrite {}, a buffer file of the input (choose another output name)",
                     target.display()
@@ -1081,7 +1220,7 @@ fn check_bin_target(backing: &GltfBacking, target: &Path, buffer: usize, replaci
             continue;
         }
         let kept = dir.join(relative);
-        if super::same_file(&kept, target) || (!replacing_input && super::same_file(path, target)) {
+        if super::same_file(&kept, target) || (!replacing_input && path.is_some_and(|p| super::same_file(p, target))) {
             return Err(format!(
                 "saving would overwrite {}, a buffer file the model uses (choose another output name)",
                 target.display()
@@ -1256,11 +1395,24 @@ mod tests {
 
     /// Percent coding and URI classification of buffer references.
     #[test]
-    fn uri_helpers() {
+    fn buffer_uris_are_percent_coded_and_confined_to_the_folder() {
         assert_eq!(percent_decode("my%20data%2Bx.bin%"), b"my data+x.bin%".to_vec());
         assert_eq!(percent_encode("my data.bin"), "my%20data.bin");
         assert!(relative_path("http://example.com/a.bin").is_err());
         assert_eq!(relative_path("sub/a%20b.bin").unwrap(), PathBuf::from("sub/a b.bin"));
+        for hostile in [
+            "/etc/shadow",
+            "../../../../etc/passwd",
+            "..%2F..%2Fetc%2Fpasswd",
+            "%2Fproc%2Fself%2Fenviron",
+            "sub/../../x.bin",
+            "C:/Windows/x.bin",
+            "a\\..\\..\\b.bin",
+            "file:///etc/passwd",
+            "%2e%2e/x.bin",
+        ] {
+            assert!(relative_path(hostile).is_err(), "{hostile} was accepted");
+        }
         assert!(decode_data_uri("data:application/octet-stream,abc").is_err());
         assert_eq!(decode_data_uri("data:application/gltf-buffer;base64,AAEC").unwrap().1, vec![0, 1, 2]);
     }

@@ -6,11 +6,12 @@
 //! (formats that split vertices at seams, STL and glTF, are welded by exact position), so a save writes back
 //! exactly the vertices that were read. Saves are atomic and refuse to replace the input unless asked.
 
-mod atomic;
+mod file_identity;
 mod gltf;
 mod json_span;
 mod obj;
 mod off;
+mod outputs;
 mod ply;
 mod stl;
 
@@ -22,7 +23,8 @@ use super::mesh::{Mesh, MeshError};
 use super::normals::vertex_normals;
 use super::weld;
 
-pub use atomic::write_files_atomically;
+pub use file_identity::{same_file, FileIdentity};
+pub use outputs::{check_output_paths, write_files_atomically};
 
 /// The mesh file formats Sheen reads and writes.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -181,6 +183,19 @@ pub struct OutputFile {
     pub bytes: Vec<u8>,
 }
 
+/// What a save will write: its files and its warnings (see [`LoadedMesh::prepare_save`]).
+#[derive(Debug, Clone)]
+pub struct PreparedSave {
+    /// The files, the mesh first.
+    pub files: Vec<OutputFile>,
+    /// Warnings of the save (for example properties a format conversion had to drop).
+    pub warnings: Vec<String>,
+}
+
+/// A weld tolerance above this fraction of the mean edge length gets a warning: it no longer closes seams
+/// only but collapses the model's own small triangles (a mm/m slip, `--weld 1` on a model in metres).
+const WELD_WARNING_RATIO: f64 = 0.25;
+
 /// Largest file Sheen will read into memory (16 GiB); protects against reading a device or a runaway file.
 const MAX_FILE_BYTES: u64 = 16 << 30;
 
@@ -255,6 +270,13 @@ fn assemble(raw: RawMesh, path: &Path, format: FileFormat, options: LoadOptions)
     if triangles.is_empty() {
         return Err("the file contains no triangles".into());
     }
+    let (lo, hi) =
+        positions.iter().fold((DVec3::INFINITY, DVec3::NEG_INFINITY), |(lo, hi), p| (lo.min(*p), hi.max(*p)));
+    if crate::core::mesh::robust_distance(lo, hi).is_infinite() {
+        return Err(format!(
+            "the coordinates span from {lo} to {hi}, a distance f64 cannot represent; rescale the model"
+        ));
+    }
     let mut vertex_of_source: Vec<u32> = (0..source_count as u32).collect();
     if weld_exact {
         vertex_of_source = weld::weld_exact(&positions);
@@ -262,6 +284,15 @@ fn assemble(raw: RawMesh, path: &Path, format: FileFormat, options: LoadOptions)
     if let Some(eps) = options.weld_tolerance {
         if !(eps.is_finite() && eps >= 0.0) {
             return Err(format!("weld tolerance {eps} must be a finite non-negative number"));
+        }
+        if let Some(mean) = weld::mean_triangle_edge(&positions, &triangles) {
+            if eps > WELD_WARNING_RATIO * mean {
+                warnings.push(format!(
+                    "the weld tolerance {eps} is {:.2} times the mean edge length ({mean:.3e}): it merges vertices \
+                     of the same triangles, not only seams; a seam tolerance is usually well below the edge length",
+                    eps / mean
+                ));
+            }
         }
         vertex_of_source = weld::weld_within(&positions, &vertex_of_source, eps);
     }
@@ -280,6 +311,11 @@ fn assemble(raw: RawMesh, path: &Path, format: FileFormat, options: LoadOptions)
         warnings.push(format!("{collapsed} triangles with a repeated vertex were skipped"));
     }
     let mesh = Mesh::new(mesh_positions, mesh_triangles).map_err(|e| match e {
+        MeshError::NoTriangles if collapsed > 0 && options.weld_tolerance.is_some() => format!(
+            "welding within {} merged the corners of every triangle (the tolerance is larger than the \
+             triangles; give a smaller --weld)",
+            options.weld_tolerance.unwrap_or_default()
+        ),
         MeshError::NoTriangles => "the file contains no triangles with three distinct vertices".to_string(),
         other => other.to_string(),
     })?;
@@ -329,11 +365,30 @@ impl LoadedMesh {
         load_from_bytes(&bytes, name, FileFormat::Obj, LoadOptions::default())
     }
 
+    /// The files this mesh was read from: the mesh file and, for glTF, its external buffers. An output must
+    /// never replace any of them (see [`check_output_paths`]).
+    pub fn input_files(&self) -> Vec<PathBuf> {
+        let mut files = vec![self.path.clone()];
+        if let Backing::Gltf(b) = &self.backing {
+            files.extend(b.external_files());
+        }
+        files
+    }
+
     /// Saves `mesh` (this file's mesh with moved vertices, same topology) to `out`, in the format `out`'s
     /// extension names, following the preservation rules of the module documentation.
     ///
     /// Returns the warnings of the save (for example properties a format conversion had to drop).
     pub fn save(&self, mesh: &Mesh, out: &Path, options: SaveOptions) -> Result<Vec<String>, IoError> {
+        let prepared = self.prepare_save(mesh, out, options)?;
+        write_files_atomically(&prepared.files)?;
+        Ok(prepared.warnings)
+    }
+
+    /// Everything [`LoadedMesh::save`] would write, without writing it: the files (the mesh and, for glTF,
+    /// any rewritten buffer next to it), checked against this mesh's own input files. A command that writes
+    /// more than the mesh adds its files and writes them all at once with [`write_files_atomically`].
+    pub fn prepare_save(&self, mesh: &Mesh, out: &Path, options: SaveOptions) -> Result<PreparedSave, IoError> {
         let refuse = |problem: String| IoError::Refused { path: out.to_path_buf(), problem };
         let format = FileFormat::from_path(out)
             .ok_or_else(|| refuse("unknown output format (expected .obj, .gltf, .glb, .stl, .ply or .off)".into()))?;
@@ -350,18 +405,19 @@ impl LoadedMesh {
             self.write_converted(mesh, format, out, &mut warnings)
         }
         .map_err(|problem| IoError::Format { path: out.to_path_buf(), problem })?;
-        if !options.allow_overwrite_input {
-            for f in &files {
-                if same_file(&self.path, &f.path) {
-                    return Err(IoError::Refused {
-                        path: f.path.clone(),
-                        problem: "saving would overwrite a file of the input (choose another name)".into(),
-                    });
-                }
-            }
-        }
-        write_files_atomically(&files)?;
-        Ok(warnings)
+        // Replacing the input in place may rewrite the input's own files; nothing else may.
+        let inputs = self.input_files();
+        let protected: Vec<&Path> =
+            if options.allow_overwrite_input { Vec::new() } else { inputs.iter().map(PathBuf::as_path).collect() };
+        let paths: Vec<&Path> = files.iter().map(|f| f.path.as_path()).collect();
+        check_output_paths(&paths, &protected).map_err(|e| match e {
+            IoError::Refused { path, problem } if problem.starts_with("refusing to overwrite") => IoError::Refused {
+                path,
+                problem: "saving would overwrite a file of the input (choose another name)".into(),
+            },
+            other => other,
+        })?;
+        Ok(PreparedSave { files, warnings })
     }
 
     fn write_same_format(&self, mesh: &Mesh, out: &Path) -> Result<Vec<OutputFile>, String> {
@@ -432,12 +488,4 @@ impl LoadedMesh {
 /// Bitwise equality of two vectors (so -0.0 and 0.0 differ, and a vertex counts as moved only if its bits did).
 fn same_bits(a: DVec3, b: DVec3) -> bool {
     a.x.to_bits() == b.x.to_bits() && a.y.to_bits() == b.y.to_bits() && a.z.to_bits() == b.z.to_bits()
-}
-
-/// Whether two paths name the same existing file (after resolving links), or are literally equal.
-fn same_file(a: &Path, b: &Path) -> bool {
-    match (std::fs::canonicalize(a), std::fs::canonicalize(b)) {
-        (Ok(a), Ok(b)) => a == b,
-        _ => a == b,
-    }
 }
