@@ -152,6 +152,8 @@ pub struct PreviewJob {
     pub lights: Vec<LightArray>,
     /// The target mode the fairing will be asked for (the preview resolves it the same way).
     pub target_mode: fairing::TargetMode,
+    /// Whether the region's outer rings stay fixed (what moves depends on it).
+    pub border: fairing::Border,
     /// The renderer's model origin.
     pub origin_world: DVec3,
     /// Identifies the request.
@@ -188,6 +190,8 @@ pub struct PreviewResult {
     pub target_mode: Option<fairing::TargetMode>,
     /// The surface prediction's figures, where one was made.
     pub prediction: Option<fairing::PredictionReport>,
+    /// How the automatic choice scored every target source on the band around the region.
+    pub choice: Option<fairing::choice::TargetChoice>,
     /// Blue curves and movable marks to draw.
     pub lines: Arc<LineData>,
     /// Why the targets could not be built (the movable set may still exist).
@@ -208,13 +212,16 @@ pub fn preview_region(job: PreviewJob, cancel: &AtomicBool) -> PreviewResult {
         targets: Vec::new(),
         target_mode: None,
         prediction: None,
+        choice: None,
         lines: Arc::new(LineData { generation: job.generation, instances: Vec::new() }),
         error: None,
     };
     if job.region.is_empty() {
         return result;
     }
-    let movable = match region::movable_vertices(&job.region, job.surface.topology()) {
+    let sharp = crate::core::features::sharp_vertices(job.surface.mesh(), job.surface.topology());
+    let movable = match region::working_region(&job.region, job.surface.topology(), job.border, &sharp).map(|(_, m)| m)
+    {
         Ok(m) if m.is_empty() => {
             result.movable = Err("no vertex of the region is three rings from its border: grow the region".into());
             return result;
@@ -232,18 +239,11 @@ pub fn preview_region(job: PreviewJob, cancel: &AtomicBool) -> PreviewResult {
     }
     result.movable = Ok(movable);
     if !job.lights.is_empty() {
-        let prepared = fairing::prepare(&job.surface, &job.region, &job.lights).and_then(|mut prepared| {
+        let prepared = fairing::prepare(&job.surface, &job.region, &job.lights, job.border).and_then(|mut prepared| {
             if cancel.load(std::sync::atomic::Ordering::Relaxed) {
                 return Err(fairing::FairingError::Cancelled);
             }
-            let resolved = fairing::resolve_targets(
-                &job.surface,
-                &job.region,
-                &mut prepared,
-                &job.lights,
-                job.target_mode,
-                cancel,
-            )?;
+            let resolved = fairing::resolve_targets(&job.surface, &mut prepared, &job.lights, job.target_mode, cancel)?;
             Ok((prepared, resolved))
         });
         match prepared {
@@ -251,6 +251,7 @@ pub fn preview_region(job: PreviewJob, cancel: &AtomicBool) -> PreviewResult {
                 result.crossing_runs = prepared.targets.len() + prepared.untargeted.len();
                 result.target_mode = Some(mode);
                 result.prediction = prediction;
+                result.choice = prepared.choice.clone();
                 for u in &prepared.untargeted {
                     let r = fairing::UntargetedRunReport::from(u);
                     result.untargeted.push(format!("array {} line {}: {}", r.light + 1, r.m, r.reason));
@@ -308,11 +309,12 @@ mod tests {
             region: case.region.clone(),
             lights: case.lights.clone(),
             target_mode: TargetMode::Auto,
+            border: crate::core::fairing::Border::Fixed,
             origin_world: DVec3::ZERO,
             generation: 1,
         };
         let result = preview_region(job, &AtomicBool::new(false));
-        assert_eq!(result.target_mode, Some(TargetMode::Predicted), "{:?}", result.prediction);
+        assert_eq!(result.target_mode, Some(TargetMode::Predicted), "{:?} {:?}", result.prediction, result.choice);
         assert!(result.error.is_none(), "{:?}", result.error);
         assert!(result.targets.len() > 100, "{} target pieces", result.targets.len());
         assert!(result.lines.instances.len() > result.targets.len());

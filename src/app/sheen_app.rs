@@ -370,6 +370,7 @@ impl SheenApp {
                 targets: Vec::new(),
                 target_mode: None,
                 prediction: None,
+                choice: None,
                 lines: Arc::new(LineData::default()),
                 error: None,
             });
@@ -790,6 +791,7 @@ impl SheenApp {
                 crate::core::fairing::Method::Bilaplacian => crate::core::fairing::TargetMode::Normal,
                 crate::core::fairing::Method::Highlight => self.params.target_mode,
             },
+            border: self.params.border,
             origin_world: doc.center,
             generation,
         });

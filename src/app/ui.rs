@@ -10,7 +10,7 @@ use super::light_controls::{handle_point, Axis};
 use super::sheen_app::{PendingAction, Prompt, SheenApp, ViewMode};
 use super::tools::{LassoStroke, SelectMode, Tool};
 use super::viewport_callback::ViewportCallback;
-use crate::core::fairing::Method;
+use crate::core::fairing::{Border, Method, TargetMode};
 use crate::render::{SceneFrame, Shading, Stripes};
 
 impl SheenApp {
@@ -387,6 +387,7 @@ impl SheenApp {
                 self.clear_region();
             }
         });
+        let (mut use_baseline, mut grow) = (false, false);
         if !self.region.is_empty() {
             match self.preview() {
                 Some(p) => {
@@ -401,13 +402,28 @@ impl SheenApp {
                     }
                     ui.label(format!("{} crossing lines", p.crossing_runs));
                     if let Some(mode) = p.target_mode {
-                        ui.label(target_mode_label(mode, p.prediction)).on_hover_text(
-                            "Predicted: the blue lines are those of the surface predicted without the defect \
-                             from around the region (filled mostly along the part where it bends much more \
-                             one way than the other, as across a fender). OGH curves: one curve per line between its ends outside \
-                             the region (the paper's targets), used where two predictions from different \
-                             margins disagree by more than 0.05 spacings (the spread).",
+                        ui.label(target_mode_label(mode, p.prediction, p.choice.as_ref())).on_hover_text(
+                            "The blue lines are the targets the fairing will use. Automatic: every target source \
+                             (the paper's OGH curves, the filled highlight field, fills of the surface from \
+                             margins of several widths, isotropic or soft across the part's bend, and the \
+                             bi-Laplacian baseline's own fill) predicts a band of rings just outside the region \
+                             from further out; the one that lands closest to the known lines is used.",
                         );
+                    }
+                    if let Some(choice) = p.choice.clone() {
+                        validation_ui(ui, &choice);
+                        if choice.do_no_harm {
+                            ui.colored_label(
+                                Color32::YELLOW,
+                                "No target source predicts the surroundings better than the region already fits \
+                                 them: Fair leaves the region as it is rather than make it worse. Use the \
+                                 baseline, or grow the region if the defect reaches past it.",
+                            );
+                            ui.horizontal(|ui| {
+                                use_baseline = ui.button("Use the baseline").clicked();
+                                grow = ui.button("Grow the region").clicked();
+                            });
+                        }
                     }
                     if !p.untargeted.is_empty() {
                         ui.colored_label(Color32::YELLOW, format!("{} runs without targets:", p.untargeted.len()));
@@ -429,6 +445,13 @@ impl SheenApp {
         } else {
             ui.label("No region: pick the Lasso and draw around the irregularity.");
         }
+        if use_baseline {
+            self.params.method = Method::Bilaplacian;
+            self.request_preview();
+        }
+        if grow {
+            self.grow_region();
+        }
 
         ui.separator();
         ui.heading("Fairing");
@@ -439,8 +462,33 @@ impl SheenApp {
                 ui.selectable_value(&mut self.params.method, Method::Highlight, "Highlight lines");
                 ui.selectable_value(&mut self.params.method, Method::Bilaplacian, "Bi-Laplacian");
             });
-            // The preview's targets depend on the method (the baseline follows none).
-            if self.params.method != method_before && !self.region.is_empty() {
+            let (source_before, border_before) = (self.params.target_mode, self.params.border);
+            if self.params.method == Method::Highlight {
+                egui::ComboBox::from_label("targets")
+                    .selected_text(target_source_name(self.params.target_mode))
+                    .show_ui(ui, |ui| {
+                        for mode in [TargetMode::Auto, TargetMode::Normal, TargetMode::Predicted, TargetMode::Field] {
+                            ui.selectable_value(&mut self.params.target_mode, mode, target_source_name(mode));
+                        }
+                    })
+                    .response
+                    .on_hover_text(
+                        "Automatic: chosen by validation on the band around the region. OGH curves: the \
+                         paper's targets. Predicted fill: the surface filled from a margin past the region. \
+                         Field fill: the highlight distance filled over the region.",
+                    );
+            }
+            let mut free = self.params.border == Border::Free;
+            ui.checkbox(&mut free, "Free border").on_hover_text(
+                "Move every region vertex, as CGAL's fair does; the lines just outside the region change too. \
+                 Off: the region's outer two rings stay fixed and every line outside it is untouched.",
+            );
+            self.params.border = if free { Border::Free } else { Border::Fixed };
+            // The preview's targets and movable set depend on these (the baseline follows no targets).
+            let changed = self.params.method != method_before
+                || self.params.target_mode != source_before
+                || self.params.border != border_before;
+            if changed && !self.region.is_empty() {
                 self.request_preview();
             }
             ui.add(egui::Slider::new(&mut self.params.w_fair, 0.01..=100.0).logarithmic(true).text("w1 (fair)"));
@@ -851,17 +899,58 @@ fn path_prompt(ui: &mut egui::Ui, label: &str, confirm: &str, mut text: String) 
     .inner
 }
 
+/// The name of a target source in the fairing panel's choice.
+fn target_source_name(mode: TargetMode) -> &'static str {
+    match mode {
+        TargetMode::Auto => "Automatic",
+        TargetMode::Normal | TargetMode::Point => "OGH curves (paper)",
+        TargetMode::Predicted => "Predicted fill",
+        TargetMode::Field => "Field fill",
+        TargetMode::Baseline => "Baseline",
+    }
+}
+
+/// Every candidate's validation error on the band around the region, the chosen one marked.
+fn validation_ui(ui: &mut egui::Ui, choice: &crate::core::fairing::choice::TargetChoice) {
+    egui::CollapsingHeader::new(format!("validation: {} band nodes", choice.band_nodes)).id_salt("validation").show(
+        ui,
+        |ui| {
+            for c in &choice.candidates {
+                let text = match c.validation_error {
+                    Some(e) => format!("{}: {e:.4} s", c.name),
+                    None => format!("{}: cannot predict the band", c.name),
+                };
+                if c.candidate == choice.chosen {
+                    ui.strong(format!("▶ {text}"));
+                } else {
+                    ui.label(text);
+                }
+            }
+            if let Some(change) = choice.change {
+                ui.label(format!("the chosen source moves the region's lines by {change:.4} s"));
+            }
+        },
+    );
+}
+
 /// How the region's targets are made, for the region panel (one line; the hover text explains).
 fn target_mode_label(
-    mode: crate::core::fairing::TargetMode,
+    mode: TargetMode,
     prediction: Option<crate::core::fairing::PredictionReport>,
+    choice: Option<&crate::core::fairing::choice::TargetChoice>,
 ) -> String {
-    use crate::core::fairing::TargetMode;
     let spread = prediction.map(|p| format!(" (spread {:.3} s)", p.spread)).unwrap_or_default();
+    if let Some(choice) = choice {
+        return match mode {
+            TargetMode::Baseline if choice.do_no_harm => "targets: none, left as it is (do no harm)".to_string(),
+            _ => format!("targets: {} (validation {:.4} s)", choice.chosen.name(), choice.validation_error),
+        };
+    }
     match mode {
         TargetMode::Predicted => format!("targets: predicted{spread}"),
         TargetMode::Normal | TargetMode::Point => format!("targets: OGH curves{spread}"),
         TargetMode::Field => "targets: filled field".to_string(),
         TargetMode::Auto => "targets: automatic".to_string(),
+        TargetMode::Baseline => "targets: none (the baseline predicts best)".to_string(),
     }
 }

@@ -9,7 +9,7 @@ use glam::DVec3;
 use super::{fair::load_region, load_light, load_mesh, CliError};
 use crate::core::fairing::quality::{line_deviation, Deviation};
 use crate::core::fairing::region::movable_vertices;
-use crate::core::fairing::{fair, FairingParams, Method, Region};
+use crate::core::fairing::{fair, Border, FairingParams, Method, Region};
 use crate::core::highlight::NodeSite;
 use crate::core::io::{write_files_atomically, OutputFile};
 use crate::core::light::LightArray;
@@ -79,6 +79,12 @@ pub struct QualityArgs {
     /// light.json) under this folder, for other tools to run on the same input.
     #[arg(long, value_name = "DIR")]
     pub write_cases: Option<PathBuf>,
+    /// Also run the highlight method with every region vertex free (`sheen fair --free-border`).
+    #[arg(long)]
+    pub free_border: bool,
+    /// CGAL's fair driver (built by ../shared/anchors/build_cgal.sh): run it on every case too.
+    #[arg(long, value_name = "PATH")]
+    pub cgal: Option<PathBuf>,
 }
 
 /// One benchmark case: the clean and defective surfaces on the same triangulation, a region and lights.
@@ -93,6 +99,9 @@ pub struct QualityCase {
     pub region: Region,
     /// The light arrays.
     pub lights: Vec<LightArray>,
+    /// Which half of the benchmark the case belongs to: "tune" (constants may be calibrated on it) or
+    /// "check" (reported apart, never tuned on). The built-in cases are "tune": they were.
+    pub split: String,
 }
 
 /// The scores of one case.
@@ -127,6 +136,14 @@ pub struct QualityRow {
     pub seconds: f64,
     /// Seconds of the bi-Laplacian fairing.
     pub baseline_seconds: f64,
+    /// The highlight fairing with every region vertex free ([`Border::Free`]), where asked for.
+    pub free_border: Option<Deviation>,
+    /// CGAL's `fair` on the same region, where its driver was given.
+    pub cgal: Option<Deviation>,
+    /// The ground truth on every movable vertex (method.md §2), the region's outer rings as they are.
+    pub oracle: Deviation,
+    /// Whether the validation found that no target source could help (the region was left as it is).
+    pub do_no_harm: bool,
 }
 
 /// Highlight line deviation inside the region from the clean lines, in units of each array's spacing,
@@ -164,8 +181,22 @@ fn deviation(
     })
 }
 
-/// Runs one case with both methods.
+/// What to run besides the default and the restricted bi-Laplacian.
+#[derive(Debug, Clone, Default)]
+pub struct Extras {
+    /// Also run the highlight method with [`Border::Free`].
+    pub free_border: bool,
+    /// CGAL's `fair` driver (`../shared/anchors/cgal_fair`), run on the same region.
+    pub cgal: Option<PathBuf>,
+}
+
+/// Runs one case with both methods (and the extras).
 pub fn run_case(case: &QualityCase, params: &FairingParams) -> Result<QualityRow, CliError> {
+    run_case_with(case, params, &Extras::default())
+}
+
+/// [`run_case`] with the extra columns.
+pub fn run_case_with(case: &QualityCase, params: &FairingParams, extras: &Extras) -> Result<QualityRow, CliError> {
     let clean = Surface::new(case.clean.clone());
     let dented = Surface::new(case.dented.clone());
     let cancel = AtomicBool::new(false);
@@ -173,19 +204,39 @@ pub fn run_case(case: &QualityCase, params: &FairingParams) -> Result<QualityRow
     let hl = fair(&dented, &case.region, &case.lights, params, &mut |_| {}, &cancel).map_err(fail)?;
     let bl_params = FairingParams { method: Method::Bilaplacian, ..*params };
     let bl = fair(&dented, &case.region, &case.lights, &bl_params, &mut |_| {}, &cancel).map_err(fail)?;
-    let mut faired = dented.clone();
-    faired.set_positions(hl.positions).map_err(|e| CliError(e.to_string()))?;
-    let mut baseline = dented.clone();
-    baseline.set_positions(bl.positions).map_err(|e| CliError(e.to_string()))?;
+    let with = |positions: Vec<DVec3>| -> Result<Surface, CliError> {
+        let mut s = dented.clone();
+        s.set_positions(positions).map_err(|e| CliError(e.to_string()))?;
+        Ok(s)
+    };
+    let faired = with(hl.positions)?;
+    let baseline = with(bl.positions)?;
     let movable = movable_vertices(&case.region, dented.topology()).map_err(|e| CliError(e.to_string()))?;
     let m = Some(movable.as_slice());
+    let score = |s: &Surface| deviation(s, &clean, &case.region, &case.lights, None);
+    let free_border = if extras.free_border {
+        let free = FairingParams { border: Border::Free, ..*params };
+        let out = fair(&dented, &case.region, &case.lights, &free, &mut |_| {}, &cancel).map_err(fail)?;
+        Some(score(&with(out.positions)?)?)
+    } else {
+        None
+    };
+    let cgal = match &extras.cgal {
+        Some(driver) => Some(score(&with(run_cgal(driver, case)?)?)?),
+        None => None,
+    };
+    let mut oracle_positions = case.dented.positions().to_vec();
+    for &v in &movable {
+        oracle_positions[v as usize] = case.clean.positions()[v as usize];
+    }
+    let oracle = score(&with(oracle_positions)?)?;
     Ok(QualityRow {
         name: case.name.clone(),
         vertices: case.dented.vertex_count(),
         movable: hl.report.movable_vertices,
-        defective: deviation(&dented, &clean, &case.region, &case.lights, None)?,
-        bilaplacian: deviation(&baseline, &clean, &case.region, &case.lights, None)?,
-        highlight: deviation(&faired, &clean, &case.region, &case.lights, None)?,
+        defective: score(&dented)?,
+        bilaplacian: score(&baseline)?,
+        highlight: score(&faired)?,
         defective_movable: deviation(&dented, &clean, &case.region, &case.lights, m)?,
         bilaplacian_movable: deviation(&baseline, &clean, &case.region, &case.lights, m)?,
         highlight_movable: deviation(&faired, &clean, &case.region, &case.lights, m)?,
@@ -194,7 +245,64 @@ pub fn run_case(case: &QualityCase, params: &FairingParams) -> Result<QualityRow
         prediction_spread: hl.report.prediction.map(|p| p.spread),
         seconds: hl.report.times.total,
         baseline_seconds: bl.report.times.total,
+        free_border,
+        cgal,
+        oracle,
+        do_no_harm: hl.report.target_choice.is_some_and(|c| c.do_no_harm),
     })
+}
+
+/// Runs CGAL's `fair` driver (continuity 1) on the case's dented mesh and region; returns its positions.
+fn run_cgal(driver: &std::path::Path, case: &QualityCase) -> Result<Vec<DVec3>, CliError> {
+    let dir = tempfile_dir()?;
+    let input = dir.join("in.obj");
+    let output = dir.join("out.obj");
+    let region = dir.join("region.txt");
+    let io = |e: std::io::Error| CliError(format!("cgal: {e}"));
+    std::fs::write(&input, obj_text(&case.dented)).map_err(io)?;
+    let list: Vec<String> = case.region.vertices().iter().map(u32::to_string).collect();
+    std::fs::write(&region, list.join(" ")).map_err(io)?;
+    let status = std::process::Command::new(driver)
+        .arg(&input)
+        .arg(&output)
+        .arg("--vertices")
+        .arg(&region)
+        .args(["--continuity", "1"])
+        .output()
+        .map_err(|e| CliError(format!("{}: {e}", driver.display())))?;
+    let result = if status.status.success() {
+        load_mesh(&output, None).map(|m| m.mesh.positions().to_vec())
+    } else {
+        Err(CliError(format!(
+            "{}: {}: {}",
+            case.name,
+            driver.display(),
+            String::from_utf8_lossy(&status.stderr).trim()
+        )))
+    };
+    let _ = std::fs::remove_dir_all(&dir);
+    result
+}
+
+/// A fresh private folder under the system's temporary folder.
+fn tempfile_dir() -> Result<PathBuf, CliError> {
+    static SEQUENCE: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(0);
+    let n = SEQUENCE.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+    let dir = std::env::temp_dir().join(format!("sheen-bench-{}-{n}", std::process::id()));
+    std::fs::create_dir(&dir).map_err(|e| CliError(format!("{}: {e}", dir.display())))?;
+    Ok(dir)
+}
+
+/// A mesh as OBJ text with shortest round-trip coordinates.
+fn obj_text(m: &Mesh) -> String {
+    let mut s = String::new();
+    for p in m.positions() {
+        s.push_str(&format!("v {:?} {:?} {:?}\n", p.x, p.y, p.z));
+    }
+    for t in m.triangles() {
+        s.push_str(&format!("f {} {} {}\n", t[0] + 1, t[1] + 1, t[2] + 1));
+    }
+    s
 }
 
 /// The panel light of `make_dent.py`, scaled.
@@ -356,7 +464,7 @@ pub fn builtin_cases() -> Result<Vec<QualityCase>, CliError> {
                     .map_err(|e| CliError(e.to_string()))?,
             );
         }
-        cases.push(QualityCase { name: s.name.into(), clean, dented, region, lights });
+        cases.push(QualityCase { name: s.name.into(), clean, dented, region, lights, split: "tune".into() });
     }
     Ok(cases)
 }
@@ -373,16 +481,7 @@ fn write_case(dir: &std::path::Path, case: &QualityCase) -> Result<(), CliError>
         Ok(_) => {}
         Err(_) => std::fs::create_dir_all(dir).map_err(io)?,
     }
-    let obj = |m: &Mesh| {
-        let mut s = String::new();
-        for p in m.positions() {
-            s.push_str(&format!("v {:?} {:?} {:?}\n", p.x, p.y, p.z));
-        }
-        for t in m.triangles() {
-            s.push_str(&format!("f {} {} {}\n", t[0] + 1, t[1] + 1, t[2] + 1));
-        }
-        s
-    };
+    let obj = obj_text;
     let region = serde_json::json!({ "vertices": case.region.vertices() });
     let mut files = vec![
         OutputFile { path: dir.join("clean.obj"), bytes: obj(&case.clean).into_bytes() },
@@ -404,13 +503,85 @@ pub fn case_from_dir(dir: &std::path::Path) -> Result<QualityCase, CliError> {
     let dented = load_mesh(&dir.join("dented.obj"), None)?;
     let region = load_region(&dir.join("region.json"), &dented)?;
     let light = load_light(&dir.join("light.json"))?;
+    // scripts/make_real_cases.py records the split in meta.json; other case folders are "check".
+    let split = std::fs::read_to_string(dir.join("meta.json"))
+        .ok()
+        .and_then(|t| serde_json::from_str::<serde_json::Value>(&t).ok())
+        .and_then(|m| m["split"].as_str().map(str::to_string))
+        .unwrap_or_else(|| "check".into());
     Ok(QualityCase {
         name: dir.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_else(|| "case".into()),
         clean: clean.mesh,
         dented: dented.mesh,
         region,
         lights: vec![light],
+        split,
     })
+}
+
+/// Prints one half's table; returns whether every goal was met. The goals (issue 13): the default at most
+/// the larger of CGAL's ratio and 1.1 × the oracle's (without CGAL: at most the restricted bi-Laplacian),
+/// the free border at most CGAL's, both at most the input.
+fn print_half(split: &str, rows: &[&Result<QualityRow, (String, String)>], extras: &Extras) -> bool {
+    let ratio = |d: &Deviation, r: &QualityRow| if r.defective.rms > 0.0 { d.rms / r.defective.rms } else { 0.0 };
+    let opt = |x: Option<f64>| x.map_or_else(|| "—".to_string(), |x| format!("{x:.3}"));
+    println!("### {split} half ({} cases)", rows.len());
+    println!();
+    println!("| case | vertices | movable | defective RMS | default | free border | restricted bi-Laplacian | CGAL | oracle | default / CGAL | free / CGAL | targets | default goal | free goal | time default / bi-Laplacian |");
+    println!("|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---|:---:|:---:|---:|");
+    let (mut met_default, mut met_free) = (0, 0);
+    let mut free_over_cgal = Vec::new();
+    for row in rows {
+        let r = match row {
+            Ok(r) => r,
+            Err((name, e)) => {
+                println!("| {name} | error: {} |||||||||||||", e.replace('|', "/"));
+                continue;
+            }
+        };
+        let d = ratio(&r.highlight, r);
+        let f = r.free_border.as_ref().map(|x| ratio(x, r));
+        let c = r.cgal.as_ref().map(|x| ratio(x, r));
+        let o = ratio(&r.oracle, r);
+        let b = ratio(&r.bilaplacian, r);
+        let goal_default = d <= 1.0 && d <= c.map_or(b, |c| c.max(1.1 * o)) + 1e-12;
+        let goal_free = f.is_some_and(|f| f <= 1.0 && c.is_none_or(|c| f <= c + 1e-12));
+        met_default += usize::from(goal_default);
+        met_free += usize::from(goal_free);
+        if let (Some(f), Some(c)) = (f, c) {
+            if c > 0.0 {
+                free_over_cgal.push(f / c);
+            }
+        }
+        let targets =
+            if r.do_no_harm { "left as it is (do no harm)".to_string() } else { mode_name(r.target_mode).to_string() };
+        println!(
+            "| {} | {} | {} | {:.4} | {d:.3} | {} | {b:.3} | {} | {o:.3} | {} | {} | {targets} | {} | {} | {:.3} s / {:.3} s |",
+            r.name,
+            r.vertices,
+            r.movable,
+            r.defective.rms,
+            opt(f),
+            opt(c),
+            opt(c.filter(|&c| c > 0.0).map(|c| d / c)),
+            opt(f.zip(c.filter(|&c| c > 0.0)).map(|(f, c)| f / c)),
+            if goal_default { "met" } else { "missed" },
+            if extras.free_border { if goal_free { "met" } else { "missed" } } else { "—" },
+            r.seconds,
+            r.baseline_seconds
+        );
+    }
+    println!();
+    free_over_cgal.sort_by(f64::total_cmp);
+    let median = free_over_cgal.get(free_over_cgal.len() / 2).copied();
+    println!(
+        "Default goal met on {met_default} of {}; free-border goal met on {met_free} of {}; median free / CGAL: {}.",
+        rows.len(),
+        rows.len(),
+        opt(median)
+    );
+    println!();
+    met_default == rows.len() && (!extras.free_border || met_free == rows.len())
 }
 
 /// The name of a target mode in the table.
@@ -422,6 +593,7 @@ fn mode_name(mode: crate::core::fairing::TargetMode) -> &'static str {
         TargetMode::Field => "field",
         TargetMode::Predicted => "predicted",
         TargetMode::Auto => "auto",
+        TargetMode::Baseline => "baseline",
     }
 }
 
@@ -467,50 +639,26 @@ pub fn run(args: BenchArgs) -> Result<(), CliError> {
         params.w_fair, params.w_diff, params.max_iterations, params.epsilon
     );
     println!();
-    println!("| case | vertices | movable | defective RMS / max | bi-Laplacian RMS / max | highlight RMS / max | highlight / defective | goal | movable nodes: highlight / defective, bi-Laplacian / defective | targets (prediction spread) | iterations | time highlight / bi-Laplacian |");
-    println!("|---|---:|---:|---:|---:|---:|---:|:---:|---:|---|---:|---:|");
-    let mut all_ok = true;
+    let extras = Extras { free_border: q.free_border, cgal: q.cgal.clone() };
+    let mut rows = Vec::with_capacity(cases.len());
     for case in &cases {
-        let r = run_case(case, &params)?;
-        let ratio = if r.defective.rms > 0.0 { r.highlight.rms / r.defective.rms } else { 0.0 };
-        let ok = r.highlight.rms <= r.bilaplacian.rms && ratio <= 0.1;
-        all_ok &= ok;
-        let of_defective = |d: &Deviation| {
-            if r.defective_movable.rms > 0.0 {
-                100.0 * d.rms / r.defective_movable.rms
-            } else {
-                0.0
-            }
-        };
-        println!(
-            "| {} | {} | {} | {:.4} / {:.4} | {:.4} / {:.4} | {:.4} / {:.4} | {:.1}% | {} | {:.1}%, {:.1}% | {} | {} | {:.3} s / {:.3} s |",
-            r.name,
-            r.vertices,
-            r.movable,
-            r.defective.rms,
-            r.defective.max,
-            r.bilaplacian.rms,
-            r.bilaplacian.max,
-            r.highlight.rms,
-            r.highlight.max,
-            100.0 * ratio,
-            if ok { "met" } else { "missed" },
-            of_defective(&r.highlight_movable),
-            of_defective(&r.bilaplacian_movable),
-            match r.prediction_spread {
-                Some(spread) => format!("{} ({spread:.4})", mode_name(r.target_mode)),
-                None => mode_name(r.target_mode).to_string(),
-            },
-            r.iterations,
-            r.seconds,
-            r.baseline_seconds
-        );
+        // A case that cannot be faired is a row of the table (a missed goal), not the end of the benchmark.
+        let row = run_case_with(case, &params, &extras).map_err(|e| (case.name.clone(), e.0));
+        rows.push((case.split.clone(), row));
     }
-    println!();
-    println!("Deviations are in units of the light spacing s: distance of each faired highlight node inside the region to the clean surface's line of the same index.");
-    println!("\"Movable nodes\": only the nodes on an edge or vertex that touches a movable vertex; the region's outer two rings stay fixed so that no line outside it changes, and a defect reaching into them stays there for every method.");
+    let mut all_ok = true;
+    for split in ["tune", "check"] {
+        let half: Vec<&Result<QualityRow, (String, String)>> =
+            rows.iter().filter(|(s, _)| s == split).map(|(_, r)| r).collect();
+        if half.is_empty() {
+            continue;
+        }
+        all_ok &= print_half(split, &half, &extras);
+    }
+    println!("Ratios are RMS line deviations over the defective input's, inside the region: each highlight node's distance to the clean surface's line of the same index, in spacings.");
+    println!("Default: the defaults (targets chosen by validation, the region's outer two rings fixed). Free border: every region vertex moves, as CGAL's fair frees them. Restricted bi-Laplacian: Sheen's baseline on the default's movable vertices. Oracle: the clean surface on every movable vertex, the outer rings as they are.");
     if !all_ok {
-        eprintln!("sheen: warning: the goal (highlight ≤ bi-Laplacian and ≤ 10% of the defective input) was missed on some case");
+        eprintln!("sheen: warning: a goal was missed on some case (see the table)");
     }
     Ok(())
 }

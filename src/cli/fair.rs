@@ -7,7 +7,7 @@ use std::sync::atomic::AtomicBool;
 use clap::{Args, ValueEnum};
 
 use super::{check_outputs, load_light, load_mesh, write_outputs, CliError};
-use crate::core::fairing::{fair, FairingParams, Method, Progress, Region, TargetMode};
+use crate::core::fairing::{fair, Border, FairingParams, Method, Progress, Region, TargetMode};
 use crate::core::io::{LoadedMesh, OutputFile, SaveOptions};
 use crate::core::session::Session;
 use crate::core::surface::Surface;
@@ -78,6 +78,10 @@ pub struct FairArgs {
     /// What the highlight lines are faired towards (default: auto).
     #[arg(long, value_enum)]
     pub targets: Option<TargetsArg>,
+    /// Move every region vertex (as CGAL's fair does) instead of keeping the region's outer two rings
+    /// fixed; the highlight lines just outside the region then change too.
+    #[arg(long)]
+    pub free_border: bool,
 }
 
 /// Reads REGION.json and maps it onto the loaded mesh.
@@ -119,6 +123,7 @@ pub fn run(args: FairArgs) -> Result<(), CliError> {
             Some(TargetsArg::Field) => TargetMode::Field,
             None => defaults.target_mode,
         },
+        border: if args.free_border { Border::Free } else { defaults.border },
         ..defaults
     };
     let lights = match (&session, args.light.is_empty()) {
@@ -183,6 +188,15 @@ pub fn run(args: FairArgs) -> Result<(), CliError> {
             "sheen: warning: the region spans a sharp crease ({} edges sharper than {}°); fairing rounds it off",
             outcome.report.crease_edges,
             crate::core::fairing::CREASE_ANGLE_DEGREES
+        );
+    }
+    if let Some(choice) = outcome.report.target_choice.as_ref().filter(|c| c.do_no_harm) {
+        eprintln!(
+            "sheen: warning: no target source predicts the surface around the region better ({:.4} s) than the \
+             region already fits it ({:.4} s): the region was left as it is; try --method bilaplacian or a \
+             larger region",
+            choice.validation_error,
+            choice.change.unwrap_or(0.0)
         );
     }
     for r in &outcome.report.runs_without_target {

@@ -6,6 +6,7 @@ pub mod areas;
 pub mod dense;
 pub mod export;
 pub mod fairing;
+pub mod features;
 pub mod fuzzing;
 pub mod highlight;
 pub mod io;

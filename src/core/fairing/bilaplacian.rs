@@ -67,8 +67,15 @@ pub fn fill(
         }
     }
     let mut coeffs: Vec<(u32, f64)> = Vec::new();
+    // A fixed vertex on a design crease: its one-sided Laplacian is no curvature, and its row would couple
+    // the two sides of the crease.
+    let sharp = crate::core::features::sharp_vertices(mesh, topo);
     for i in 0..mesh.vertex_count() {
-        if !involved[i] || areas[i] <= 0.0 || (rows == Rows::Interior && topo.is_boundary_vertex(i)) {
+        if !involved[i]
+            || areas[i] <= 0.0
+            || (rows == Rows::Interior && topo.is_boundary_vertex(i))
+            || (sharp[i] && variable[i] == u32::MAX)
+        {
             continue;
         }
         let scale = 1.0 / (2.0 * areas[i]);

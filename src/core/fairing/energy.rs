@@ -118,6 +118,9 @@ pub enum TargetMode {
     /// fairing report names the mode it resolved to.
     #[default]
     Auto,
+    /// Resolved only, by [`TargetMode::Auto`]: the validation chose the bi-Laplacian baseline's own fill
+    /// (or found that no candidate can tell the defect from its surroundings), so the run is the baseline.
+    Baseline,
 }
 
 /// The target highlight distance field of one light array over the region (for [`TargetMode::Field`]).
@@ -137,7 +140,11 @@ impl TargetMode {
     pub fn project(self, r: DVec3, t: DVec3) -> DVec3 {
         match self {
             TargetMode::Point => r,
-            TargetMode::Normal | TargetMode::Field | TargetMode::Predicted | TargetMode::Auto => r - t * r.dot(t),
+            TargetMode::Normal
+            | TargetMode::Field
+            | TargetMode::Predicted
+            | TargetMode::Auto
+            | TargetMode::Baseline => r - t * r.dot(t),
         }
     }
 }

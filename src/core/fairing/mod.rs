@@ -6,6 +6,7 @@
 
 pub mod anisotropy;
 mod bilaplacian;
+pub mod choice;
 pub mod contours;
 pub mod derivatives;
 pub mod energy;
@@ -24,7 +25,7 @@ use serde::Serialize;
 use self::energy::{assemble, Evaluation, Objective};
 pub use self::energy::{FairMode, FieldTarget, TargetMode};
 use self::patch::Patch;
-pub use self::region::{Region, RegionError};
+pub use self::region::{Border, Region, RegionError};
 use self::targets::{build_targets, translate_site, RunTarget, UntargetedRun};
 use crate::core::highlight::HighlightError;
 use crate::core::light::LightArray;
@@ -63,6 +64,9 @@ pub struct FairingParams {
     pub start_from_baseline: bool,
     /// Which part of the curvature vector the fairness energy measures (highlight method).
     pub fair_mode: FairMode,
+    /// Whether the region's outer rings stay fixed (the default, the paper's) or every region vertex moves
+    /// (CGAL's choice), for both methods.
+    pub border: Border,
 }
 
 impl Default for FairingParams {
@@ -77,6 +81,7 @@ impl Default for FairingParams {
             target_mode: TargetMode::Auto,
             start_from_baseline: false,
             fair_mode: FairMode::Normal,
+            border: Border::Fixed,
         }
     }
 }
@@ -205,6 +210,15 @@ pub struct FairingReport {
     /// The predicted targets' figures, where a prediction was made ([`TargetMode::Auto`] and
     /// [`TargetMode::Predicted`]), whether or not it was used (`params.target_mode` says).
     pub prediction: Option<PredictionReport>,
+    /// How [`TargetMode::Auto`] chose the targets: every candidate's validation error on the band of rings
+    /// just outside the region, the one chosen, and whether it fell back to the baseline ([`choice`]).
+    pub target_choice: Option<choice::TargetChoice>,
+    /// Triangles touching a movable vertex that face against their neighbours in the input (folded by the
+    /// defect); the run starts from the baseline's fill then, which unfolds them.
+    pub folded_input_faces: usize,
+    /// Triangles touching a movable vertex that face against the input's orientation after the run (the
+    /// reverse of it where the input was folded); 0 unless a fold could not be undone.
+    pub reversed_faces: usize,
 }
 
 /// How the predicted targets were made and how far the two predictions agreed ([`predict::Prediction`]).
@@ -269,6 +283,11 @@ pub struct FairingOutcome {
 
 /// Everything prepared before the first iteration: the patch, the targets and the objective's fixed data.
 pub struct Prepared {
+    /// The region the fairing works on (with [`Border::Free`], the user's region grown by two rings; see
+    /// [`region::working_region`]), on the full mesh.
+    pub region: Region,
+    /// Whether the user's region's outer rings stay fixed.
+    pub border: Border,
     /// The region's neighbourhood.
     pub patch: Patch,
     /// The targets of every light array.
@@ -286,6 +305,8 @@ pub struct Prepared {
     /// Field targets per light array (where the highlight distance is defined over the whole region);
     /// computed by the fairing only in [`TargetMode::Field`].
     pub fields: Vec<FieldTarget>,
+    /// How [`TargetMode::Auto`] chose the targets, once [`resolve_targets`] ran.
+    pub choice: Option<choice::TargetChoice>,
     /// Time spent.
     pub times: PhaseTimes,
 }
@@ -324,10 +345,17 @@ fn crease_edges(patch: &Patch) -> usize {
 }
 
 /// Cuts out the patch and builds the targets (also used by the app to preview the blue curves).
-pub fn prepare(surface: &Surface, region: &Region, lights: &[LightArray]) -> Result<Prepared, FairingError> {
+pub fn prepare(
+    surface: &Surface,
+    region: &Region,
+    lights: &[LightArray],
+    border: Border,
+) -> Result<Prepared, FairingError> {
     let t0 = Instant::now();
     let mut times = PhaseTimes::default();
-    let movable = region::movable_vertices(region, surface.topology())?;
+    let sharp = crate::core::features::sharp_vertices(surface.mesh(), surface.topology());
+    let (work, movable) = region::working_region(region, surface.topology(), border, &sharp)?;
+    let region = &work;
     let patch = Patch::new(surface.mesh(), surface.topology(), region, &movable, patch::PATCH_RINGS)?;
     let rings = patch::target_rings(surface.mesh(), surface.topology(), region);
     let target_patch = Patch::new(surface.mesh(), surface.topology(), region, &movable, rings)?;
@@ -355,8 +383,13 @@ pub fn prepare(surface: &Surface, region: &Region, lights: &[LightArray]) -> Res
         .map(|&[a, b, c]| triangle_cross(p[a as usize], p[b as usize], p[c as usize]).length() / 2.0)
         .sum();
     let length_scale = if area > 0.0 { area.sqrt() } else { mean_edge_length.max(f64::MIN_POSITIVE) };
+    // A crease's one-sided curvature is the design's, not a defect's.
     let fair_vertices: Vec<u32> = (0..pmesh.vertex_count() as u32)
-        .filter(|&v| patch.region.contains(v) && !ptopo.is_boundary_vertex(v as usize))
+        .filter(|&v| {
+            patch.region.contains(v)
+                && !ptopo.is_boundary_vertex(v as usize)
+                && !sharp[patch.global_of_local[v as usize] as usize]
+        })
         .collect();
     times.setup = t0.elapsed().as_secs_f64();
     let t1 = Instant::now();
@@ -385,6 +418,8 @@ pub fn prepare(surface: &Surface, region: &Region, lights: &[LightArray]) -> Res
     }
     times.targets = t1.elapsed().as_secs_f64();
     Ok(Prepared {
+        region: work.clone(),
+        border,
         patch,
         targets,
         untargeted,
@@ -393,6 +428,7 @@ pub fn prepare(surface: &Surface, region: &Region, lights: &[LightArray]) -> Res
         mean_edge_length,
         region_area: area.max(f64::MIN_POSITIVE),
         fields: Vec::new(),
+        choice: None,
         times,
     })
 }
@@ -461,7 +497,7 @@ pub fn fair(
         return Err(FairingError::NoLight);
     }
     let start = Instant::now();
-    let mut prepared = prepare(surface, region, lights)?;
+    let mut prepared = prepare(surface, region, lights, params.border)?;
     let mut report = FairingReport {
         params: *params,
         region_vertices: region.len(),
@@ -476,6 +512,9 @@ pub fn fair(
         times: prepared.times,
         max_displacement: 0.0,
         prediction: None,
+        target_choice: None,
+        folded_input_faces: 0,
+        reversed_faces: 0,
     };
     let movable_global: Vec<u32> =
         prepared.patch.movable.iter().map(|&v| prepared.patch.global_of_local[v as usize]).collect();
@@ -487,17 +526,9 @@ pub fn fair(
             report.converged = true;
             positions
         }
-        Method::Highlight => run_highlight(
-            surface,
-            region,
-            &mut prepared,
-            lights,
-            params,
-            &mut report,
-            &movable_global,
-            progress,
-            cancel,
-        )?,
+        Method::Highlight => {
+            run_highlight(surface, &mut prepared, lights, params, &mut report, &movable_global, progress, cancel)?
+        }
     };
     let mut positions = surface.mesh().positions().to_vec();
     let before = positions.clone();
@@ -591,19 +622,24 @@ fn region_inradius(patch: &Patch) -> f64 {
 /// will aim at.
 pub fn resolve_targets(
     surface: &Surface,
-    region: &Region,
     prepared: &mut Prepared,
     lights: &[LightArray],
     requested: TargetMode,
     cancel: &AtomicBool,
 ) -> Result<(TargetMode, Option<PredictionReport>), FairingError> {
     prepared.fields.clear();
+    prepared.choice = None;
     // The arrays with runs through the region (with a target or not).
     let with_runs: Vec<bool> = (0..lights.len())
         .map(|k| prepared.targets.iter().any(|t| t.light == k) || prepared.untargeted.iter().any(|u| u.light == k))
         .collect();
+    if requested == TargetMode::Auto && !lights.is_empty() {
+        if let Some(mode) = choose_by_validation(surface, prepared, lights, &with_runs, cancel)? {
+            return Ok((mode, None));
+        }
+    }
     let prediction = if matches!(requested, TargetMode::Auto | TargetMode::Predicted) && !lights.is_empty() {
-        predict::predict_targets(surface, region, &prepared.patch, lights, &with_runs, cancel)?
+        predict::predict_targets(surface, &prepared.region, &prepared.patch, lights, &with_runs, cancel)?
     } else {
         None
     };
@@ -643,11 +679,79 @@ pub fn resolve_targets(
     Ok((mode, figures))
 }
 
+/// [`TargetMode::Auto`] by validation ([`choice`]): scores every candidate on the hidden band, builds the
+/// winner's targets into `prepared` and returns the mode they need ([`TargetMode::Baseline`] for the
+/// baseline's fill, or where no candidate tells the defect from its surroundings); `Ok(None)` where the
+/// band cannot be hidden or the winner's targets cannot be built (the caller falls back to the prediction's
+/// spread).
+fn choose_by_validation(
+    surface: &Surface,
+    prepared: &mut Prepared,
+    lights: &[LightArray],
+    with_runs: &[bool],
+    cancel: &AtomicBool,
+) -> Result<Option<TargetMode>, FairingError> {
+    use choice::Candidate;
+    let Some(validation) = choice::validate(
+        surface,
+        &prepared.region,
+        &prepared.patch,
+        lights,
+        with_runs,
+        prepared.mean_edge_length,
+        prepared.border,
+        cancel,
+    )?
+    else {
+        return Ok(None);
+    };
+    let mut choice = validation.choice;
+    let patch = &prepared.patch;
+    let models: Vec<crate::core::highlight::HighlightModel> =
+        lights.iter().map(|l| patch.surface.highlight_lines(l).unwrap_or_default()).collect();
+    let (mode, fields) = match choice.chosen {
+        Candidate::Ogh => (TargetMode::Normal, Vec::new()),
+        Candidate::Field => (TargetMode::Field, field_targets(patch, lights, cancel)?),
+        Candidate::Fill { margin, anisotropic } => {
+            let a = if anisotropic { validation.anisotropy } else { anisotropy::Anisotropy::ISOTROPIC };
+            match predict::fill_targets(surface, &prepared.region, patch, lights, with_runs, margin, a, cancel)? {
+                Some(fields) if margin > 0 => (TargetMode::Predicted, fields),
+                Some(fields) => (TargetMode::Baseline, fields),
+                None => return Ok(None),
+            }
+        }
+    };
+    choice.change = match choice.chosen {
+        Candidate::Ogh => choice::ogh_change(patch, &models, &prepared.targets, lights),
+        _ => choice::field_change(patch, &models, &fields, lights),
+    };
+    choice.do_no_harm = choice.change.is_some_and(|c| c <= choice.validation_error);
+    let (mode, fields) = if choice.do_no_harm && mode != TargetMode::Baseline {
+        // The baseline's fill, for the preview: it is what the run will do.
+        let baseline = predict::fill_targets(
+            surface,
+            &prepared.region,
+            patch,
+            lights,
+            with_runs,
+            0,
+            anisotropy::Anisotropy::ISOTROPIC,
+            cancel,
+        )?;
+        (TargetMode::Baseline, baseline.unwrap_or_default())
+    } else {
+        (mode, fields)
+    };
+    // With the baseline the fields only show its lines in the preview; the run does not follow them.
+    prepared.fields = fields;
+    prepared.choice = Some(choice);
+    Ok(Some(mode))
+}
+
 /// Algorithm 2 on the patch; returns the final patch positions.
 #[allow(clippy::too_many_arguments)]
 fn run_highlight(
     surface: &Surface,
-    region: &Region,
     prepared: &mut Prepared,
     lights: &[LightArray],
     params: &FairingParams,
@@ -657,10 +761,25 @@ fn run_highlight(
     cancel: &AtomicBool,
 ) -> Result<Vec<DVec3>, FairingError> {
     let t = Instant::now();
-    let (mut mode, prediction) = resolve_targets(surface, region, prepared, lights, params.target_mode, cancel)?;
+    let (mut mode, prediction) = resolve_targets(surface, prepared, lights, params.target_mode, cancel)?;
     report.times.targets += t.elapsed().as_secs_f64();
     report.prediction = prediction;
     report.params.target_mode = mode;
+    report.target_choice = prepared.choice.clone();
+    if prepared.choice.as_ref().is_some_and(|c| c.do_no_harm) {
+        // No candidate can tell the defect from its surroundings: writing a prediction could only make the
+        // region worse. It is left as it is (the report and the app say so and propose the baseline or a
+        // larger region).
+        report.converged = true;
+        return Ok(prepared.patch.surface.mesh().positions().to_vec());
+    }
+    if mode == TargetMode::Baseline {
+        let t = Instant::now();
+        let positions = bilaplacian::solve(&prepared.patch, cancel)?;
+        report.times.solve += t.elapsed().as_secs_f64();
+        report.converged = true;
+        return Ok(positions);
+    }
     // The energy's field term does not care where its targets came from.
     if mode == TargetMode::Predicted {
         mode = TargetMode::Field;
@@ -682,10 +801,29 @@ fn run_highlight(
     let n = patch.movable.len();
     let triangles = patch.surface.mesh().triangles();
     let topology = patch.surface.topology();
-    // Triangles that can change: those with a movable corner, checked for flips after every step.
+    // Triangles that can change: those with a movable corner, checked for flips after every step against
+    // their orientation in the input, or its reverse where the defect folded them (`folded`).
     let moving_triangles: Vec<usize> =
         (0..triangles.len()).filter(|&t| triangles[t].iter().any(|&v| patch.is_movable(v))).collect();
-    let start_positions = if params.start_from_baseline {
+    let input = patch.surface.mesh().positions();
+    let folded = folded_triangles(patch, &moving_triangles);
+    let reference: Vec<DVec3> = moving_triangles
+        .iter()
+        .zip(&folded)
+        .map(|(&t, &f)| {
+            let [a, b, c] = triangles[t].map(|i| i as usize);
+            let n = triangle_cross(input[a], input[b], input[c]);
+            if f {
+                -n
+            } else {
+                n
+            }
+        })
+        .collect();
+    report.folded_input_faces = folded.iter().filter(|&&f| f).count();
+    // A fold cannot be undone by steps along the normals that never pass through a flat triangle: start
+    // from the baseline's fill, which unfolds it (as CGAL's fair does).
+    let start_positions = if params.start_from_baseline || report.folded_input_faces > 0 {
         let t = Instant::now();
         let p = bilaplacian::solve(patch, cancel)?;
         report.times.solve += t.elapsed().as_secs_f64();
@@ -768,11 +906,13 @@ fn run_highlight(
             for (k, &v) in patch.movable.iter().enumerate() {
                 trial[v as usize] += eval.normals[v as usize] * (solution.x[k] * factor);
             }
-            let flips = moving_triangles.iter().any(|&t| {
+            // A triangle that faces its reference way must keep facing it; one that does not yet (a fold
+            // still being undone) may do anything but is counted at the end.
+            let flips = moving_triangles.iter().zip(&reference).any(|(&t, r)| {
                 let [a, b, c] = triangles[t].map(|i| i as usize);
-                let before = triangle_cross(p[a], p[b], p[c]);
+                let now = triangle_cross(p[a], p[b], p[c]);
                 let after = triangle_cross(trial[a], trial[b], trial[c]);
-                before.dot(after) <= 0.0 && before.length_squared() > 0.0
+                r.dot(now) > 0.0 && r.dot(after) <= 0.0
             });
             if !flips {
                 let candidate = objective.evaluate(trial)?;
@@ -810,5 +950,30 @@ fn run_highlight(
             break;
         }
     }
+    let p = &eval.positions;
+    report.reversed_faces = moving_triangles
+        .iter()
+        .zip(&reference)
+        .filter(|(&t, r)| {
+            let [a, b, c] = triangles[t].map(|i| i as usize);
+            r.dot(triangle_cross(p[a], p[b], p[c])) <= 0.0
+        })
+        .count();
     Ok(eval.positions)
+}
+
+/// Which of `triangles` (of the patch) the input has folded over: facing against the mean normal of their
+/// corners (the area-weighted vertex normals, which the neighbouring triangles dominate).
+fn folded_triangles(patch: &Patch, triangles: &[usize]) -> Vec<bool> {
+    let mesh = patch.surface.mesh();
+    let p = mesh.positions();
+    let normals = patch.surface.normals();
+    triangles
+        .iter()
+        .map(|&t| {
+            let [a, b, c] = mesh.triangles()[t].map(|i| i as usize);
+            let n = triangle_cross(p[a], p[b], p[c]);
+            n.length_squared() > 0.0 && n.dot(normals[a] + normals[b] + normals[c]) < 0.0
+        })
+        .collect()
 }

@@ -25,7 +25,7 @@ use super::energy::FieldTarget;
 #[cfg(doc)]
 use super::energy::TargetMode;
 use super::patch::{Patch, PATCH_RINGS};
-use super::region::{distance_to_outside, movable_vertices, rings_from, Region};
+use super::region::{distance_to_outside, movable_off_features, rings_from, rings_from_blocked, Region};
 use super::{region_side, FairingError};
 use crate::core::areas::barycentric_areas;
 use crate::core::highlight::HighlightField;
@@ -170,12 +170,69 @@ pub fn predict_targets(
 /// surface is the design's but for the defect's faint tail. (Bands reaching out to the far fill's data,
 /// twice the margin, gave the same results on the benchmark to ±0.0001 s, at the cost of a search over the
 /// whole mesh.)
-fn band_anisotropy(patch: &Patch, depth: u32) -> Anisotropy {
+pub fn band_anisotropy(patch: &Patch, depth: u32) -> Anisotropy {
     let positions = patch.surface.mesh().positions();
     let normals = patch.surface.normals();
     let (p, n): (Vec<DVec3>, Vec<DVec3>) =
         (0..positions.len()).filter(|&v| patch.rings_out[v] >= 1).map(|v| (positions[v], normals[v])).unzip();
     Anisotropy::estimate(&p, &n, f64::from(depth.max(1)) * patch.surface.mean_edge_length())
+}
+
+/// The highlight field of the predicted surface `predicted` (positions of `patch`'s vertices) read where
+/// each vertex would go moving along its normal, as the fairing moves it, with the predicted normal there:
+/// a fill also slides vertices along the surface, which moves the highlight distance along the lines
+/// without changing the shape.
+pub fn read_predicted_field(patch: &Patch, predicted: &[DVec3], light: &LightArray) -> HighlightField {
+    let positions = patch.surface.mesh().positions();
+    let normals = patch.surface.normals();
+    let predicted_normals = vertex_normals_of(predicted, patch.surface.mesh().triangles());
+    let along: Vec<DVec3> =
+        positions.iter().zip(normals).zip(predicted).map(|((&p, &n), &q)| p + n * (q - p).dot(n)).collect();
+    HighlightField::new(&along, &predicted_normals, light)
+}
+
+/// The field targets of one fill (margin `grow_rings`, Laplacian `anisotropy`) for the arrays with runs
+/// through the region: the predicted u at the region's vertices two or more edges inside, wherever the
+/// predicted and the present normals face the same side of the light plane (elsewhere, near a silhouette,
+/// there is no target; the rest of the region keeps its). `Ok(None)` where the fill cannot be made or no
+/// vertex gets a target.
+#[allow(clippy::too_many_arguments)]
+pub fn fill_targets(
+    surface: &Surface,
+    region: &Region,
+    patch: &Patch,
+    lights: &[LightArray],
+    with_runs: &[bool],
+    grow_rings: u32,
+    anisotropy: Anisotropy,
+    cancel: &AtomicBool,
+) -> Result<Option<Vec<FieldTarget>>, FairingError> {
+    let Some(predicted) = predicted_positions(surface, region, patch, grow_rings, anisotropy, cancel)? else {
+        return Ok(None);
+    };
+    let depth = distance_to_outside(&patch.region, patch.surface.topology());
+    let positions = patch.surface.mesh().positions();
+    let normals = patch.surface.normals();
+    let mut fields = Vec::new();
+    for (k, light) in lights.iter().enumerate() {
+        if !with_runs.get(k).copied().unwrap_or(false) {
+            continue;
+        }
+        let now = HighlightField::new(positions, normals, light);
+        let field = read_predicted_field(patch, &predicted, light);
+        let vertices: Vec<u32> = (0..depth.len() as u32)
+            .filter(|&v| {
+                let v = v as usize;
+                (2..u32::MAX).contains(&depth[v]) && now.side[v] != 0 && field.side[v] == now.side[v]
+            })
+            .collect();
+        if vertices.is_empty() {
+            continue;
+        }
+        let target = vertices.iter().map(|&v| field.u[v as usize]).collect();
+        fields.push(FieldTarget { light: k, vertices, target });
+    }
+    Ok((!fields.is_empty()).then_some(fields))
 }
 
 /// The positions of the vertices of `patch` (the fairing's patch around `region`) on the predicted
@@ -195,7 +252,9 @@ pub fn predicted_positions(
 ) -> Result<Option<Vec<DVec3>>, FairingError> {
     let topology = surface.topology();
     let mesh = surface.mesh();
-    let ring_of = rings_from(topology, region.vertices(), grow_rings);
+    // The margin does not grow across a design crease, and crease vertices do not move.
+    let sharp = crate::core::features::sharp_vertices(mesh, topology);
+    let ring_of = rings_from_blocked(topology, region.vertices(), grow_rings, &sharp);
     // The margin stays off the mesh's border (the region itself may reach it).
     let border: Vec<u32> = (0..mesh.vertex_count() as u32)
         .filter(|&v| ring_of[v as usize] <= grow_rings && topology.is_boundary_vertex(v as usize))
@@ -215,11 +274,12 @@ pub fn predicted_positions(
         Ok(r) => r,
         Err(e) => return usable(e.into()),
     };
-    let wide =
-        match movable_vertices(&grown, topology).and_then(|m| Patch::new(mesh, topology, &grown, &m, PATCH_RINGS)) {
-            Ok(w) => w,
-            Err(e) => return usable(e.into()),
-        };
+    let wide = match movable_off_features(&grown, topology, &sharp)
+        .and_then(|m| Patch::new(mesh, topology, &grown, &m, PATCH_RINGS))
+    {
+        Ok(w) => w,
+        Err(e) => return usable(e.into()),
+    };
     let p = wide.surface.mesh().positions();
     let filled =
         match bilaplacian::fill(&wide, p, &wide.variable, wide.movable.len(), Rows::Interior, anisotropy, cancel) {
@@ -241,6 +301,7 @@ pub fn predicted_positions(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::core::fairing::region::movable_vertices;
     use crate::core::shapes;
 
     fn plane(x: f64, y: f64) -> f64 {

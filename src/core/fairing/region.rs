@@ -304,6 +304,104 @@ pub fn movable_vertices(region: &Region, topology: &Topology) -> Result<Vec<u32>
     Ok(movable)
 }
 
+/// Which region vertices the fairing may move.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Border {
+    /// The paper's promise: the region's outer two rings stay fixed, so every highlight line outside the
+    /// region is untouched (only vertices three or more edges inside move).
+    #[default]
+    Fixed,
+    /// Every region vertex off the mesh boundary moves, as CGAL's `fair` frees them: the lines just
+    /// outside the region change too (the nodes whose normals depend on a moved vertex).
+    Free,
+}
+
+/// The region the fairing works on and the vertices it moves, for `border`. With [`Border::Fixed`] it is
+/// the region and its [`movable_vertices`]; with [`Border::Free`] it is the region grown by two rings (the
+/// support of the region's vertices: nodes there change when they move) and every region vertex that
+/// would be movable in it, so nothing outside `region` moves.
+///
+/// Vertices on a design crease (`sharp`, [`crate::core::features`]) never move, like the mesh boundary.
+pub fn working_region(
+    region: &Region,
+    topology: &Topology,
+    border: Border,
+    sharp: &[bool],
+) -> Result<(Region, Vec<u32>), RegionError> {
+    match border {
+        Border::Fixed => Ok((region.clone(), movable_off_features(region, topology, sharp)?)),
+        Border::Free => {
+            if region.inside.len() != topology.vertex_count() {
+                return Err(RegionError::Invalid("the region was made for another mesh".into()));
+            }
+            if region.is_empty() {
+                return Err(RegionError::Empty);
+            }
+            let enclosed = distance_to_outside(region, topology)
+                .iter()
+                .enumerate()
+                .filter(|&(v, &d)| d == u32::MAX && !topology.vertex_triangles(v).is_empty())
+                .count();
+            if enclosed > 0 {
+                return Err(RegionError::NoFixedBorder { vertices: enclosed });
+            }
+            let mut grown = region.clone();
+            grown.grow(topology);
+            grown.grow(topology);
+            let movable: Vec<u32> =
+                movable_off_features(&grown, topology, sharp)?.into_iter().filter(|&v| region.contains(v)).collect();
+            if movable.is_empty() {
+                return Err(RegionError::NoMovable { rings: 1 });
+            }
+            Ok((grown, movable))
+        }
+    }
+}
+
+/// [`movable_vertices`] without the vertices on a design crease (`sharp`, per vertex; an empty slice for
+/// none). Where every movable vertex lies on a crease (a region drawn along one), the crease is what the
+/// user asked to fair, and they all stay movable.
+pub fn movable_off_features(region: &Region, topology: &Topology, sharp: &[bool]) -> Result<Vec<u32>, RegionError> {
+    let movable = movable_vertices(region, topology)?;
+    if sharp.is_empty() {
+        return Ok(movable);
+    }
+    let kept: Vec<u32> = movable.into_iter().filter(|&v| !sharp.get(v as usize).copied().unwrap_or(false)).collect();
+    if kept.is_empty() {
+        return movable_vertices(region, topology);
+    }
+    Ok(kept)
+}
+
+/// [`rings_from`] that does not pass through `blocked` vertices: they get their ring number but the search
+/// does not continue from them (a fill's margin stops at a crease).
+pub fn rings_from_blocked(topology: &Topology, seeds: Vec<u32>, max_rings: u32, blocked: &[bool]) -> Vec<u32> {
+    let mut ring = vec![u32::MAX; topology.vertex_count()];
+    for &v in &seeds {
+        ring[v as usize] = 0;
+    }
+    let mut frontier: Vec<u32> =
+        seeds.into_iter().filter(|&v| !blocked.get(v as usize).copied().unwrap_or(false)).collect();
+    let mut d = 0;
+    while !frontier.is_empty() && d < max_rings {
+        d += 1;
+        let mut next = Vec::new();
+        for &v in &frontier {
+            for &w in topology.neighbors(v as usize) {
+                if ring[w as usize] == u32::MAX {
+                    ring[w as usize] = d;
+                    if !blocked.get(w as usize).copied().unwrap_or(false) {
+                        next.push(w);
+                    }
+                }
+            }
+        }
+        frontier = next;
+    }
+    ring
+}
+
 /// Graph distance (in edges) from each region vertex to the nearest vertex outside the region; 0 outside.
 /// A region covering a whole component without outside vertices gets `u32::MAX` there.
 pub fn distance_to_outside(region: &Region, topology: &Topology) -> Vec<u32> {

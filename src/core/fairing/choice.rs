@@ -1,0 +1,511 @@
+//! Choosing the targets by validation on the data a run has ([`TargetMode::Auto`]), instead of by constants
+//! calibrated on generated surfaces.
+//!
+//! Every candidate target source predicts the surface (or its lines) inside a hole from what lies around it:
+//! the paper's OGH curves from the lines' ends and tangents, the bi-harmonic fill of the highlight distance
+//! field, and fills of the surface itself from margins of several widths, isotropic and soft across the
+//! part's bend ([`super::anisotropy`]); the narrowest of them, with no margin, is the bi-Laplacian
+//! baseline's own fill. Which one predicts best depends on the part, and the run can measure it: a band of
+//! [`HIDDEN_RINGS`] rings just outside the region is known (it is not defective) but is hidden, together
+//! with the region and the [`KEPT_RINGS`] rings beyond the band that any fill keeps fixed, and every
+//! candidate predicts the band from further out. The candidate whose lines in the band land closest to the
+//! known lines (RMS distance across the lines, in spacings) gives the targets; when it is the baseline's
+//! fill, the run is the baseline.
+//!
+//! The same candidate, applied to the region, moves the region's lines by some amount. When that change is
+//! no larger than the candidate's own validation error, the defect is within what any prediction can tell
+//! from its surroundings, and fairing towards it is as likely to make the region worse as better: the run
+//! says so ([`TargetChoice::do_no_harm`]) and leaves the region as it is, and the app proposes the baseline
+//! or a larger region.
+
+use std::sync::atomic::AtomicBool;
+
+use glam::DVec3;
+use rayon::prelude::*;
+use serde::Serialize;
+
+use super::anisotropy::Anisotropy;
+use super::energy::FieldTarget;
+#[cfg(doc)]
+use super::energy::TargetMode;
+use super::patch::{target_rings, Patch, PATCH_RINGS};
+use super::predict::{band_anisotropy, grow_rings_for, predicted_positions, read_predicted_field};
+use super::region::{distance_to_outside, movable_off_features, rings_from, Border, Region};
+use super::targets::{build_targets, match_run, node_places, RunTarget};
+use super::FairingError;
+use crate::core::highlight::{HighlightField, HighlightModel, NodeSite};
+use crate::core::light::LightArray;
+use crate::core::surface::Surface;
+
+/// Width, in rings, of the known band just outside the region on which the candidates are validated.
+pub const HIDDEN_RINGS: u32 = 2;
+
+/// Rings beyond the band hidden as well: every fill keeps the outer two rings of what it fills fixed
+/// (method.md §2), so hiding them too lets the band itself be predicted, by every candidate alike.
+pub const KEPT_RINGS: u32 = 2;
+
+/// How many times better than every other candidate the baseline's own fill must predict the band to be
+/// chosen when the region's outer rings stay fixed. The validation cannot see one of the baseline's
+/// weaknesses there: its data are the region's own outer rings, where a defect's tail still lies, while the
+/// band is predicted from clean rings further out for every candidate. Fills from a margin skip the tail; so
+/// where they predict about as well, they win. With a free border the baseline's data lie outside the
+/// region, like every other candidate's, and the plain smallest error decides.
+pub const BASELINE_ADVANTAGE: f64 = 2.0;
+
+/// A candidate must predict at least this fraction of the band's nodes to be compared (a fill whose normals
+/// turn to the other side of the light plane there has no lines to compare).
+const MIN_COVERAGE: f64 = 0.5;
+
+/// A source of targets.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "lowercase", tag = "kind")]
+pub enum Candidate {
+    /// The paper's OGH curves, one per run between its ends outside the region.
+    Ogh,
+    /// The bi-harmonic fill of the highlight distance field.
+    Field,
+    /// A bi-Laplacian fill of the surface from `margin` rings past the region (0: the baseline's own fill),
+    /// soft across the part's bend where `anisotropic`.
+    Fill {
+        /// Rings the region is grown by.
+        margin: u32,
+        /// Whether the Laplacian is the anisotropic one.
+        anisotropic: bool,
+    },
+}
+
+impl Candidate {
+    /// A short name for reports and the app.
+    pub fn name(&self) -> String {
+        match *self {
+            Candidate::Ogh => "OGH curves".into(),
+            Candidate::Field => "field fill".into(),
+            Candidate::Fill { margin: 0, .. } => "baseline fill".into(),
+            Candidate::Fill { margin, anisotropic: false } => format!("fill, {margin}-ring margin"),
+            Candidate::Fill { margin, anisotropic: true } => format!("anisotropic fill, {margin}-ring margin"),
+        }
+    }
+
+    /// Whether this is the bi-Laplacian baseline's own fill.
+    pub fn is_baseline(&self) -> bool {
+        matches!(self, Candidate::Fill { margin: 0, .. })
+    }
+}
+
+/// How well one candidate predicted the hidden band.
+#[derive(Debug, Clone, Serialize)]
+pub struct CandidateScore {
+    /// The candidate.
+    pub candidate: Candidate,
+    /// Its name.
+    pub name: String,
+    /// RMS distance, across the lines, of its predicted band lines from the known ones, in spacings;
+    /// `None` where it could not predict the band.
+    pub validation_error: Option<f64>,
+    /// Band nodes it predicted.
+    pub samples: usize,
+}
+
+/// The outcome of the validation: every candidate's score and the one chosen.
+#[derive(Debug, Clone, Serialize)]
+pub struct TargetChoice {
+    /// Every candidate, in the order tried.
+    pub candidates: Vec<CandidateScore>,
+    /// The candidate with the smallest validation error.
+    pub chosen: Candidate,
+    /// Its validation error (spacings).
+    pub validation_error: f64,
+    /// RMS distance, across the lines, by which the chosen candidate would move the region's lines
+    /// (spacings); `None` where it could not be measured.
+    pub change: Option<f64>,
+    /// The change is no larger than the validation error: no candidate can tell the defect from its
+    /// surroundings better than leaving the region as it is, and the run leaves it as it is.
+    pub do_no_harm: bool,
+    /// Nodes of the hidden band.
+    pub band_nodes: usize,
+}
+
+/// One band node: where it is and how fast the highlight distance changes there.
+#[derive(Debug, Clone, Copy)]
+struct Sample {
+    /// Light array.
+    light: usize,
+    /// Its level m.
+    m: i64,
+    /// The first vertex of its edge (or its vertex).
+    a: u32,
+    /// The second vertex of its edge (or its vertex again).
+    b: u32,
+    /// The interpolation weight of `a` (1 for a node at a vertex).
+    weight_a: f64,
+    /// `|∇u|·s`: how much `u` changes over one spacing of distance across the lines.
+    density: f64,
+    /// Index in its model.
+    node: u32,
+}
+
+/// Validates the candidates for the region `region` (the fairing's working region on the full mesh) of
+/// `surface`, whose fairing patch is `patch`, for the arrays with runs (`with_runs`). `Ok(None)` where the
+/// band cannot be hidden (the region and its band reach the mesh's border all round, or non-manifold
+/// edges) or holds no line.
+pub fn validate(
+    surface: &Surface,
+    region: &Region,
+    patch: &Patch,
+    lights: &[LightArray],
+    with_runs: &[bool],
+    mean_edge_length: f64,
+    border: Border,
+    cancel: &AtomicBool,
+) -> Result<Option<Validation>, FairingError> {
+    let topology = surface.topology();
+    let mesh = surface.mesh();
+    let mut held = region.clone();
+    for _ in 0..HIDDEN_RINGS + KEPT_RINGS {
+        held.grow(topology);
+    }
+    let sharp = crate::core::features::sharp_vertices(mesh, topology);
+    let Ok(movable) = movable_off_features(&held, topology, &sharp) else { return Ok(None) };
+    let Ok(vpatch) = Patch::new(mesh, topology, &held, &movable, PATCH_RINGS) else { return Ok(None) };
+    let ring = rings_of_region(&vpatch, region);
+    let mut models = Vec::with_capacity(lights.len());
+    let mut samples = Vec::new();
+    for (k, light) in lights.iter().enumerate() {
+        let model = match with_runs.get(k) {
+            Some(true) => vpatch.surface.highlight_lines(light).ok(),
+            _ => None,
+        };
+        if let Some(model) = &model {
+            samples.extend(band_samples(&vpatch, model, &ring, k, light.spacing()));
+        }
+        models.push(model);
+    }
+    if samples.is_empty() {
+        return Ok(None);
+    }
+    // The candidates' fills, one per core.
+    let depth = distance_to_outside(&patch.region, patch.surface.topology());
+    let deepest = depth.iter().copied().filter(|&d| d != u32::MAX).max().unwrap_or(0);
+    let margin = grow_rings_for(deepest);
+    let anisotropy = band_anisotropy(patch, deepest);
+    let mut fills = vec![(0, false), (margin, false), (2 * margin, false)];
+    if !anisotropy.is_isotropic() {
+        fills.extend([(margin, true), (2 * margin, true)]);
+    }
+    let filled: Vec<Result<Option<Vec<DVec3>>, FairingError>> = fills
+        .par_iter()
+        .map(|&(g, aniso)| {
+            let a = if aniso { anisotropy } else { Anisotropy::ISOTROPIC };
+            predicted_positions(surface, &held, &vpatch, g, a, cancel)
+        })
+        .collect();
+    let mut scores = Vec::new();
+    for (&(g, aniso), result) in fills.iter().zip(filled) {
+        let candidate = Candidate::Fill { margin: g, anisotropic: aniso };
+        let error = match result? {
+            Some(predicted) => {
+                let fields: Vec<Option<HighlightField>> = lights
+                    .iter()
+                    .enumerate()
+                    .map(|(k, light)| models[k].as_ref().map(|_| read_predicted_field(&vpatch, &predicted, light)))
+                    .collect();
+                field_error(&samples, &models, &fields)
+            }
+            None => None,
+        };
+        scores.push(score(candidate, error, samples.len()));
+    }
+    // The field fill.
+    let fields = super::field_targets(&vpatch, lights, cancel)?;
+    let field_fields: Vec<Option<HighlightField>> = (0..lights.len())
+        .map(|k| {
+            let model = models[k].as_ref()?;
+            let target = fields.iter().find(|f| f.light == k)?;
+            Some(overlay(&model.field, target))
+        })
+        .collect();
+    scores.push(score(Candidate::Field, field_error(&samples, &models, &field_fields), samples.len()));
+    // The OGH curves, built exactly as the fairing builds them, for the held region.
+    let ogh = ogh_error(surface, &held, &movable, region, lights, with_runs, mean_edge_length);
+    scores.push(score(Candidate::Ogh, ogh, samples.len()));
+    if cancel.load(std::sync::atomic::Ordering::Relaxed) {
+        return Err(FairingError::Cancelled);
+    }
+    let Some((validation_error, chosen)) = pick(&scores, border == Border::Fixed) else { return Ok(None) };
+    Ok(Some(Validation {
+        choice: TargetChoice {
+            candidates: scores,
+            chosen,
+            validation_error,
+            change: None,
+            do_no_harm: false,
+            band_nodes: samples.len(),
+        },
+        anisotropy,
+    }))
+}
+
+/// What [`validate`] found, with what is needed to build the chosen targets.
+#[derive(Debug, Clone)]
+pub struct Validation {
+    /// The scores and the choice (its `change` is filled in by [`measure_change`]).
+    pub choice: TargetChoice,
+    /// The anisotropic Laplacian the anisotropic fills used.
+    pub anisotropy: Anisotropy,
+}
+
+/// The candidate with the smallest validation error, except that the baseline's fill must predict the band
+/// [`BASELINE_ADVANTAGE`] times better than the best other candidate to be chosen (`fixed_border`).
+fn pick(scores: &[CandidateScore], fixed_border: bool) -> Option<(f64, Candidate)> {
+    let advantage = if fixed_border { BASELINE_ADVANTAGE } else { 1.0 };
+    let best = |baseline: bool| {
+        scores
+            .iter()
+            .filter(|s| s.candidate.is_baseline() == baseline)
+            .filter_map(|s| s.validation_error.map(|e| (e, s.candidate)))
+            .min_by(|a, b| a.0.total_cmp(&b.0))
+    };
+    match (best(false), best(true)) {
+        (Some(other), Some(base)) if base.0 * advantage < other.0 => Some(base),
+        (Some(other), _) => Some(other),
+        (None, base) => base,
+    }
+}
+
+fn score(candidate: Candidate, error: Option<(f64, usize)>, total: usize) -> CandidateScore {
+    let (validation_error, samples) = match error {
+        Some((e, n)) if n as f64 >= MIN_COVERAGE * total as f64 && e.is_finite() => (Some(e), n),
+        Some((_, n)) => (None, n),
+        None => (None, 0),
+    };
+    CandidateScore { candidate, name: candidate.name(), validation_error, samples }
+}
+
+/// Rings from `region` (full-mesh vertices) for each vertex of `patch`, up to the band and a ring more.
+fn rings_of_region(patch: &Patch, region: &Region) -> Vec<u32> {
+    let seeds: Vec<u32> = (0..patch.global_of_local.len() as u32)
+        .filter(|&l| region.contains(patch.global_of_local[l as usize]))
+        .collect();
+    rings_from(patch.surface.topology(), seeds, HIDDEN_RINGS + 1)
+}
+
+/// The nodes of `model` in the band (`1..=HIDDEN_RINGS` rings from the region, both ends of their edge
+/// outside it), with their interpolation weights and line density.
+fn band_samples(patch: &Patch, model: &HighlightModel, ring: &[u32], light: usize, spacing: f64) -> Vec<Sample> {
+    let topology = patch.surface.topology();
+    let density = densities(patch, &model.field);
+    let mut out = Vec::new();
+    for (i, node) in model.nodes.iter().enumerate() {
+        let (a, b, weight_a) = match node.site {
+            NodeSite::Vertex(v) => (v, v, 1.0),
+            NodeSite::Edge(e) => {
+                let [a, b] = topology.edges()[e as usize];
+                let (ua, ub) = (model.field.u[a as usize], model.field.u[b as usize]);
+                (a, b, (node.m as f64 - ub) / (ua - ub))
+            }
+        };
+        let (ra, rb) = (ring[a as usize], ring[b as usize]);
+        if ra == 0 || rb == 0 || ra.min(rb) > HIDDEN_RINGS || !patch.trusted(a) || !patch.trusted(b) {
+            continue;
+        }
+        let g = 0.5 * (density[a as usize] + density[b as usize]);
+        if !(g.is_finite() && g > 0.0 && weight_a.is_finite()) {
+            continue;
+        }
+        out.push(Sample { light, m: node.m, a, b, weight_a, density: g * spacing, node: i as u32 });
+    }
+    out
+}
+
+/// `|∇u|` per vertex of `patch`: the area-weighted mean over its triangles whose corners all have `u`
+/// defined on one side.
+fn densities(patch: &Patch, field: &HighlightField) -> Vec<f64> {
+    let mesh = patch.surface.mesh();
+    let p = mesh.positions();
+    let n = p.len();
+    let (mut sum, mut weight) = (vec![0.0; n], vec![0.0; n]);
+    for &[a, b, c] in mesh.triangles() {
+        let (a, b, c) = (a as usize, b as usize, c as usize);
+        let s = field.side[a];
+        if s == 0 || field.side[b] != s || field.side[c] != s {
+            continue;
+        }
+        let cross = (p[b] - p[a]).cross(p[c] - p[a]);
+        let area2 = cross.length();
+        if area2 <= 0.0 {
+            continue;
+        }
+        let normal = cross / area2;
+        let gradient = (normal.cross(p[c] - p[b]) * field.u[a]
+            + normal.cross(p[a] - p[c]) * field.u[b]
+            + normal.cross(p[b] - p[a]) * field.u[c])
+            / area2;
+        let g = gradient.length();
+        for v in [a, b, c] {
+            sum[v] += area2 * g;
+            weight[v] += area2;
+        }
+    }
+    sum.iter().zip(&weight).map(|(s, w)| if *w > 0.0 { s / w } else { 0.0 }).collect()
+}
+
+/// RMS of `(u'(node) − m) / (|∇u|·s)` over the samples, with `u'` from `fields` (per light): the distance
+/// across the lines, in spacings, of the predicted lines from the known nodes. Samples where the predicted
+/// normals face the other side of the plane are left out. Returns the RMS and how many samples it used.
+fn field_error(
+    samples: &[Sample],
+    models: &[Option<HighlightModel>],
+    fields: &[Option<HighlightField>],
+) -> Option<(f64, usize)> {
+    let (mut sum, mut count) = (0.0, 0usize);
+    for s in samples {
+        let (Some(model), Some(field)) = (&models[s.light], &fields[s.light]) else { continue };
+        let (a, b) = (s.a as usize, s.b as usize);
+        let side = model.field.side[a];
+        if field.side[a] != side || field.side[b] != side {
+            continue;
+        }
+        let u = s.weight_a * field.u[a] + (1.0 - s.weight_a) * field.u[b];
+        let d = (u - s.m as f64) / s.density;
+        if d.is_finite() {
+            sum += d * d;
+            count += 1;
+        }
+    }
+    (count > 0).then(|| ((sum / count as f64).sqrt(), count))
+}
+
+/// A field with the values of `target` put in.
+fn overlay(field: &HighlightField, target: &FieldTarget) -> HighlightField {
+    let mut out = field.clone();
+    for (&v, &u) in target.vertices.iter().zip(&target.target) {
+        out.u[v as usize] = u;
+    }
+    out
+}
+
+/// RMS distance, in spacings, from the band nodes of every run through `held` to the run's OGH curve, built
+/// as the fairing builds it; `None` where no curve could be built.
+fn ogh_error(
+    surface: &Surface,
+    held: &Region,
+    movable: &[u32],
+    region: &Region,
+    lights: &[LightArray],
+    with_runs: &[bool],
+    step: f64,
+) -> Option<(f64, usize)> {
+    let mesh = surface.mesh();
+    let topology = surface.topology();
+    let rings = target_rings(mesh, topology, held);
+    let tpatch = Patch::new(mesh, topology, held, movable, rings).ok()?;
+    let ring = rings_of_region(&tpatch, region);
+    let (mut sum, mut count) = (0.0, 0usize);
+    for (k, light) in lights.iter().enumerate() {
+        if !with_runs.get(k).copied().unwrap_or(false) {
+            continue;
+        }
+        let Ok(model) = tpatch.surface.highlight_lines(light) else { continue };
+        let band: Vec<bool> = {
+            let mut band = vec![false; model.nodes.len()];
+            for s in band_samples(&tpatch, &model, &ring, k, light.spacing()) {
+                band[s.node as usize] = true;
+            }
+            band
+        };
+        let (targets, _) = build_targets(&tpatch, &model, k, step);
+        let places = node_places(&model);
+        for target in &targets {
+            let Some(run) = match_run(&tpatch, &model, &places, target) else { continue };
+            let curve = sample_curve(target);
+            for &node in &run[1..run.len().saturating_sub(1)] {
+                if !band[node as usize] {
+                    continue;
+                }
+                let d = distance_to_polyline(model.nodes[node as usize].position, &curve) / light.spacing();
+                sum += d * d;
+                count += 1;
+            }
+        }
+    }
+    (count > 0).then(|| ((sum / count as f64).sqrt(), count))
+}
+
+/// Points along a target's OGH curve, dense enough for distances to it.
+fn sample_curve(target: &RunTarget) -> Vec<DVec3> {
+    const SAMPLES: usize = 128;
+    (0..=SAMPLES).map(|i| target.curve.point(i as f64 / SAMPLES as f64)).collect()
+}
+
+/// Distance from `p` to a polyline.
+fn distance_to_polyline(p: DVec3, line: &[DVec3]) -> f64 {
+    line.windows(2)
+        .map(|w| {
+            let d = w[1] - w[0];
+            let t =
+                if d.length_squared() > 0.0 { ((p - w[0]).dot(d) / d.length_squared()).clamp(0.0, 1.0) } else { 0.0 };
+            p.distance(w[0] + d * t)
+        })
+        .fold(f64::INFINITY, f64::min)
+}
+
+/// RMS distance across the lines, in spacings, by which the field targets `fields` would move the nodes of
+/// the region's lines (`models`: the present lines of `patch`), over the region's nodes whose field is
+/// targeted: how large the defect looks to this candidate.
+pub fn field_change(
+    patch: &Patch,
+    models: &[HighlightModel],
+    fields: &[FieldTarget],
+    lights: &[LightArray],
+) -> Option<f64> {
+    let topology = patch.surface.topology();
+    let (mut sum, mut count) = (0.0, 0usize);
+    for target in fields {
+        let (Some(model), Some(light)) = (models.get(target.light), lights.get(target.light)) else { continue };
+        let density = densities(patch, &model.field);
+        let mut value = vec![f64::NAN; model.field.u.len()];
+        for (&v, &u) in target.vertices.iter().zip(&target.target) {
+            value[v as usize] = u;
+        }
+        for node in &model.nodes {
+            let (a, b, wa) = match node.site {
+                NodeSite::Vertex(v) => (v as usize, v as usize, 1.0),
+                NodeSite::Edge(e) => {
+                    let [a, b] = topology.edges()[e as usize];
+                    let (a, b) = (a as usize, b as usize);
+                    (a, b, (node.m as f64 - model.field.u[b]) / (model.field.u[a] - model.field.u[b]))
+                }
+            };
+            let u = wa * value[a] + (1.0 - wa) * value[b];
+            let g = 0.5 * (density[a] + density[b]) * light.spacing();
+            let d = (u - node.m as f64) / g;
+            if d.is_finite() {
+                sum += d * d;
+                count += 1;
+            }
+        }
+    }
+    (count > 0).then(|| (sum / count as f64).sqrt())
+}
+
+/// RMS distance, in spacings, from the region's nodes on the runs of `targets` to their OGH curves.
+pub fn ogh_change(
+    patch: &Patch,
+    models: &[HighlightModel],
+    targets: &[RunTarget],
+    lights: &[LightArray],
+) -> Option<f64> {
+    let (mut sum, mut count) = (0.0, 0usize);
+    let places: Vec<Vec<Option<(u32, u32)>>> = models.iter().map(node_places).collect();
+    for target in targets {
+        let (Some(model), Some(light)) = (models.get(target.light), lights.get(target.light)) else { continue };
+        let Some(run) = match_run(patch, model, &places[target.light], target) else { continue };
+        let curve = sample_curve(target);
+        for &node in &run[1..run.len().saturating_sub(1)] {
+            let d = distance_to_polyline(model.nodes[node as usize].position, &curve) / light.spacing();
+            sum += d * d;
+            count += 1;
+        }
+    }
+    (count > 0).then(|| (sum / count as f64).sqrt())
+}
