@@ -280,13 +280,15 @@ fn fair_writes_the_mesh_and_the_report() {
         assert!(doc["times"][key].is_f64(), "{key}");
     }
     assert_eq!(doc["converged"], true);
-    // The smooth panel's prediction is trusted, and the report says so.
-    assert_eq!(doc["params"]["target_mode"], "predicted", "{}", doc["prediction"]);
-    assert!(doc["prediction"]["spread"].as_f64().is_some_and(|s| s < 0.015), "{}", doc["prediction"]);
-    assert!(doc["prediction"]["grow_rings"].as_u64().is_some_and(|r| (4..=16).contains(&r)));
-    // The panel bends gently both ways: the fill is only mildly anisotropic.
-    let ratio = doc["prediction"]["stiffness_ratio"].as_f64().expect("stiffness_ratio");
-    assert!(ratio > 0.2 && ratio <= 1.0, "{}", doc["prediction"]);
+    // On the smooth panel the validation picks a fill from a margin, and the report lists every candidate.
+    assert_eq!(doc["params"]["target_mode"], "predicted", "{}", doc["target_choice"]);
+    let choice = &doc["target_choice"];
+    assert_eq!(choice["chosen"]["kind"], "fill", "{choice}");
+    assert!(choice["chosen"]["margin"].as_u64().is_some_and(|r| (4..=32).contains(&r)), "{choice}");
+    assert!(choice["validation_error"].as_f64().is_some_and(|e| e < 0.05), "{choice}");
+    assert!(choice["candidates"].as_array().is_some_and(|c| c.len() >= 5), "{choice}");
+    assert_eq!(choice["do_no_harm"], false);
+    assert_eq!(doc["reversed_faces"], 0);
     // Only v lines changed; comments, groups and faces are kept byte for byte, same vertex count.
     let before = std::fs::read_to_string(&obj).expect("read");
     let after = std::fs::read_to_string(&out).expect("read");

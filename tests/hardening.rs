@@ -34,9 +34,16 @@ fn entries(dir: &Path) -> Vec<String> {
     v
 }
 
-/// The demo-like panel as OBJ text.
+/// The panel with a dent near the middle (so that a fairing moves vertices).
+fn dented_panel(n: usize) -> sheen::core::Mesh {
+    let height =
+        |x: f64, y: f64| shapes::panel_height(x, y) - 0.012 * (-((x - 0.1).powi(2) + y * y) / 0.15f64.powi(2)).exp();
+    shapes::height_field(n, n, (-1.0, 1.0), (-1.0, 1.0), 0.3, 9, height).expect("mesh")
+}
+
+/// The dented panel as OBJ text.
 fn panel_obj(n: usize) -> String {
-    let mesh = shapes::height_field(n, n, (-1.0, 1.0), (-1.0, 1.0), 0.3, 9, shapes::panel_height).expect("mesh");
+    let mesh = dented_panel(n);
     let mut text = String::new();
     for p in mesh.positions() {
         text.push_str(&format!("v {:?} {:?} {:?}\n", p.x, p.y, p.z));
@@ -63,7 +70,7 @@ fn panel_case(dir: &Path) -> (PathBuf, PathBuf, PathBuf) {
 
 /// The panel as a glTF with its positions and indices in the external buffer `bin_name`.
 fn panel_gltf(dir: &Path, name: &str, bin_name: &str) -> PathBuf {
-    let mesh = shapes::height_field(25, 25, (-1.0, 1.0), (-1.0, 1.0), 0.3, 9, shapes::panel_height).expect("mesh");
+    let mesh = dented_panel(25);
     let mut bin = Vec::new();
     let (mut lo, mut hi) = ([f32::INFINITY; 3], [f32::NEG_INFINITY; 3]);
     for p in mesh.positions() {
@@ -453,7 +460,7 @@ fn light_arrays_numbering_sources_beyond_i32_are_refused() {
 #[test]
 fn info_is_exact_at_extreme_scales_and_fair_refuses_them() {
     let dir = tempfile::tempdir().expect("tempdir");
-    let mesh = shapes::height_field(9, 9, (-1.0, 1.0), (-1.0, 1.0), 0.3, 9, shapes::panel_height).expect("mesh");
+    let mesh = dented_panel(9);
     let surface = sheen::core::surface::Surface::new(mesh.clone());
     let unit = surface.mean_edge_length();
     for scale in [1e160, 1e-200] {
