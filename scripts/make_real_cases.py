@@ -274,16 +274,16 @@ def make_case(spec, mesh_dir, out_dir, sources):
         json.dump({'vertices': [int(v) for v in region]}, fh)
     with open(os.path.join(case_dir, 'light.json'), 'w') as fh:
         json.dump(light, fh)
-    # Amplitude: measured at a small first guess, where the line displacement is linear in it, scaled to
-    # target_rms, and measured again (the figure recorded); once more if that is off by over 25%.
+    # Amplitude: measured at a small first guess, where the line displacement is linear in it, and scaled
+    # to target_rms (one evaluation per case; `measured_rms_spacings` is the figure at the small guess,
+    # scaled the same way, so it is an estimate; the benchmark reports the defective input's own value).
     amplitude = 0.002 * reach
-    measured = None
-    for _ in range(3):
+    write_obj(os.path.join(case_dir, 'dented.obj'), V + (amplitude * profile)[:, None] * N, F)
+    measured = input_rms(case_dir)
+    if measured:
+        amplitude *= target_rms / measured
+        measured = target_rms
         write_obj(os.path.join(case_dir, 'dented.obj'), V + (amplitude * profile)[:, None] * N, F)
-        measured = input_rms(case_dir)
-        if not measured or abs(measured / target_rms - 1.0) < 0.25:
-            break
-        amplitude *= min(20.0, max(0.05, target_rms / measured))
     src = sources.get(mesh_name, {})
     meta = {'case': name, 'mesh': mesh_name, 'package': src.get('package'), 'version': src.get('version'),
             'path_in_package': src.get('path'), 'split': split, 'seed': seed, 'site_kind': kind, 'site': site,

@@ -428,3 +428,101 @@ fn predicted_targets_without_a_prediction_fall_back_to_the_ogh_curves() {
     assert_eq!(out.report.params.target_mode, TargetMode::Normal);
     assert!(out.report.prediction.is_none());
 }
+
+/// A defect that folds triangles over (a vertex pushed past its neighbours): the result unfolds them, as
+/// CGAL's fair does, and no other triangle turns against the input's orientation.
+#[test]
+fn a_folded_input_is_unfolded_and_nothing_else_flips() {
+    use sheen::core::fairing::TargetMode;
+    let case = dent_case(40, 1.0);
+    let mut p = case.dented.positions().to_vec();
+    // The vertex nearest the region's centroid, pushed sideways by 1.6 edge lengths: its star folds.
+    let inside: Vec<usize> = (0..p.len()).filter(|&v| case.region.contains(v as u32)).collect();
+    let mid = inside.iter().map(|&v| p[v]).sum::<DVec3>() / inside.len() as f64;
+    let centre = inside
+        .iter()
+        .copied()
+        .min_by(|&a, &b| p[a].distance(mid).total_cmp(&p[b].distance(mid)))
+        .expect("a region vertex");
+    let edge = 2.0 / 39.0;
+    p[centre].x += 1.6 * edge;
+    let folded = Mesh::new(p, case.dented.triangles().to_vec()).expect("mesh");
+    let surface = Surface::new(folded.clone());
+    let facing_up = |positions: &[DVec3]| {
+        folded
+            .triangles()
+            .iter()
+            .filter(|t| {
+                let [a, b, c] = t.map(|i| positions[i as usize]);
+                (b - a).cross(c - a).z <= 0.0
+            })
+            .count()
+    };
+    assert!(facing_up(folded.positions()) > 0, "the input is folded");
+    for mode in [TargetMode::Auto, TargetMode::Normal] {
+        let params = FairingParams { target_mode: mode, ..FairingParams::default() };
+        let out =
+            fair(&surface, &case.region, &[case.light], &params, &mut |_| {}, &AtomicBool::new(false)).expect("fair");
+        assert!(out.report.folded_input_faces > 0, "{mode:?}: the fold was not seen");
+        assert_eq!(
+            facing_up(&out.positions),
+            0,
+            "{mode:?}: a triangle still faces down: {:?} folded {} reversed {} movable {}",
+            out.report.params.target_mode,
+            out.report.folded_input_faces,
+            out.report.reversed_faces,
+            out.report.movable_vertices
+        );
+        assert_eq!(out.report.reversed_faces, 0, "{mode:?}");
+        assert!(!out.report.target_choice.is_some_and(|c| c.do_no_harm), "{mode:?}: a fold is always undone");
+    }
+}
+
+/// With a free border every region vertex off the mesh boundary moves (as CGAL frees them) and nothing
+/// outside the region does; with the default border only the vertices three rings in move.
+#[test]
+fn a_free_border_moves_the_whole_region_and_nothing_outside() {
+    use sheen::core::fairing::Border;
+    let case = dent_case(40, 1.0);
+    let surface = Surface::new(case.dented.clone());
+    for method in [Method::Highlight, Method::Bilaplacian] {
+        let free = FairingParams { method, border: Border::Free, ..FairingParams::default() };
+        let fixed = FairingParams { method, ..FairingParams::default() };
+        let cancel = AtomicBool::new(false);
+        let a = fair(&surface, &case.region, &[case.light], &free, &mut |_| {}, &cancel).expect("fair");
+        let b = fair(&surface, &case.region, &[case.light], &fixed, &mut |_| {}, &cancel).expect("fair");
+        assert_eq!(a.report.movable_vertices, case.region.len(), "{method:?}");
+        assert!(b.report.movable_vertices < a.report.movable_vertices);
+        for (v, (q, p)) in a.positions.iter().zip(case.dented.positions()).enumerate() {
+            if !case.region.contains(v as u32) {
+                assert!(q == p, "{method:?}: vertex {v} outside the region moved");
+            }
+        }
+    }
+}
+
+/// A crease of the part that runs through the region (a roof ridge, 90°) is the design: its vertices stay
+/// where they are while the dent beside it is faired.
+#[test]
+fn a_design_crease_through_the_region_is_kept() {
+    let roof = |x: f64, _y: f64| 1.0 - x.abs();
+    let dent = |x: f64, y: f64| roof(x, y) - 0.01 * (-((x - 0.12).powi(2) + y * y) / 0.08f64.powi(2)).exp();
+    let dented = shapes::height_field(61, 61, (-1.0, 1.0), (-1.0, 1.0), 0.0, 1, dent).expect("mesh");
+    let region = Region::from_sphere(dented.positions(), DVec3::new(0.1, 0.0, roof(0.1, 0.0)), 0.3).expect("region");
+    let light =
+        LightArray::new(DVec3::new(0.0, 0.0, 2.0), DVec3::Z, DVec3::new(0.3, 1.0, 0.0), 0.03, None).expect("light");
+    let surface = Surface::new(dented.clone());
+    for method in [Method::Highlight, Method::Bilaplacian] {
+        let params = FairingParams { method, ..FairingParams::default() };
+        let out = fair(&surface, &region, &[light], &params, &mut |_| {}, &AtomicBool::new(false)).expect("fair");
+        let mut moved = 0;
+        for (v, (q, p)) in out.positions.iter().zip(dented.positions()).enumerate() {
+            if p.x.abs() < 1e-9 {
+                assert!(q == p, "{method:?}: ridge vertex {v} moved");
+            } else if q != p {
+                moved += 1;
+            }
+        }
+        assert!(moved > 10, "{method:?}: the dent beside the ridge was not faired");
+    }
+}

@@ -219,7 +219,7 @@ pub fn preview_region(job: PreviewJob, cancel: &AtomicBool) -> PreviewResult {
     if job.region.is_empty() {
         return result;
     }
-    let sharp = crate::core::features::sharp_vertices(job.surface.mesh(), job.surface.topology());
+    let sharp = crate::core::features::design_creases(job.surface.mesh(), job.surface.topology(), &job.region);
     let movable = match region::working_region(&job.region, job.surface.topology(), job.border, &sharp).map(|(_, m)| m)
     {
         Ok(m) if m.is_empty() => {

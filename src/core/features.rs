@@ -46,6 +46,54 @@ pub fn sharp_edges(mesh: &Mesh, topology: &Topology, degrees: f64) -> Vec<bool> 
         .collect()
 }
 
+/// For each vertex, whether it lies on a design crease near `region`: a chain of sharp edges
+/// ([`sharp_vertices`]) that reaches a vertex outside the region. The surface outside the region is the
+/// design; a chain of sharp edges wholly inside it is the defect's own (a deep dent on a coarse mesh folds
+/// its triangles too), which fairing must be free to remove.
+pub fn design_creases(mesh: &Mesh, topology: &Topology, region: &crate::core::fairing::Region) -> Vec<bool> {
+    let sharp_edge = sharp_edges(mesh, topology, SHARP_ANGLE_DEGREES);
+    let n = mesh.vertex_count();
+    let mut on_sharp = vec![false; n];
+    for (e, &s) in sharp_edge.iter().enumerate() {
+        if s {
+            let [a, b] = topology.edges()[e];
+            on_sharp[a as usize] = true;
+            on_sharp[b as usize] = true;
+        }
+    }
+    let mut component = vec![u32::MAX; n];
+    let mut keep = vec![false; n];
+    let mut members = Vec::new();
+    for start in 0..n {
+        if !on_sharp[start] || component[start] != u32::MAX {
+            continue;
+        }
+        // The chain of sharp edges through `start`.
+        members.clear();
+        component[start] = start as u32;
+        members.push(start as u32);
+        let mut at = 0;
+        let mut outside = false;
+        while at < members.len() {
+            let v = members[at] as usize;
+            at += 1;
+            outside |= !region.contains(v as u32);
+            for (&w, &e) in topology.neighbors(v).iter().zip(topology.neighbor_edges(v)) {
+                if sharp_edge[e as usize] && component[w as usize] == u32::MAX {
+                    component[w as usize] = start as u32;
+                    members.push(w);
+                }
+            }
+        }
+        if outside {
+            for &v in &members {
+                keep[v as usize] = true;
+            }
+        }
+    }
+    keep
+}
+
 /// For each vertex, whether it lies on a sharp edge ([`SHARP_ANGLE_DEGREES`]).
 pub fn sharp_vertices(mesh: &Mesh, topology: &Topology) -> Vec<bool> {
     let mut sharp = vec![false; mesh.vertex_count()];
@@ -74,6 +122,11 @@ mod tests {
             let topology = Topology::new(&mesh);
             let sharp = sharp_vertices(&mesh, &topology);
             assert_eq!(sharp, vec![expected, expected, false, false], "{angle}°");
+            // A fold wholly inside a region is the defect's; one that leaves it is the design's.
+            let all = crate::core::fairing::Region::from_vertices(4, &[0, 1, 2, 3]).expect("region");
+            assert_eq!(design_creases(&mesh, &topology, &all), vec![false; 4]);
+            let part = crate::core::fairing::Region::from_vertices(4, &[0, 2, 3]).expect("region");
+            assert_eq!(design_creases(&mesh, &topology, &part), sharp);
         }
     }
 }

@@ -55,6 +55,44 @@ pub fn fill(
     let geometry = mesh.positions();
     let weights = anisotropy.edge_weights(geometry, mesh.triangles(), topo);
     let areas = mixed_areas(geometry, mesh.triangles());
+    fill_with(patch, values, variable, n, rows, &weights, &areas, cancel)
+}
+
+/// The baseline's fill on a folded patch: the cotangent weights of folded triangles are meaningless (they
+/// turn negative and pull the fold in), so every weight is kept non-negative and every area positive, as
+/// CGAL's "secure" cotangent weights do. The result has no fold; it starts the highlight iterations.
+pub fn solve_unfolding(patch: &Patch, cancel: &AtomicBool) -> Result<Vec<DVec3>, FairingError> {
+    let mesh = patch.surface.mesh();
+    let topo = patch.surface.topology();
+    let geometry = mesh.positions();
+    let weights: Vec<f64> = Anisotropy::ISOTROPIC
+        .edge_weights(geometry, mesh.triangles(), topo)
+        .into_iter()
+        .map(|w| if w.is_finite() { w.max(0.0) } else { 0.0 } + 1e-3)
+        .collect();
+    let mut areas = mixed_areas(geometry, mesh.triangles());
+    let mean = areas.iter().map(|a| a.abs()).sum::<f64>() / areas.len().max(1) as f64;
+    for a in &mut areas {
+        *a = a.abs().max(1e-3 * mean);
+    }
+    let p = mesh.positions();
+    fill_with(patch, p, &patch.variable, patch.movable.len(), Rows::All, &weights, &areas, cancel)
+}
+
+/// [`fill`] with the operator's edge weights and vertex areas given.
+#[allow(clippy::too_many_arguments)]
+fn fill_with(
+    patch: &Patch,
+    values: &[DVec3],
+    variable: &[u32],
+    n: usize,
+    rows: Rows,
+    weights: &[f64],
+    areas: &[f64],
+    cancel: &AtomicBool,
+) -> Result<Vec<DVec3>, FairingError> {
+    let mesh = patch.surface.mesh();
+    let topo = patch.surface.topology();
     let p = values;
     let mut triplets: Vec<(u32, u32, f64)> = Vec::new();
     let mut c = [vec![0.0; n], vec![0.0; n], vec![0.0; n]];
@@ -69,7 +107,7 @@ pub fn fill(
     let mut coeffs: Vec<(u32, f64)> = Vec::new();
     // A fixed vertex on a design crease: its one-sided Laplacian is no curvature, and its row would couple
     // the two sides of the crease.
-    let sharp = crate::core::features::sharp_vertices(mesh, topo);
+    let sharp = crate::core::features::design_creases(mesh, topo, &patch.region);
     for i in 0..mesh.vertex_count() {
         if !involved[i]
             || areas[i] <= 0.0

@@ -164,7 +164,7 @@ pub fn validate(
     for _ in 0..HIDDEN_RINGS + KEPT_RINGS {
         held.grow(topology);
     }
-    let sharp = crate::core::features::sharp_vertices(mesh, topology);
+    let sharp = crate::core::features::design_creases(mesh, topology, region);
     let Ok(movable) = movable_off_features(&held, topology, &sharp) else { return Ok(None) };
     let Ok(vpatch) = Patch::new(mesh, topology, &held, &movable, PATCH_RINGS) else { return Ok(None) };
     let ring = rings_of_region(&vpatch, region);

@@ -353,7 +353,7 @@ pub fn prepare(
 ) -> Result<Prepared, FairingError> {
     let t0 = Instant::now();
     let mut times = PhaseTimes::default();
-    let sharp = crate::core::features::sharp_vertices(surface.mesh(), surface.topology());
+    let sharp = crate::core::features::design_creases(surface.mesh(), surface.topology(), region);
     let (work, movable) = region::working_region(region, surface.topology(), border, &sharp)?;
     let region = &work;
     let patch = Patch::new(surface.mesh(), surface.topology(), region, &movable, patch::PATCH_RINGS)?;
@@ -521,7 +521,7 @@ pub fn fair(
     let final_local = match params.method {
         Method::Bilaplacian => {
             let t = Instant::now();
-            let positions = bilaplacian::solve(&prepared.patch, cancel)?;
+            let positions = baseline_positions(&prepared.patch, cancel)?;
             report.times.solve = t.elapsed().as_secs_f64();
             report.converged = true;
             positions
@@ -725,7 +725,13 @@ fn choose_by_validation(
         Candidate::Ogh => choice::ogh_change(patch, &models, &prepared.targets, lights),
         _ => choice::field_change(patch, &models, &fields, lights),
     };
-    choice.do_no_harm = choice.change.is_some_and(|c| c <= choice.validation_error);
+    // A fold is a defect whatever the lines say: it is always undone.
+    let moving: Vec<usize> = {
+        let triangles = patch.surface.mesh().triangles();
+        (0..triangles.len()).filter(|&t| triangles[t].iter().any(|&v| patch.is_movable(v))).collect()
+    };
+    let folded = folded_triangles(patch, &moving).into_iter().any(|f| f);
+    choice.do_no_harm = !folded && choice.change.is_some_and(|c| c <= choice.validation_error);
     let (mode, fields) = if choice.do_no_harm && mode != TargetMode::Baseline {
         // The baseline's fill, for the preview: it is what the run will do.
         let baseline = predict::fill_targets(
@@ -775,7 +781,7 @@ fn run_highlight(
     }
     if mode == TargetMode::Baseline {
         let t = Instant::now();
-        let positions = bilaplacian::solve(&prepared.patch, cancel)?;
+        let positions = baseline_positions(&prepared.patch, cancel)?;
         report.times.solve += t.elapsed().as_secs_f64();
         report.converged = true;
         return Ok(positions);
@@ -822,14 +828,39 @@ fn run_highlight(
         .collect();
     report.folded_input_faces = folded.iter().filter(|&&f| f).count();
     // A fold cannot be undone by steps along the normals that never pass through a flat triangle: start
-    // from the baseline's fill, which unfolds it (as CGAL's fair does).
-    let start_positions = if params.start_from_baseline || report.folded_input_faces > 0 {
+    // from the baseline's fill, which unfolds it (as CGAL's fair does), and keep the orientation it has
+    // there (the fold's own triangles, whose corners' normals the fold corrupts, are not all found above).
+    let start_positions = if report.folded_input_faces > 0 {
+        let t = Instant::now();
+        let p = bilaplacian::solve_unfolding(patch, cancel)?;
+        report.times.solve += t.elapsed().as_secs_f64();
+        p
+    } else if params.start_from_baseline {
         let t = Instant::now();
         let p = bilaplacian::solve(patch, cancel)?;
         report.times.solve += t.elapsed().as_secs_f64();
         p
     } else {
         patch.surface.mesh().positions().to_vec()
+    };
+    let reference: Vec<DVec3> = if report.folded_input_faces > 0 {
+        moving_triangles
+            .iter()
+            .zip(&reference)
+            .map(|(&t, &r)| {
+                let [a, b, c] = triangles[t].map(|i| i as usize);
+                let n = triangle_cross(start_positions[a], start_positions[b], start_positions[c]);
+                // The baseline's orientation where it agrees with the input's (or the fold's reverse)...
+                if n.dot(r) > 0.0 || n.length_squared() == 0.0 {
+                    r
+                } else {
+                    // ...and where the fold hid a triangle from the test above, the baseline's.
+                    n
+                }
+            })
+            .collect()
+    } else {
+        reference
     };
     let t = Instant::now();
     let mut eval = objective.evaluate(start_positions)?;
@@ -960,6 +991,19 @@ fn run_highlight(
         })
         .count();
     Ok(eval.positions)
+}
+
+/// The baseline's fill of the patch: [`bilaplacian::solve`], or where the input is folded,
+/// [`bilaplacian::solve_unfolding`] (the folded triangles' cotangent weights would keep the fold).
+fn baseline_positions(patch: &Patch, cancel: &AtomicBool) -> Result<Vec<DVec3>, FairingError> {
+    let triangles = patch.surface.mesh().triangles();
+    let moving: Vec<usize> =
+        (0..triangles.len()).filter(|&t| triangles[t].iter().any(|&v| patch.is_movable(v))).collect();
+    if folded_triangles(patch, &moving).into_iter().any(|f| f) {
+        bilaplacian::solve_unfolding(patch, cancel)
+    } else {
+        bilaplacian::solve(patch, cancel)
+    }
 }
 
 /// Which of `triangles` (of the patch) the input has folded over: facing against the mean normal of their

@@ -253,7 +253,7 @@ pub fn predicted_positions(
     let topology = surface.topology();
     let mesh = surface.mesh();
     // The margin does not grow across a design crease, and crease vertices do not move.
-    let sharp = crate::core::features::sharp_vertices(mesh, topology);
+    let sharp = crate::core::features::design_creases(mesh, topology, region);
     let ring_of = rings_from_blocked(topology, region.vertices(), grow_rings, &sharp);
     // The margin stays off the mesh's border (the region itself may reach it).
     let border: Vec<u32> = (0..mesh.vertex_count() as u32)
