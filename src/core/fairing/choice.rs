@@ -123,6 +123,12 @@ pub struct TargetChoice {
     pub do_no_harm: bool,
     /// Nodes of the hidden band.
     pub band_nodes: usize,
+    /// RMS distance, across the lines, by which the result moved the region's lines (spacings), where
+    /// measured.
+    pub result_change: Option<f64>,
+    /// The result moved the lines far more than the chosen source said the defect is, and the region was
+    /// left as it is ([`crate::core::fairing::OVERREACH`]).
+    pub overreach: bool,
 }
 
 /// One band node: where it is and how fast the highlight distance changes there.
@@ -240,6 +246,8 @@ pub fn validate(
             change: None,
             do_no_harm: false,
             band_nodes: samples.len(),
+            result_change: None,
+            overreach: false,
         },
         anisotropy,
     }))

@@ -527,7 +527,9 @@ pub fn fair(
             positions
         }
         Method::Highlight => {
-            run_highlight(surface, &mut prepared, lights, params, &mut report, &movable_global, progress, cancel)?
+            let local =
+                run_highlight(surface, &mut prepared, lights, params, &mut report, &movable_global, progress, cancel)?;
+            overreach_guard(&prepared, lights, local, &mut report)
         }
     };
     let mut positions = surface.mesh().positions().to_vec();
@@ -991,6 +993,56 @@ fn run_highlight(
         })
         .count();
     Ok(eval.positions)
+}
+
+/// How many times the chosen source's own estimate of the defect (its change plus its validation error) the
+/// result may move the region's lines before the run is judged to have gone astray ([`overreach_guard`]).
+pub const OVERREACH: f64 = 3.0;
+
+/// The last line of defence of [`TargetMode::Auto`]: where the result moved the region's lines (RMS, across
+/// the lines, in spacings) by more than [`OVERREACH`] times what the chosen source said the defect is (its
+/// change plus its validation error), the fairing followed something that is not the defect (a region
+/// across a thin part, lines grazing the surface) and the region is left as it is, with the report saying
+/// so (`target_choice.do_no_harm`, `overreach`). A fold is never left.
+fn overreach_guard(
+    prepared: &Prepared,
+    lights: &[LightArray],
+    result: Vec<DVec3>,
+    report: &mut FairingReport,
+) -> Vec<DVec3> {
+    let Some(choice) = report.target_choice.as_mut() else { return result };
+    if choice.do_no_harm || report.folded_input_faces > 0 {
+        return result;
+    }
+    let Some(expected) = choice.change.map(|c| c + choice.validation_error) else { return result };
+    let patch = &prepared.patch;
+    let depth = region::distance_to_outside(&patch.region, patch.surface.topology());
+    let triangles = patch.surface.mesh().triangles();
+    let normals = crate::core::normals::vertex_normals_of(&result, triangles);
+    let models: Vec<crate::core::highlight::HighlightModel> =
+        lights.iter().map(|l| patch.surface.highlight_lines(l).unwrap_or_default()).collect();
+    let fields: Vec<FieldTarget> = lights
+        .iter()
+        .enumerate()
+        .map(|(k, light)| {
+            let field = crate::core::highlight::HighlightField::new(&result, &normals, light);
+            let vertices: Vec<u32> = (0..depth.len() as u32)
+                .filter(|&v| (1..u32::MAX).contains(&depth[v as usize]) && field.side[v as usize] != 0)
+                .collect();
+            let target = vertices.iter().map(|&v| field.u[v as usize]).collect();
+            FieldTarget { light: k, vertices, target }
+        })
+        .collect();
+    let moved = choice::field_change(patch, &models, &fields, lights);
+    choice.result_change = moved;
+    match moved {
+        Some(m) if m > OVERREACH * expected => {
+            choice.do_no_harm = true;
+            choice.overreach = true;
+            patch.surface.mesh().positions().to_vec()
+        }
+        _ => result,
+    }
 }
 
 /// The baseline's fill of the patch: [`bilaplacian::solve`], or where the input is folded,
