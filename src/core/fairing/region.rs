@@ -411,26 +411,7 @@ pub fn distance_to_outside(region: &Region, topology: &Topology) -> Vec<u32> {
 
 /// Graph distance (in edges) from the nearest of `seeds`, explored up to `max_rings`; `u32::MAX` beyond.
 pub fn rings_from(topology: &Topology, seeds: Vec<u32>, max_rings: u32) -> Vec<u32> {
-    let mut ring = vec![u32::MAX; topology.vertex_count()];
-    for &v in &seeds {
-        ring[v as usize] = 0;
-    }
-    let mut frontier = seeds;
-    let mut d = 0;
-    while !frontier.is_empty() && d < max_rings {
-        d += 1;
-        let mut next = Vec::new();
-        for &v in &frontier {
-            for &w in topology.neighbors(v as usize) {
-                if ring[w as usize] == u32::MAX {
-                    ring[w as usize] = d;
-                    next.push(w);
-                }
-            }
-        }
-        frontier = next;
-    }
-    ring
+    rings_from_blocked(topology, seeds, max_rings, &[])
 }
 
 #[cfg(test)]
