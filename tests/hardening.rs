@@ -41,9 +41,8 @@ fn dented_panel(n: usize) -> sheen::core::Mesh {
     shapes::height_field(n, n, (-1.0, 1.0), (-1.0, 1.0), 0.3, 9, height).expect("mesh")
 }
 
-/// The dented panel as OBJ text.
-fn panel_obj(n: usize) -> String {
-    let mesh = dented_panel(n);
+/// A mesh as OBJ text (shortest round-trip coordinates).
+fn obj_text(mesh: &sheen::core::Mesh) -> String {
     let mut text = String::new();
     for p in mesh.positions() {
         text.push_str(&format!("v {:?} {:?} {:?}\n", p.x, p.y, p.z));
@@ -52,6 +51,11 @@ fn panel_obj(n: usize) -> String {
         text.push_str(&format!("f {} {} {}\n", t[0] + 1, t[1] + 1, t[2] + 1));
     }
     text
+}
+
+/// The dented panel as OBJ text.
+fn panel_obj(n: usize) -> String {
+    obj_text(&dented_panel(n))
 }
 
 const LIGHT: &str = r#"{"origin":[0,0,1.0],"plane_normal":[0,0,1],"direction":[0.9578262852211513,0.28734788556634544,0],"spacing":0.04}"#;
@@ -401,13 +405,7 @@ fn weld_of_a_dense_cluster_is_fast_and_a_huge_tolerance_warns() {
 fn fairing_a_region_that_covers_a_whole_closed_mesh_is_refused() {
     let dir = tempfile::tempdir().expect("tempdir");
     let sphere = shapes::uv_sphere(DVec3::ZERO, 1.0, 16, 24).expect("sphere");
-    let mut text = String::new();
-    for p in sphere.positions() {
-        text.push_str(&format!("v {:?} {:?} {:?}\n", p.x, p.y, p.z));
-    }
-    for t in sphere.triangles() {
-        text.push_str(&format!("f {} {} {}\n", t[0] + 1, t[1] + 1, t[2] + 1));
-    }
+    let text = obj_text(&sphere);
     let mesh = dir.path().join("sphere.obj");
     std::fs::write(&mesh, text).expect("write");
     let region = dir.path().join("all.json");
@@ -464,14 +462,8 @@ fn info_is_exact_at_extreme_scales_and_fair_refuses_them() {
     let surface = sheen::core::surface::Surface::new(mesh.clone());
     let unit = surface.mean_edge_length();
     for scale in [1e160, 1e-200] {
-        let mut text = String::new();
-        for p in mesh.positions() {
-            let q = *p * scale;
-            text.push_str(&format!("v {:?} {:?} {:?}\n", q.x, q.y, q.z));
-        }
-        for t in mesh.triangles() {
-            text.push_str(&format!("f {} {} {}\n", t[0] + 1, t[1] + 1, t[2] + 1));
-        }
+        let scaled: Vec<DVec3> = mesh.positions().iter().map(|p| *p * scale).collect();
+        let text = obj_text(&sheen::core::Mesh::new(scaled, mesh.triangles().to_vec()).expect("mesh"));
         let path = dir.path().join("scaled.obj");
         std::fs::write(&path, text).expect("write");
         let o = sheen(&["info", s(&path), "--json"]);
