@@ -281,7 +281,7 @@ fn fair_writes_the_mesh_and_the_report() {
     }
     assert_eq!(doc["converged"], true);
     // On the smooth panel the validation picks a fill from a margin, and the report lists every candidate.
-    assert_eq!(doc["params"]["target_mode"], "predicted", "{}", doc["target_choice"]);
+    assert_eq!(doc["params"]["target_source"], "predicted", "{}", doc["target_choice"]);
     let choice = &doc["target_choice"];
     assert_eq!(choice["chosen"]["kind"], "fill", "{choice}");
     assert!(choice["chosen"]["margin"].as_u64().is_some_and(|r| (4..=32).contains(&r)), "{choice}");
@@ -317,7 +317,7 @@ fn fair_writes_the_mesh_and_the_report() {
     let o = fair(&obj, &region, &light, &out3, &["--targets", "ogh", "--report", &s(&report3)]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let doc: serde_json::Value = serde_json::from_slice(&std::fs::read(&report3).expect("read")).expect("json");
-    assert_eq!(doc["params"]["target_mode"], "normal");
+    assert_eq!(doc["params"]["target_source"], "normal");
     assert!(doc["prediction"].is_null());
 }
 

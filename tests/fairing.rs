@@ -274,25 +274,25 @@ fn willmore_energy_of_a_unit_sphere_is_four_pi_and_scale_invariant() {
 #[test]
 fn auto_targets_predict_on_smooth_panels_and_along_the_fender_ridge() {
     use sheen::cli::builtin_cases;
-    use sheen::core::fairing::TargetMode;
+    use sheen::core::fairing::TargetSource;
     let cases = builtin_cases().expect("cases");
     let cancel = AtomicBool::new(false);
-    let chosen = |name: &str, mode: TargetMode, method: Method| {
+    let chosen = |name: &str, mode: TargetSource, method: Method| {
         let case = cases.iter().find(|c| c.name == name).expect("case");
         let surface = Surface::new(case.dented.clone());
-        let params = FairingParams { target_mode: mode, method, max_iterations: 20, ..FairingParams::default() };
+        let params = FairingParams { target_source: mode, method, max_iterations: 20, ..FairingParams::default() };
         let out = fair(&surface, &case.region, &case.lights, &params, &mut |_| {}, &cancel).expect("fair");
         let faired = Mesh::new(out.positions.clone(), case.dented.triangles().to_vec()).expect("mesh");
         let clean = Surface::new(case.clean.clone());
         let model = Surface::new(faired).highlight_lines(&case.lights[0]).expect("lines");
         let reference = clean.highlight_lines(&case.lights[0]).expect("lines");
         let error = line_deviation(&model, &reference, inside(&case.region), surface.topology()).rms;
-        (out.report.params.target_mode, out.report.target_choice, error / case.lights[0].spacing())
+        (out.report.params.target_source, out.report.target_choice, error / case.lights[0].spacing())
     };
-    assert_eq!(FairingParams::default().target_mode, TargetMode::Auto);
+    assert_eq!(FairingParams::default().target_source, TargetSource::Auto);
     for name in ["panel-gauss", "elongated-scratch", "panel-scratch", "fender-gauss"] {
-        let (mode, choice, auto_error) = chosen(name, TargetMode::Auto, Method::Highlight);
-        assert_eq!(mode, TargetMode::Predicted, "{name}: {choice:?}");
+        let (mode, choice, auto_error) = chosen(name, TargetSource::Auto, Method::Highlight);
+        assert_eq!(mode, TargetSource::Predicted, "{name}: {choice:?}");
         let choice = choice.expect("a validated choice");
         // Every candidate was scored on the hidden band, and the chosen one scored best but for the baseline's
         // handicap (it must win by a factor, see choice::BASELINE_ADVANTAGE).
@@ -301,18 +301,18 @@ fn auto_targets_predict_on_smooth_panels_and_along_the_fender_ridge() {
             !choice.do_no_harm && choice.change.is_some_and(|c| c > 3.0 * choice.validation_error),
             "{name}: {choice:?}"
         );
-        let (mode, _, ogh_error) = chosen(name, TargetMode::Normal, Method::Highlight);
-        assert_eq!(mode, TargetMode::Normal, "an explicit mode is kept");
-        let (_, _, baseline_error) = chosen(name, TargetMode::Auto, Method::Bilaplacian);
+        let (mode, _, ogh_error) = chosen(name, TargetSource::Ogh, Method::Highlight);
+        assert_eq!(mode, TargetSource::Ogh, "an explicit mode is kept");
+        let (_, _, baseline_error) = chosen(name, TargetSource::Auto, Method::Bilaplacian);
         assert!(auto_error < 0.75 * ogh_error, "{name}: predicted {auto_error:.4} s vs OGH {ogh_error:.4} s");
         assert!(auto_error < 0.75 * baseline_error, "{name}: {auto_error:.4} s vs baseline {baseline_error:.4} s");
         println!("{name}: {} ({:.4} s)", choice.chosen.name(), auto_error);
     }
     // Asked for explicitly, the field targets are kept, and on the elongated region they still beat the
     // OGH curves, which two end tangents cannot steer along the long runs.
-    let (mode, _, field_error) = chosen("elongated-scratch", TargetMode::Field, Method::Highlight);
-    assert_eq!(mode, TargetMode::Field);
-    let (_, _, ogh_error) = chosen("elongated-scratch", TargetMode::Normal, Method::Highlight);
+    let (mode, _, field_error) = chosen("elongated-scratch", TargetSource::Field, Method::Highlight);
+    assert_eq!(mode, TargetSource::Field);
+    let (_, _, ogh_error) = chosen("elongated-scratch", TargetSource::Ogh, Method::Highlight);
     assert!(field_error < 0.25 * ogh_error, "field {field_error:.4} s vs OGH {ogh_error:.4} s");
 }
 
@@ -323,7 +323,7 @@ fn auto_targets_predict_on_smooth_panels_and_along_the_fender_ridge() {
 /// default keeps the OGH curves, which do better there.
 #[test]
 fn auto_targets_on_curved_shapes_trust_the_prediction_only_where_the_fill_follows_the_shape() {
-    use sheen::core::fairing::TargetMode;
+    use sheen::core::fairing::TargetSource;
     let cancel = AtomicBool::new(false);
     let dent = |q: DVec3, n: DVec3, center: DVec3| q - n * 0.004 * (-(q.distance(center) / 0.12).powi(2)).exp();
     let mut shapes_cases = Vec::new();
@@ -332,12 +332,12 @@ fn auto_targets_on_curved_shapes_trust_the_prediction_only_where_the_fill_follow
         let center = DVec3::new(0.1, 0.0, radius);
         let dented: Vec<DVec3> =
             clean.positions().iter().map(|&q| dent(q, DVec3::new(0.0, q.y, q.z).normalize(), center)).collect();
-        shapes_cases.push((format!("cylinder of radius {radius}"), clean, dented, center, TargetMode::Predicted));
+        shapes_cases.push((format!("cylinder of radius {radius}"), clean, dented, center, TargetSource::Predicted));
     }
     let clean = shapes::uv_sphere(DVec3::ZERO, 0.75, 75, 150).expect("mesh");
     let center = DVec3::new(0.3, 0.0, 1.0).normalize() * 0.75;
     let dented: Vec<DVec3> = clean.positions().iter().map(|&q| dent(q, q.normalize(), center)).collect();
-    shapes_cases.push(("sphere of radius 0.75".to_string(), clean, dented, center, TargetMode::Normal));
+    shapes_cases.push(("sphere of radius 0.75".to_string(), clean, dented, center, TargetSource::Ogh));
     for (name, clean, dented_positions, center, expected) in shapes_cases {
         let dented = Mesh::new(dented_positions, clean.triangles().to_vec()).expect("mesh");
         let region = Region::from_sphere(dented.positions(), center, 0.264).expect("region");
@@ -345,28 +345,28 @@ fn auto_targets_on_curved_shapes_trust_the_prediction_only_where_the_fill_follow
             LightArray::new(DVec3::new(0.0, 0.0, 3.0), DVec3::Z, DVec3::new(1.0, 0.3, 0.0), 0.04, None).expect("light");
         let surface = Surface::new(dented.clone());
         let reference = Surface::new(clean.clone()).highlight_lines(&light).expect("lines");
-        let error = |mode: TargetMode| {
-            let params = FairingParams { target_mode: mode, ..FairingParams::default() };
+        let error = |mode: TargetSource| {
+            let params = FairingParams { target_source: mode, ..FairingParams::default() };
             let out = fair(&surface, &region, &[light], &params, &mut |_| {}, &cancel).expect("fair");
             let faired = Surface::new(Mesh::new(out.positions, dented.triangles().to_vec()).expect("mesh"));
             let model = faired.highlight_lines(&light).expect("lines");
             let e = line_deviation(&model, &reference, inside(&region), faired.topology()).rms / light.spacing();
-            (out.report.params.target_mode, out.report.target_choice, e)
+            (out.report.params.target_source, out.report.target_choice, e)
         };
-        let (mode, choice, auto) = error(TargetMode::Auto);
+        let (mode, choice, auto) = error(TargetSource::Auto);
         println!("{name}: {mode:?} {auto:.4} s, {choice:?}");
-        let (_, _, predicted) = error(TargetMode::Predicted);
-        let (_, _, ogh) = error(TargetMode::Normal);
+        let (_, _, predicted) = error(TargetSource::Predicted);
+        let (_, _, ogh) = error(TargetSource::Ogh);
         match expected {
-            TargetMode::Predicted => {
+            TargetSource::Predicted => {
                 assert!(predicted < 0.75 * ogh, "{name}: {predicted:.4} s vs OGH {ogh:.4} s")
             }
             _ => assert!(ogh < predicted, "{name}: OGH {ogh:.4} s vs predicted {predicted:.4} s"),
         }
         println!("{name}: predicted {predicted:.4} s, OGH {ogh:.4} s");
         // The validation takes the surface's fill along the cylinders, where it follows the shape.
-        if expected == TargetMode::Predicted {
-            assert_eq!(mode, TargetMode::Predicted, "{name}: {choice:?}");
+        if expected == TargetSource::Predicted {
+            assert_eq!(mode, TargetSource::Predicted, "{name}: {choice:?}");
         }
         // Whatever it takes, it stays close to the better of the two.
         assert!(auto <= 1.3 * ogh.min(predicted), "{name}: auto {auto:.4} s");
@@ -381,7 +381,7 @@ fn auto_targets_on_curved_shapes_trust_the_prediction_only_where_the_fill_follow
 /// default kept the OGH curves at twice the baseline's error (0.0532 s against 0.0263 s).
 #[test]
 fn a_dent_on_the_fender_flank_is_predicted_along_the_ridge() {
-    use sheen::core::fairing::TargetMode;
+    use sheen::core::fairing::TargetSource;
     use sheen::core::shapes::Defect;
     fn fender(x: f64, y: f64) -> f64 {
         0.45 * (-(x * x) / 0.35).exp() * (1.0 - 0.15 * y * y) + 0.05 * y
@@ -408,8 +408,8 @@ fn a_dent_on_the_fender_flank_is_predicted_along_the_ridge() {
     let (report, auto) = run(Method::Highlight);
     let (_, baseline) = run(Method::Bilaplacian);
     let choice = report.target_choice.expect("a validated choice");
-    println!("flank: {:?} {auto:.4} s vs baseline {baseline:.4} s: {choice:?}", report.params.target_mode);
-    assert_eq!(report.params.target_mode, TargetMode::Predicted, "{choice:?}");
+    println!("flank: {:?} {auto:.4} s vs baseline {baseline:.4} s: {choice:?}", report.params.target_source);
+    assert_eq!(report.params.target_source, TargetSource::Predicted, "{choice:?}");
     assert!(auto < 0.75 * baseline, "{auto:.4} s vs baseline {baseline:.4} s");
 }
 
@@ -419,13 +419,14 @@ fn a_dent_on_the_fender_flank_is_predicted_along_the_ridge() {
 /// in the report, instead of failing.
 #[test]
 fn predicted_targets_without_a_prediction_fall_back_to_the_ogh_curves() {
-    use sheen::core::fairing::TargetMode;
+    use sheen::core::fairing::TargetSource;
     let case = dent_case(40, 1.0);
     let grazing = LightArray::new(DVec3::new(0.0, 0.0, 1.0), DVec3::X, DVec3::Y, 0.04, None).expect("light");
-    let params = FairingParams { target_mode: TargetMode::Predicted, max_iterations: 5, ..FairingParams::default() };
+    let params =
+        FairingParams { target_source: TargetSource::Predicted, max_iterations: 5, ..FairingParams::default() };
     let surface = Surface::new(case.dented.clone());
     let out = fair(&surface, &case.region, &[grazing], &params, &mut |_| {}, &AtomicBool::new(false)).expect("fair");
-    assert_eq!(out.report.params.target_mode, TargetMode::Normal);
+    assert_eq!(out.report.params.target_source, TargetSource::Ogh);
     assert!(out.report.prediction.is_none());
 }
 
@@ -433,7 +434,7 @@ fn predicted_targets_without_a_prediction_fall_back_to_the_ogh_curves() {
 /// CGAL's fair does, and no other triangle turns against the input's orientation.
 #[test]
 fn a_folded_input_is_unfolded_and_nothing_else_flips() {
-    use sheen::core::fairing::TargetMode;
+    use sheen::core::fairing::TargetSource;
     let case = dent_case(40, 1.0);
     let mut p = case.dented.positions().to_vec();
     // The vertex nearest the region's centroid, pushed sideways by 1.6 edge lengths: its star folds.
@@ -459,8 +460,8 @@ fn a_folded_input_is_unfolded_and_nothing_else_flips() {
             .count()
     };
     assert!(facing_up(folded.positions()) > 0, "the input is folded");
-    for mode in [TargetMode::Auto, TargetMode::Normal] {
-        let params = FairingParams { target_mode: mode, ..FairingParams::default() };
+    for mode in [TargetSource::Auto, TargetSource::Ogh] {
+        let params = FairingParams { target_source: mode, ..FairingParams::default() };
         let out =
             fair(&surface, &case.region, &[case.light], &params, &mut |_| {}, &AtomicBool::new(false)).expect("fair");
         assert!(out.report.folded_input_faces > 0, "{mode:?}: the fold was not seen");
@@ -468,7 +469,7 @@ fn a_folded_input_is_unfolded_and_nothing_else_flips() {
             facing_up(&out.positions),
             0,
             "{mode:?}: a triangle still faces down: {:?} folded {} reversed {} movable {}",
-            out.report.params.target_mode,
+            out.report.params.target_source,
             out.report.folded_input_faces,
             out.report.reversed_faces,
             out.report.movable_vertices

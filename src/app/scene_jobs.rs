@@ -151,7 +151,7 @@ pub struct PreviewJob {
     /// The arrays.
     pub lights: Vec<LightArray>,
     /// The target mode the fairing will be asked for (the preview resolves it the same way).
-    pub target_mode: fairing::TargetMode,
+    pub target_source: fairing::TargetSource,
     /// Whether the region's outer rings stay fixed (what moves depends on it).
     pub border: fairing::Border,
     /// The renderer's model origin.
@@ -187,7 +187,7 @@ pub struct PreviewResult {
     /// triangle) where the fairing will use one.
     pub targets: Vec<SampledTarget>,
     /// The kind of targets the fairing will use, once resolved.
-    pub target_mode: Option<fairing::TargetMode>,
+    pub target_source: Option<fairing::TargetSource>,
     /// The surface prediction's figures, where one was made.
     pub prediction: Option<fairing::PredictionReport>,
     /// How the automatic choice scored every target source on the band around the region.
@@ -210,7 +210,7 @@ pub fn preview_region(job: PreviewJob, cancel: &AtomicBool) -> PreviewResult {
         crossing_runs: 0,
         untargeted: Vec::new(),
         targets: Vec::new(),
-        target_mode: None,
+        target_source: None,
         prediction: None,
         choice: None,
         lines: Arc::new(LineData { generation: job.generation, instances: Vec::new() }),
@@ -219,7 +219,7 @@ pub fn preview_region(job: PreviewJob, cancel: &AtomicBool) -> PreviewResult {
     if job.region.is_empty() {
         return result;
     }
-    let sharp = crate::core::features::design_creases(job.surface.mesh(), job.surface.topology(), &job.region);
+    let sharp = crate::core::features::design_creases_of(&job.surface, &job.region);
     let movable = match region::working_region(&job.region, job.surface.topology(), job.border, &sharp).map(|(_, m)| m)
     {
         Ok(m) if m.is_empty() => {
@@ -243,13 +243,14 @@ pub fn preview_region(job: PreviewJob, cancel: &AtomicBool) -> PreviewResult {
             if cancel.load(std::sync::atomic::Ordering::Relaxed) {
                 return Err(fairing::FairingError::Cancelled);
             }
-            let resolved = fairing::resolve_targets(&job.surface, &mut prepared, &job.lights, job.target_mode, cancel)?;
+            let resolved =
+                fairing::resolve_targets(&job.surface, &mut prepared, &job.lights, job.target_source, cancel)?;
             Ok((prepared, resolved))
         });
         match prepared {
             Ok((prepared, (mode, prediction))) => {
                 result.crossing_runs = prepared.targets.len() + prepared.untargeted.len();
-                result.target_mode = Some(mode);
+                result.target_source = Some(mode);
                 result.prediction = prediction;
                 result.choice = prepared.choice.clone();
                 for u in &prepared.untargeted {
@@ -294,7 +295,7 @@ pub fn preview_region(job: PreviewJob, cancel: &AtomicBool) -> PreviewResult {
 mod tests {
     use super::*;
     use crate::core::fairing::quality::point_segment_distance;
-    use crate::core::fairing::TargetMode;
+    use crate::core::fairing::TargetSource;
 
     /// On a smooth panel the preview resolves the default mode to the predicted targets, as the fairing
     /// does, and its blue curves run where the clean surface's lines run: a tenth of the defect's error.
@@ -308,13 +309,13 @@ mod tests {
             surface: Arc::new(Surface::new(case.dented.clone())),
             region: case.region.clone(),
             lights: case.lights.clone(),
-            target_mode: TargetMode::Auto,
+            target_source: TargetSource::Auto,
             border: crate::core::fairing::Border::Fixed,
             origin_world: DVec3::ZERO,
             generation: 1,
         };
         let result = preview_region(job, &AtomicBool::new(false));
-        assert_eq!(result.target_mode, Some(TargetMode::Predicted), "{:?} {:?}", result.prediction, result.choice);
+        assert_eq!(result.target_source, Some(TargetSource::Predicted), "{:?} {:?}", result.prediction, result.choice);
         assert!(result.error.is_none(), "{:?}", result.error);
         assert!(result.targets.len() > 100, "{} target pieces", result.targets.len());
         assert!(result.lines.instances.len() > result.targets.len());
@@ -353,7 +354,7 @@ mod tests {
         let cancel = std::sync::atomic::AtomicBool::new(false);
         let params = fairing::FairingParams::default();
         let out = fairing::fair(&before, &case.region, &case.lights, &params, &mut |_| {}, &cancel).expect("fair");
-        assert_eq!(out.report.params.target_mode, TargetMode::Predicted);
+        assert_eq!(out.report.params.target_source, TargetSource::Predicted);
         let mut after = before.clone();
         after.set_positions(out.positions).expect("positions");
         let summary =

@@ -368,7 +368,7 @@ impl SheenApp {
                 crossing_runs: 0,
                 untargeted: Vec::new(),
                 targets: Vec::new(),
-                target_mode: None,
+                target_source: None,
                 prediction: None,
                 choice: None,
                 lines: Arc::new(LineData::default()),
@@ -787,9 +787,9 @@ impl SheenApp {
             region: self.region.clone(),
             lights,
             // The baseline follows no targets: the preview shows the OGH curves then, without predicting.
-            target_mode: match self.params.method {
-                crate::core::fairing::Method::Bilaplacian => crate::core::fairing::TargetMode::Normal,
-                crate::core::fairing::Method::Highlight => self.params.target_mode,
+            target_source: match self.params.method {
+                crate::core::fairing::Method::Bilaplacian => crate::core::fairing::TargetSource::Ogh,
+                crate::core::fairing::Method::Highlight => self.params.target_source,
             },
             border: self.params.border,
             origin_world: doc.center,

@@ -10,7 +10,7 @@ use super::light_controls::{handle_point, Axis};
 use super::sheen_app::{PendingAction, Prompt, SheenApp, ViewMode};
 use super::tools::{LassoStroke, SelectMode, Tool};
 use super::viewport_callback::ViewportCallback;
-use crate::core::fairing::{Border, Method, TargetMode};
+use crate::core::fairing::{Border, Method, TargetSource};
 use crate::render::{SceneFrame, Shading, Stripes};
 
 impl SheenApp {
@@ -401,8 +401,8 @@ impl SheenApp {
                         }
                     }
                     ui.label(format!("{} crossing lines", p.crossing_runs));
-                    if let Some(mode) = p.target_mode {
-                        ui.label(target_mode_label(mode, p.prediction, p.choice.as_ref())).on_hover_text(
+                    if let Some(mode) = p.target_source {
+                        ui.label(target_source_label(mode, p.prediction, p.choice.as_ref())).on_hover_text(
                             "The blue lines are the targets the fairing will use. Automatic: every target source \
                              (the paper's OGH curves, the filled highlight field, fills of the surface from \
                              margins of several widths, isotropic or soft across the part's bend, and the \
@@ -462,13 +462,15 @@ impl SheenApp {
                 ui.selectable_value(&mut self.params.method, Method::Highlight, "Highlight lines");
                 ui.selectable_value(&mut self.params.method, Method::Bilaplacian, "Bi-Laplacian");
             });
-            let (source_before, border_before) = (self.params.target_mode, self.params.border);
+            let (source_before, border_before) = (self.params.target_source, self.params.border);
             if self.params.method == Method::Highlight {
                 egui::ComboBox::from_label("targets")
-                    .selected_text(target_source_name(self.params.target_mode))
+                    .selected_text(target_source_name(self.params.target_source))
                     .show_ui(ui, |ui| {
-                        for mode in [TargetMode::Auto, TargetMode::Normal, TargetMode::Predicted, TargetMode::Field] {
-                            ui.selectable_value(&mut self.params.target_mode, mode, target_source_name(mode));
+                        for mode in
+                            [TargetSource::Auto, TargetSource::Ogh, TargetSource::Predicted, TargetSource::Field]
+                        {
+                            ui.selectable_value(&mut self.params.target_source, mode, target_source_name(mode));
                         }
                     })
                     .response
@@ -486,7 +488,7 @@ impl SheenApp {
             self.params.border = if free { Border::Free } else { Border::Fixed };
             // The preview's targets and movable set depend on these (the baseline follows no targets).
             let changed = self.params.method != method_before
-                || self.params.target_mode != source_before
+                || self.params.target_source != source_before
                 || self.params.border != border_before;
             if changed && !self.region.is_empty() {
                 self.request_preview();
@@ -900,13 +902,13 @@ fn path_prompt(ui: &mut egui::Ui, label: &str, confirm: &str, mut text: String) 
 }
 
 /// The name of a target source in the fairing panel's choice.
-fn target_source_name(mode: TargetMode) -> &'static str {
+fn target_source_name(mode: TargetSource) -> &'static str {
     match mode {
-        TargetMode::Auto => "Automatic",
-        TargetMode::Normal | TargetMode::Point => "OGH curves (paper)",
-        TargetMode::Predicted => "Predicted fill",
-        TargetMode::Field => "Field fill",
-        TargetMode::Baseline => "Baseline",
+        TargetSource::Auto => "Automatic",
+        TargetSource::Ogh => "OGH curves (paper)",
+        TargetSource::Predicted => "Predicted fill",
+        TargetSource::Field => "Field fill",
+        TargetSource::Baseline => "Baseline",
     }
 }
 
@@ -934,23 +936,23 @@ fn validation_ui(ui: &mut egui::Ui, choice: &crate::core::fairing::choice::Targe
 }
 
 /// How the region's targets are made, for the region panel (one line; the hover text explains).
-fn target_mode_label(
-    mode: TargetMode,
+fn target_source_label(
+    mode: TargetSource,
     prediction: Option<crate::core::fairing::PredictionReport>,
     choice: Option<&crate::core::fairing::choice::TargetChoice>,
 ) -> String {
     let spread = prediction.map(|p| format!(" (spread {:.3} s)", p.spread)).unwrap_or_default();
     if let Some(choice) = choice {
         return match mode {
-            TargetMode::Baseline if choice.do_no_harm => "targets: none, left as it is (do no harm)".to_string(),
+            TargetSource::Baseline if choice.do_no_harm => "targets: none, left as it is (do no harm)".to_string(),
             _ => format!("targets: {} (validation {:.4} s)", choice.chosen.name(), choice.validation_error),
         };
     }
     match mode {
-        TargetMode::Predicted => format!("targets: predicted{spread}"),
-        TargetMode::Normal | TargetMode::Point => format!("targets: OGH curves{spread}"),
-        TargetMode::Field => "targets: filled field".to_string(),
-        TargetMode::Auto => "targets: automatic".to_string(),
-        TargetMode::Baseline => "targets: none (the baseline predicts best)".to_string(),
+        TargetSource::Predicted => format!("targets: predicted{spread}"),
+        TargetSource::Ogh => format!("targets: OGH curves{spread}"),
+        TargetSource::Field => "targets: filled field".to_string(),
+        TargetSource::Auto => "targets: automatic".to_string(),
+        TargetSource::Baseline => "targets: none (the baseline predicts best)".to_string(),
     }
 }

@@ -61,8 +61,8 @@ pub struct QualityArgs {
     /// line.
     #[arg(long, conflicts_with_all = ["point_targets", "ogh_targets", "predicted_targets"])]
     pub field_targets: bool,
-    /// Use the OGH curves on every region (the default predicts the surface without the defect and takes
-    /// its lines where the prediction can be trusted).
+    /// Use the OGH curves on every region (the default chooses the source by validation on a hidden band
+    /// of rings around the region).
     #[arg(long, conflicts_with_all = ["point_targets", "predicted_targets"])]
     pub ogh_targets: bool,
     /// Use the predicted surface's lines on every region, however far its two predictions spread.
@@ -129,7 +129,7 @@ pub struct QualityRow {
     /// Iterations of the highlight fairing.
     pub iterations: usize,
     /// The target mode the highlight fairing used.
-    pub target_mode: crate::core::fairing::TargetMode,
+    pub target_source: crate::core::fairing::TargetSource,
     /// The spread of the surface prediction, where one was made (in spacings).
     pub prediction_spread: Option<f64>,
     /// Seconds of the highlight fairing.
@@ -140,6 +140,9 @@ pub struct QualityRow {
     pub free_border: Option<Deviation>,
     /// CGAL's `fair` on the same region, where its driver was given.
     pub cgal: Option<Deviation>,
+    /// Why CGAL's driver gave no result on this case (it refuses some meshes Sheen loads, such as ones
+    /// whose faces its half-edge structure cannot take), where it failed.
+    pub cgal_failure: Option<String>,
     /// The ground truth on every movable vertex (method.md §2), the region's outer rings as they are.
     pub oracle: Deviation,
     /// Whether the validation found that no target source could help (the region was left as it is).
@@ -221,9 +224,10 @@ pub fn run_case_with(case: &QualityCase, params: &FairingParams, extras: &Extras
     } else {
         None
     };
-    let cgal = match &extras.cgal {
-        Some(driver) => Some(score(&with(run_cgal(driver, case)?)?)?),
-        None => None,
+    let (cgal, cgal_failure) = match extras.cgal.as_ref().map(|driver| run_cgal(driver, case)) {
+        Some(Ok(positions)) => (Some(score(&with(positions)?)?), None),
+        Some(Err(e)) => (None, Some(e.0)),
+        None => (None, None),
     };
     let mut oracle_positions = case.dented.positions().to_vec();
     for &v in &movable {
@@ -241,12 +245,13 @@ pub fn run_case_with(case: &QualityCase, params: &FairingParams, extras: &Extras
         bilaplacian_movable: deviation(&baseline, &clean, &case.region, &case.lights, m)?,
         highlight_movable: deviation(&faired, &clean, &case.region, &case.lights, m)?,
         iterations: hl.report.iterations.len().saturating_sub(1),
-        target_mode: hl.report.params.target_mode,
+        target_source: hl.report.params.target_source,
         prediction_spread: hl.report.prediction.map(|p| p.spread),
         seconds: hl.report.times.total,
         baseline_seconds: bl.report.times.total,
         free_border,
         cgal,
+        cgal_failure,
         oracle,
         do_no_harm: hl.report.target_choice.is_some_and(|c| c.do_no_harm),
     })
@@ -525,6 +530,8 @@ pub fn case_from_dir(dir: &std::path::Path) -> Result<QualityCase, CliError> {
 fn print_half(split: &str, rows: &[&Result<QualityRow, (String, String)>], extras: &Extras) -> bool {
     let ratio = |d: &Deviation, r: &QualityRow| if r.defective.rms > 0.0 { d.rms / r.defective.rms } else { 0.0 };
     let opt = |x: Option<f64>| x.map_or_else(|| "—".to_string(), |x| format!("{x:.3}"));
+    // A ratio over CGAL's is shown only where CGAL left a measurable deviation.
+    let over = |x: f64, c: Option<f64>| c.filter(|&c| c >= 1e-4).map(|c| x / c);
     println!("### {split} half ({} cases)", rows.len());
     println!();
     println!("| case | vertices | movable | defective RMS | default | free border | restricted bi-Laplacian | CGAL | oracle | default / CGAL | free / CGAL | targets | default goal | free goal | time default / bi-Laplacian |");
@@ -548,13 +555,17 @@ fn print_half(split: &str, rows: &[&Result<QualityRow, (String, String)>], extra
         let goal_free = f.is_some_and(|f| f <= 1.0 && c.is_none_or(|c| f <= c + 1e-12));
         met_default += usize::from(goal_default);
         met_free += usize::from(goal_free);
-        if let (Some(f), Some(c)) = (f, c) {
-            if c > 0.0 {
-                free_over_cgal.push(f / c);
-            }
+        if let Some(f) = f.and_then(|f| over(f, c)) {
+            free_over_cgal.push(f);
         }
-        let targets =
-            if r.do_no_harm { "left as it is (do no harm)".to_string() } else { mode_name(r.target_mode).to_string() };
+        if let Some(e) = &r.cgal_failure {
+            eprintln!("sheen: warning: {}: CGAL gave no result: {e}", r.name);
+        }
+        let targets = if r.do_no_harm {
+            "left as it is (do no harm)".to_string()
+        } else {
+            mode_name(r.target_source).to_string()
+        };
         println!(
             "| {} | {} | {} | {:.4} | {d:.3} | {} | {b:.3} | {} | {o:.3} | {} | {} | {targets} | {} | {} | {:.3} s / {:.3} s |",
             r.name,
@@ -562,9 +573,9 @@ fn print_half(split: &str, rows: &[&Result<QualityRow, (String, String)>], extra
             r.movable,
             r.defective.rms,
             opt(f),
-            opt(c),
-            opt(c.filter(|&c| c > 0.0).map(|c| d / c)),
-            opt(f.zip(c.filter(|&c| c > 0.0)).map(|(f, c)| f / c)),
+            if r.cgal_failure.is_some() { "failed".to_string() } else { opt(c) },
+            opt(over(d, c)),
+            opt(f.and_then(|f| over(f, c))),
             if goal_default { "met" } else { "missed" },
             if extras.free_border { if goal_free { "met" } else { "missed" } } else { "—" },
             r.seconds,
@@ -585,15 +596,14 @@ fn print_half(split: &str, rows: &[&Result<QualityRow, (String, String)>], extra
 }
 
 /// The name of a target mode in the table.
-fn mode_name(mode: crate::core::fairing::TargetMode) -> &'static str {
-    use crate::core::fairing::TargetMode;
+fn mode_name(mode: crate::core::fairing::TargetSource) -> &'static str {
+    use crate::core::fairing::TargetSource;
     match mode {
-        TargetMode::Point => "point",
-        TargetMode::Normal => "OGH",
-        TargetMode::Field => "field",
-        TargetMode::Predicted => "predicted",
-        TargetMode::Auto => "auto",
-        TargetMode::Baseline => "baseline",
+        TargetSource::Ogh => "OGH",
+        TargetSource::Field => "field",
+        TargetSource::Predicted => "predicted",
+        TargetSource::Auto => "auto",
+        TargetSource::Baseline => "baseline",
     }
 }
 
@@ -607,16 +617,18 @@ pub fn run(args: BenchArgs) -> Result<(), CliError> {
         max_iterations: q.max_iter.unwrap_or(defaults.max_iterations),
         start_from_baseline: q.from_baseline,
         fair_mode: if q.vector_fair { crate::core::fairing::FairMode::Vector } else { defaults.fair_mode },
-        target_mode: if q.point_targets {
-            crate::core::fairing::TargetMode::Point
+        // The paper's point residual is measured against its OGH curves.
+        residual: if q.point_targets { crate::core::fairing::Residual::Point } else { defaults.residual },
+        target_source: if q.point_targets {
+            crate::core::fairing::TargetSource::Ogh
         } else if q.field_targets {
-            crate::core::fairing::TargetMode::Field
+            crate::core::fairing::TargetSource::Field
         } else if q.predicted_targets {
-            crate::core::fairing::TargetMode::Predicted
+            crate::core::fairing::TargetSource::Predicted
         } else if q.ogh_targets {
-            crate::core::fairing::TargetMode::Normal
+            crate::core::fairing::TargetSource::Ogh
         } else {
-            defaults.target_mode
+            defaults.target_source
         },
         ..defaults
     };

@@ -7,7 +7,7 @@ use std::sync::atomic::AtomicBool;
 use clap::{Args, ValueEnum};
 
 use super::{check_outputs, load_light, load_mesh, write_outputs, CliError};
-use crate::core::fairing::{fair, Border, FairingParams, Method, Progress, Region, TargetMode};
+use crate::core::fairing::{fair, Border, FairingParams, Method, Progress, Region, TargetSource};
 use crate::core::io::{LoadedMesh, OutputFile, SaveOptions};
 use crate::core::session::Session;
 use crate::core::surface::Surface;
@@ -24,8 +24,9 @@ pub enum MethodArg {
 /// The kinds of targets of the highlight method, as named on the command line.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
 pub enum TargetsArg {
-    /// The predicted surface's lines where its two predictions agree, else the OGH curves (or the filled
-    /// field on an elongated region).
+    /// Whichever source predicts a hidden band of known rings around the region best: the OGH curves, the
+    /// filled field, or a fill of the surface from one of several margins; the region is left as it is
+    /// where none tells the defect from its surroundings (the report lists every candidate's error).
     Auto,
     /// The lines of the surface predicted without the defect, however far its predictions spread.
     Predicted,
@@ -116,12 +117,12 @@ pub fn run(args: FairArgs) -> Result<(), CliError> {
         w_diff: args.w_diff.unwrap_or(defaults.w_diff),
         max_iterations: args.max_iter.unwrap_or(defaults.max_iterations),
         epsilon: args.epsilon.unwrap_or(defaults.epsilon),
-        target_mode: match args.targets {
-            Some(TargetsArg::Auto) => TargetMode::Auto,
-            Some(TargetsArg::Predicted) => TargetMode::Predicted,
-            Some(TargetsArg::Ogh) => TargetMode::Normal,
-            Some(TargetsArg::Field) => TargetMode::Field,
-            None => defaults.target_mode,
+        target_source: match args.targets {
+            Some(TargetsArg::Auto) => TargetSource::Auto,
+            Some(TargetsArg::Predicted) => TargetSource::Predicted,
+            Some(TargetsArg::Ogh) => TargetSource::Ogh,
+            Some(TargetsArg::Field) => TargetSource::Field,
+            None => defaults.target_source,
         },
         border: if args.free_border { Border::Free } else { defaults.border },
         ..defaults
@@ -175,8 +176,8 @@ pub fn run(args: FairArgs) -> Result<(), CliError> {
         bar.finish_and_clear();
     }
     if params.method == Method::Highlight
-        && params.target_mode == TargetMode::Predicted
-        && outcome.report.params.target_mode != TargetMode::Predicted
+        && params.target_source == TargetSource::Predicted
+        && outcome.report.params.target_source != TargetSource::Predicted
     {
         eprintln!(
             "sheen: warning: no surface prediction could be made for this region (it reaches non-manifold \

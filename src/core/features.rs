@@ -7,6 +7,7 @@
 
 use crate::core::mesh::Mesh;
 use crate::core::normals::triangle_cross;
+use crate::core::surface::Surface;
 use crate::core::topology::Topology;
 
 /// Dihedral angle (between the two triangles' normals) above which an edge is a design crease. A defect
@@ -51,8 +52,17 @@ pub fn sharp_edges(mesh: &Mesh, topology: &Topology, degrees: f64) -> Vec<bool> 
 /// design; a chain of sharp edges wholly inside it is the defect's own (a deep dent on a coarse mesh folds
 /// its triangles too), which fairing must be free to remove.
 pub fn design_creases(mesh: &Mesh, topology: &Topology, region: &crate::core::fairing::Region) -> Vec<bool> {
-    let sharp_edge = sharp_edges(mesh, topology, SHARP_ANGLE_DEGREES);
-    let n = mesh.vertex_count();
+    creases_reaching_out(&sharp_edges(mesh, topology, SHARP_ANGLE_DEGREES), topology, region)
+}
+
+/// [`design_creases`] of a surface, from its sharp edges found once ([`Surface::sharp_edges`]).
+pub fn design_creases_of(surface: &Surface, region: &crate::core::fairing::Region) -> Vec<bool> {
+    creases_reaching_out(surface.sharp_edges(), surface.topology(), region)
+}
+
+/// The vertices on chains of the sharp edges `sharp_edge` that reach a vertex outside `region`.
+fn creases_reaching_out(sharp_edge: &[bool], topology: &Topology, region: &crate::core::fairing::Region) -> Vec<bool> {
+    let n = topology.vertex_count();
     let mut on_sharp = vec![false; n];
     for (e, &s) in sharp_edge.iter().enumerate() {
         if s {

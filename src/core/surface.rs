@@ -17,6 +17,9 @@ pub struct Surface {
     mesh: Mesh,
     topology: Topology,
     normals: Vec<DVec3>,
+    /// The sharp edges ([`crate::core::features::SHARP_ANGLE_DEGREES`]), found on first use: every fill of
+    /// a fairing asks for the part's creases, and they change only when the vertices move.
+    sharp_edges: std::sync::OnceLock<Vec<bool>>,
 }
 
 impl Surface {
@@ -24,7 +27,7 @@ impl Surface {
     pub fn new(mesh: Mesh) -> Self {
         let topology = Topology::new(&mesh);
         let normals = vertex_normals(&mesh);
-        Self { mesh, topology, normals }
+        Self { mesh, topology, normals, sharp_edges: std::sync::OnceLock::new() }
     }
 
     /// The mesh, dropping the derived data (to free its memory when only the mesh is needed any more).
@@ -56,7 +59,16 @@ impl Surface {
     pub fn set_positions(&mut self, positions: Vec<DVec3>) -> Result<(), MeshError> {
         self.mesh.set_positions(positions)?;
         self.normals = vertex_normals(&self.mesh);
+        self.sharp_edges = std::sync::OnceLock::new();
         Ok(())
+    }
+
+    /// For each edge of the topology, whether it is a sharp edge of the part
+    /// ([`crate::core::features::sharp_edges`] at [`crate::core::features::SHARP_ANGLE_DEGREES`]).
+    pub fn sharp_edges(&self) -> &[bool] {
+        self.sharp_edges.get_or_init(|| {
+            super::features::sharp_edges(&self.mesh, &self.topology, super::features::SHARP_ANGLE_DEGREES)
+        })
     }
 
     /// The highlight line model for `light`; reuses topology and normals.

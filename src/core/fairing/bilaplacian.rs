@@ -107,7 +107,7 @@ fn fill_with(
     let mut coeffs: Vec<(u32, f64)> = Vec::new();
     // A fixed vertex on a design crease: its one-sided Laplacian is no curvature, and its row would couple
     // the two sides of the crease.
-    let sharp = crate::core::features::design_creases(mesh, topo, &patch.region);
+    let sharp = crate::core::features::design_creases_of(&patch.surface, &patch.region);
     for i in 0..mesh.vertex_count() {
         if !involved[i]
             || areas[i] <= 0.0

@@ -1,4 +1,4 @@
-//! Choosing the targets by validation on the data a run has ([`TargetMode::Auto`]), instead of by constants
+//! Choosing the targets by validation on the data a run has ([`TargetSource::Auto`]), instead of by constants
 //! calibrated on generated surfaces.
 //!
 //! Every candidate target source predicts the surface (or its lines) inside a hole from what lies around it:
@@ -27,14 +27,16 @@ use serde::Serialize;
 use super::anisotropy::Anisotropy;
 use super::energy::FieldTarget;
 #[cfg(doc)]
-use super::energy::TargetMode;
+use super::energy::TargetSource;
+use super::line_distance::{add_distances, LinesByIndex, Rms};
 use super::patch::{target_rings, Patch, PATCH_RINGS};
-use super::predict::{band_anisotropy, grow_rings_for, predicted_positions, read_predicted_field};
+use super::predict::{band_anisotropy, grow_rings_for, predicted_positions};
 use super::region::{distance_to_outside, movable_off_features, rings_from, Border, Region};
 use super::targets::{build_targets, match_run, node_places, RunTarget};
 use super::FairingError;
-use crate::core::highlight::{HighlightField, HighlightModel, NodeSite};
+use crate::core::highlight::{extract, extract_field, HighlightField, HighlightModel, NodeSite};
 use crate::core::light::LightArray;
+use crate::core::normals::vertex_normals_of;
 use crate::core::surface::Surface;
 
 /// Width, in rings, of the known band just outside the region on which the candidates are validated.
@@ -131,25 +133,6 @@ pub struct TargetChoice {
     pub overreach: bool,
 }
 
-/// One band node: where it is and how fast the highlight distance changes there.
-#[derive(Debug, Clone, Copy)]
-struct Sample {
-    /// Light array.
-    light: usize,
-    /// Its level m.
-    m: i64,
-    /// The first vertex of its edge (or its vertex).
-    a: u32,
-    /// The second vertex of its edge (or its vertex again).
-    b: u32,
-    /// The interpolation weight of `a` (1 for a node at a vertex).
-    weight_a: f64,
-    /// `|∇u|·s`: how much `u` changes over one spacing of distance across the lines.
-    density: f64,
-    /// Index in its model.
-    node: u32,
-}
-
 /// Validates the candidates for the region `region` (the fairing's working region on the full mesh) of
 /// `surface`, whose fairing patch is `patch`, for the arrays with runs (`with_runs`). `Ok(None)` where the
 /// band cannot be hidden (the region and its band reach the mesh's border all round, or non-manifold
@@ -170,25 +153,40 @@ pub fn validate(
     for _ in 0..HIDDEN_RINGS + KEPT_RINGS {
         held.grow(topology);
     }
-    let sharp = crate::core::features::design_creases(mesh, topology, region);
+    let sharp = crate::core::features::design_creases_of(surface, region);
     let Ok(movable) = movable_off_features(&held, topology, &sharp) else { return Ok(None) };
     let Ok(vpatch) = Patch::new(mesh, topology, &held, &movable, PATCH_RINGS) else { return Ok(None) };
-    let ring = rings_of_region(&vpatch, region);
-    let mut models = Vec::with_capacity(lights.len());
-    let mut samples = Vec::new();
-    for (k, light) in lights.iter().enumerate() {
-        let model = match with_runs.get(k) {
+    let in_band = band_filter(&vpatch, region);
+    let models: Vec<Option<HighlightModel>> = lights
+        .iter()
+        .enumerate()
+        .map(|(k, light)| match with_runs.get(k) {
             Some(true) => vpatch.surface.highlight_lines(light).ok(),
             _ => None,
-        };
-        if let Some(model) = &model {
-            samples.extend(band_samples(&vpatch, model, &ring, k, light.spacing()));
-        }
-        models.push(model);
-    }
-    if samples.is_empty() {
+        })
+        .collect();
+    let band_nodes: usize = models.iter().flatten().map(|m| m.nodes.iter().filter(|n| in_band(n.site)).count()).sum();
+    if band_nodes == 0 {
         return Ok(None);
     }
+    let known: Vec<Option<LinesByIndex>> = models.iter().map(|m| m.as_ref().map(LinesByIndex::new)).collect();
+    // Both ways: the predicted band nodes to the known lines (as the result is scored) and the known band
+    // nodes to the predicted lines (so that a prediction cannot do well by drawing fewer lines). The
+    // coverage is the share of the known nodes that have a predicted line of their index.
+    let band_error = |lines: &[Option<HighlightModel>]| {
+        let (mut rms, mut covered) = (Rms::default(), Rms::default());
+        for (k, light) in lights.iter().enumerate() {
+            let (Some(Some(lines)), Some(Some(known)), Some(Some(model))) = (lines.get(k), known.get(k), models.get(k))
+            else {
+                continue;
+            };
+            add_distances(&mut rms, lines, known, light.spacing(), &in_band);
+            add_distances(&mut covered, model, &LinesByIndex::new(lines), light.spacing(), &in_band);
+        }
+        let count = covered.count();
+        rms.merge(covered);
+        rms.value().map(|(e, _)| (e, count))
+    };
     // The candidates' fills, one per core.
     let depth = distance_to_outside(&patch.region, patch.surface.topology());
     let deepest = depth.iter().copied().filter(|&d| d != u32::MAX).max().unwrap_or(0);
@@ -205,35 +203,24 @@ pub fn validate(
             predicted_positions(surface, &held, &vpatch, g, a, cancel)
         })
         .collect();
+    let with = |k: usize| models[k].is_some();
     let mut scores = Vec::new();
     for (&(g, aniso), result) in fills.iter().zip(filled) {
         let candidate = Candidate::Fill { margin: g, anisotropic: aniso };
         let error = match result? {
-            Some(predicted) => {
-                let fields: Vec<Option<HighlightField>> = lights
-                    .iter()
-                    .enumerate()
-                    .map(|(k, light)| models[k].as_ref().map(|_| read_predicted_field(&vpatch, &predicted, light)))
-                    .collect();
-                field_error(&samples, &models, &fields)
-            }
+            Some(predicted) => band_error(&surface_lines(&vpatch, &predicted, lights, with)),
             None => None,
         };
-        scores.push(score(candidate, error, samples.len()));
+        scores.push(score(candidate, error, band_nodes));
     }
     // The field fill.
     let fields = super::field_targets(&vpatch, lights, cancel)?;
-    let field_fields: Vec<Option<HighlightField>> = (0..lights.len())
-        .map(|k| {
-            let model = models[k].as_ref()?;
-            let target = fields.iter().find(|f| f.light == k)?;
-            Some(overlay(&model.field, target))
-        })
-        .collect();
-    scores.push(score(Candidate::Field, field_error(&samples, &models, &field_fields), samples.len()));
+    let known_models: Vec<HighlightModel> = models.iter().map(|m| m.clone().unwrap_or_default()).collect();
+    let field_lines = target_lines(&vpatch, &known_models, &fields, lights);
+    scores.push(score(Candidate::Field, band_error(&field_lines), band_nodes));
     // The OGH curves, built exactly as the fairing builds them, for the held region.
     let ogh = ogh_error(surface, &held, &movable, region, lights, with_runs, mean_edge_length);
-    scores.push(score(Candidate::Ogh, ogh, samples.len()));
+    scores.push(score(Candidate::Ogh, ogh, band_nodes));
     if cancel.load(std::sync::atomic::Ordering::Relaxed) {
         return Err(FairingError::Cancelled);
     }
@@ -245,7 +232,7 @@ pub fn validate(
             validation_error,
             change: None,
             do_no_harm: false,
-            band_nodes: samples.len(),
+            band_nodes,
             result_change: None,
             overreach: false,
         },
@@ -289,100 +276,6 @@ fn score(candidate: Candidate, error: Option<(f64, usize)>, total: usize) -> Can
     CandidateScore { candidate, name: candidate.name(), validation_error, samples }
 }
 
-/// Rings from `region` (full-mesh vertices) for each vertex of `patch`, up to the band and a ring more.
-fn rings_of_region(patch: &Patch, region: &Region) -> Vec<u32> {
-    let seeds: Vec<u32> = (0..patch.global_of_local.len() as u32)
-        .filter(|&l| region.contains(patch.global_of_local[l as usize]))
-        .collect();
-    rings_from(patch.surface.topology(), seeds, HIDDEN_RINGS + 1)
-}
-
-/// The nodes of `model` in the band (`1..=HIDDEN_RINGS` rings from the region, both ends of their edge
-/// outside it), with their interpolation weights and line density.
-fn band_samples(patch: &Patch, model: &HighlightModel, ring: &[u32], light: usize, spacing: f64) -> Vec<Sample> {
-    let topology = patch.surface.topology();
-    let density = densities(patch, &model.field);
-    let mut out = Vec::new();
-    for (i, node) in model.nodes.iter().enumerate() {
-        let (a, b, weight_a) = match node.site {
-            NodeSite::Vertex(v) => (v, v, 1.0),
-            NodeSite::Edge(e) => {
-                let [a, b] = topology.edges()[e as usize];
-                let (ua, ub) = (model.field.u[a as usize], model.field.u[b as usize]);
-                (a, b, (node.m as f64 - ub) / (ua - ub))
-            }
-        };
-        let (ra, rb) = (ring[a as usize], ring[b as usize]);
-        if ra == 0 || rb == 0 || ra.min(rb) > HIDDEN_RINGS || !patch.trusted(a) || !patch.trusted(b) {
-            continue;
-        }
-        let g = 0.5 * (density[a as usize] + density[b as usize]);
-        if !(g.is_finite() && g > 0.0 && weight_a.is_finite()) {
-            continue;
-        }
-        out.push(Sample { light, m: node.m, a, b, weight_a, density: g * spacing, node: i as u32 });
-    }
-    out
-}
-
-/// `|∇u|` per vertex of `patch`: the area-weighted mean over its triangles whose corners all have `u`
-/// defined on one side.
-fn densities(patch: &Patch, field: &HighlightField) -> Vec<f64> {
-    let mesh = patch.surface.mesh();
-    let p = mesh.positions();
-    let n = p.len();
-    let (mut sum, mut weight) = (vec![0.0; n], vec![0.0; n]);
-    for &[a, b, c] in mesh.triangles() {
-        let (a, b, c) = (a as usize, b as usize, c as usize);
-        let s = field.side[a];
-        if s == 0 || field.side[b] != s || field.side[c] != s {
-            continue;
-        }
-        let cross = (p[b] - p[a]).cross(p[c] - p[a]);
-        let area2 = cross.length();
-        if area2 <= 0.0 {
-            continue;
-        }
-        let normal = cross / area2;
-        let gradient = (normal.cross(p[c] - p[b]) * field.u[a]
-            + normal.cross(p[a] - p[c]) * field.u[b]
-            + normal.cross(p[b] - p[a]) * field.u[c])
-            / area2;
-        let g = gradient.length();
-        for v in [a, b, c] {
-            sum[v] += area2 * g;
-            weight[v] += area2;
-        }
-    }
-    sum.iter().zip(&weight).map(|(s, w)| if *w > 0.0 { s / w } else { 0.0 }).collect()
-}
-
-/// RMS of `(u'(node) − m) / (|∇u|·s)` over the samples, with `u'` from `fields` (per light): the distance
-/// across the lines, in spacings, of the predicted lines from the known nodes. Samples where the predicted
-/// normals face the other side of the plane are left out. Returns the RMS and how many samples it used.
-fn field_error(
-    samples: &[Sample],
-    models: &[Option<HighlightModel>],
-    fields: &[Option<HighlightField>],
-) -> Option<(f64, usize)> {
-    let (mut sum, mut count) = (0.0, 0usize);
-    for s in samples {
-        let (Some(model), Some(field)) = (&models[s.light], &fields[s.light]) else { continue };
-        let (a, b) = (s.a as usize, s.b as usize);
-        let side = model.field.side[a];
-        if field.side[a] != side || field.side[b] != side {
-            continue;
-        }
-        let u = s.weight_a * field.u[a] + (1.0 - s.weight_a) * field.u[b];
-        let d = (u - s.m as f64) / s.density;
-        if d.is_finite() {
-            sum += d * d;
-            count += 1;
-        }
-    }
-    (count > 0).then(|| ((sum / count as f64).sqrt(), count))
-}
-
 /// A field with the values of `target` put in.
 fn overlay(field: &HighlightField, target: &FieldTarget) -> HighlightField {
     let mut out = field.clone();
@@ -407,36 +300,27 @@ fn ogh_error(
     let topology = surface.topology();
     let rings = target_rings(mesh, topology, held);
     let tpatch = Patch::new(mesh, topology, held, movable, rings).ok()?;
-    let ring = rings_of_region(&tpatch, region);
-    let (mut sum, mut count) = (0.0, 0usize);
+    let in_band = band_filter(&tpatch, region);
+    let mut rms = Rms::default();
     for (k, light) in lights.iter().enumerate() {
         if !with_runs.get(k).copied().unwrap_or(false) {
             continue;
         }
         let Ok(model) = tpatch.surface.highlight_lines(light) else { continue };
-        let band: Vec<bool> = {
-            let mut band = vec![false; model.nodes.len()];
-            for s in band_samples(&tpatch, &model, &ring, k, light.spacing()) {
-                band[s.node as usize] = true;
-            }
-            band
-        };
         let (targets, _) = build_targets(&tpatch, &model, k, step);
         let places = node_places(&model);
         for target in &targets {
             let Some(run) = match_run(&tpatch, &model, &places, target) else { continue };
             let curve = sample_curve(target);
             for &node in &run[1..run.len().saturating_sub(1)] {
-                if !band[node as usize] {
-                    continue;
+                let node = &model.nodes[node as usize];
+                if in_band(node.site) {
+                    rms.add(distance_to_polyline(node.position, &curve) / light.spacing());
                 }
-                let d = distance_to_polyline(model.nodes[node as usize].position, &curve) / light.spacing();
-                sum += d * d;
-                count += 1;
             }
         }
     }
-    (count > 0).then(|| ((sum / count as f64).sqrt(), count))
+    rms.value()
 }
 
 /// Points along a target's OGH curve, dense enough for distances to it.
@@ -457,43 +341,91 @@ fn distance_to_polyline(p: DVec3, line: &[DVec3]) -> f64 {
         .fold(f64::INFINITY, f64::min)
 }
 
-/// RMS distance across the lines, in spacings, by which the field targets `fields` would move the nodes of
-/// the region's lines (`models`: the present lines of `patch`), over the region's nodes whose field is
-/// targeted: how large the defect looks to this candidate.
-pub fn field_change(
+/// A test for the nodes of `patch`'s lines that lie in the hidden band: on an edge (or at a vertex) whose
+/// ends are `1..=HIDDEN_RINGS` rings from `region` (full-mesh vertices) and trusted by the patch.
+fn band_filter<'a>(patch: &'a Patch, region: &Region) -> impl Fn(NodeSite) -> bool + 'a {
+    let seeds: Vec<u32> = (0..patch.global_of_local.len() as u32)
+        .filter(|&l| region.contains(patch.global_of_local[l as usize]))
+        .collect();
+    let ring = rings_from(patch.surface.topology(), seeds, HIDDEN_RINGS + 1);
+    move |site| {
+        let (a, b) = ends(patch, site);
+        let (ra, rb) = (ring[a as usize], ring[b as usize]);
+        ra != 0 && rb != 0 && ra.min(rb) <= HIDDEN_RINGS && patch.trusted(a) && patch.trusted(b)
+    }
+}
+
+/// The two vertices of a node's edge (its vertex twice for a node at a vertex).
+fn ends(patch: &Patch, site: NodeSite) -> (u32, u32) {
+    match site {
+        NodeSite::Vertex(v) => (v, v),
+        NodeSite::Edge(e) => {
+            let [a, b] = patch.surface.topology().edges()[e as usize];
+            (a, b)
+        }
+    }
+}
+
+/// The highlight lines of the surface with `patch`'s triangles at `positions`, for the arrays `want` keeps
+/// (`None` for the others and where the lines cannot be drawn).
+pub fn surface_lines(
+    patch: &Patch,
+    positions: &[DVec3],
+    lights: &[LightArray],
+    want: impl Fn(usize) -> bool,
+) -> Vec<Option<HighlightModel>> {
+    let triangles = patch.surface.mesh().triangles();
+    let normals = vertex_normals_of(positions, triangles);
+    let topology = patch.surface.topology();
+    (0..lights.len())
+        .map(|k| want(k).then(|| extract(positions, triangles, topology, &normals, &lights[k]).ok()).flatten())
+        .collect()
+}
+
+/// The lines that the field targets `fields` draw on `patch`'s present surface (`models`: its present
+/// lines), per array (`None` for the arrays without a field target).
+pub fn target_lines(
     patch: &Patch,
     models: &[HighlightModel],
     fields: &[FieldTarget],
     lights: &[LightArray],
+) -> Vec<Option<HighlightModel>> {
+    let mesh = patch.surface.mesh();
+    (0..lights.len())
+        .map(|k| {
+            let target = fields.iter().find(|f| f.light == k)?;
+            let field = overlay(&models.get(k)?.field, target);
+            extract_field(mesh.positions(), mesh.triangles(), patch.surface.topology(), field, &lights[k]).ok()
+        })
+        .collect()
+}
+
+/// RMS distance, in spacings, between the region's present lines (`models`, on `patch`) and the lines
+/// `lines`, both ways (each node inside the region to the other set's line of its index): how far those
+/// lines would move the region's lines, as the result is scored; `None` where no node has a line to
+/// compare with.
+pub fn lines_change(
+    patch: &Patch,
+    models: &[HighlightModel],
+    lines: &[Option<HighlightModel>],
+    lights: &[LightArray],
 ) -> Option<f64> {
     let topology = patch.surface.topology();
-    let (mut sum, mut count) = (0.0, 0usize);
-    for target in fields {
-        let (Some(model), Some(light)) = (models.get(target.light), lights.get(target.light)) else { continue };
-        let density = densities(patch, &model.field);
-        let mut value = vec![f64::NAN; model.field.u.len()];
-        for (&v, &u) in target.vertices.iter().zip(&target.target) {
-            value[v as usize] = u;
+    let region = &patch.region;
+    let inside = |site: NodeSite| match site {
+        NodeSite::Vertex(v) => region.contains(v),
+        NodeSite::Edge(e) => {
+            let [a, b] = topology.edges()[e as usize];
+            region.contains_edge(a, b)
         }
-        for node in &model.nodes {
-            let (a, b, wa) = match node.site {
-                NodeSite::Vertex(v) => (v as usize, v as usize, 1.0),
-                NodeSite::Edge(e) => {
-                    let [a, b] = topology.edges()[e as usize];
-                    let (a, b) = (a as usize, b as usize);
-                    (a, b, (node.m as f64 - model.field.u[b]) / (model.field.u[a] - model.field.u[b]))
-                }
-            };
-            let u = wa * value[a] + (1.0 - wa) * value[b];
-            let g = 0.5 * (density[a] + density[b]) * light.spacing();
-            let d = (u - node.m as f64) / g;
-            if d.is_finite() {
-                sum += d * d;
-                count += 1;
-            }
-        }
+    };
+    let mut rms = Rms::default();
+    for (k, light) in lights.iter().enumerate() {
+        let (Some(model), Some(Some(other))) = (models.get(k), lines.get(k)) else { continue };
+        add_distances(&mut rms, model, &LinesByIndex::new(other), light.spacing(), inside);
+        add_distances(&mut rms, other, &LinesByIndex::new(model), light.spacing(), inside);
     }
-    (count > 0).then(|| (sum / count as f64).sqrt())
+    rms.value().map(|(v, _)| v)
 }
 
 /// RMS distance, in spacings, from the region's nodes on the runs of `targets` to their OGH curves.

@@ -1,4 +1,4 @@
-//! The target lines of a field target ([`super::TargetMode::Field`], [`super::TargetMode::Predicted`]) as
+//! The target lines of a field target ([`super::TargetSource::Field`], [`super::TargetSource::Predicted`]) as
 //! curves, for the app to draw in blue and to measure the faired lines against.
 
 use glam::DVec3;

@@ -56,11 +56,13 @@ pub struct Objective<'a> {
     pub length_scale: f64,
     /// Vertices whose curvature enters f_fair: region vertices off the mesh boundary.
     pub fair_vertices: &'a [u32],
-    /// How a node's deviation from its target is measured.
-    pub mode: TargetMode,
+    /// Where the targets come from: curves per line, or a field ([`TargetSource::is_field`]).
+    pub source: TargetSource,
+    /// How a node's deviation from its target curve is measured.
+    pub residual: Residual,
     /// Which part of the curvature vector f_fair measures.
     pub fair_mode: FairMode,
-    /// Field targets, used in [`TargetMode::Field`].
+    /// Field targets, used in [`TargetSource::Field`].
     pub fields: &'a [FieldTarget],
     /// Area of the region, normalizing the field term.
     pub region_area: f64,
@@ -91,17 +93,13 @@ impl FairMode {
     }
 }
 
-/// How the deviation of a node from its target point is measured.
+/// Where the highlight lines' targets come from.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize)]
 #[serde(rename_all = "lowercase")]
-pub enum TargetMode {
-    /// The paper's `|G − G̃|`: the full distance to the target point.
-    Point,
-    /// Only the part across the target curve, `|(I − T Tᵀ)(G − G̃)|` with T the curve's tangent: a
-    /// first-order distance to the curve. A node cannot slide along the line independently (it is tied to
-    /// its edge), so the along-line part of the point residual only fights the fairness term and bends the
-    /// line; dropping it is Sheen's improvement (see docs/decisions.md).
-    Normal,
+pub enum TargetSource {
+    /// The paper's targets: one OGH curve per line between its ends outside the region, the node's
+    /// deviation measured as [`Residual`] says.
+    Ogh,
     /// Beyond the paper: instead of one OGH curve per line, the highlight distance field `u = d/s` itself
     /// is the target inside the region: its bi-harmonic fill from the values outside, whose level sets are
     /// all target lines at once (they cannot cross, and long or strongly bent runs follow the surface's
@@ -110,20 +108,39 @@ pub enum TargetMode {
     /// Beyond the paper: the target field is the highlight distance of the surface predicted without the
     /// defect, the bi-Laplacian fill of the region grown by a few rings, soft across the part's bend
     /// where it bends much more one way than the other (`fairing::predict`, `fairing::anisotropy`). Residual
-    /// `u_v − ũ_v` at the region's vertices, as in [`TargetMode::Field`].
+    /// `u_v − ũ_v` at the region's vertices, as in [`TargetSource::Field`].
     Predicted,
-    /// The default: [`TargetMode::Predicted`] where the prediction can be trusted (two predictions from
-    /// different margins agree), else [`TargetMode::Normal`], or [`TargetMode::Field`] where the runs
-    /// through the region are much longer than the region is wide (`fairing::choose_target_mode`). The
-    /// fairing report names the mode it resolved to.
+    /// The default: the source that predicts a hidden band of known rings around the region best
+    /// (`fairing::choice`); the fairing report names the source it resolved to.
     #[default]
     Auto,
-    /// Resolved only, by [`TargetMode::Auto`]: the validation chose the bi-Laplacian baseline's own fill
+    /// Resolved only, by [`TargetSource::Auto`]: the validation chose the bi-Laplacian baseline's own fill
     /// (or found that no candidate can tell the defect from its surroundings), so the run is the baseline.
     Baseline,
 }
 
-/// The target highlight distance field of one light array over the region (for [`TargetMode::Field`]).
+impl TargetSource {
+    /// Whether the targets are a field over the region's vertices rather than one curve per line.
+    pub fn is_field(self) -> bool {
+        matches!(self, TargetSource::Field | TargetSource::Predicted)
+    }
+}
+
+/// How the deviation of a node from its target point on an OGH curve is measured.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Residual {
+    /// The paper's `|G − G̃|`: the full distance to the target point.
+    Point,
+    /// Only the part across the target curve, `|(I − T Tᵀ)(G − G̃)|` with T the curve's tangent: a
+    /// first-order distance to the curve. A node cannot slide along the line independently (it is tied to
+    /// its edge), so the along-line part of the point residual only fights the fairness term and bends the
+    /// line; dropping it is Sheen's improvement (see docs/decisions.md).
+    #[default]
+    Normal,
+}
+
+/// The target highlight distance field of one light array over the region (for [`TargetSource::Field`]).
 #[derive(Debug, Clone)]
 pub struct FieldTarget {
     /// Which light array.
@@ -134,17 +151,13 @@ pub struct FieldTarget {
     pub target: Vec<f64>,
 }
 
-impl TargetMode {
+impl Residual {
     /// Applies the measure to a residual (or a derivative) at a target with unit tangent `t`.
     #[inline]
     pub fn project(self, r: DVec3, t: DVec3) -> DVec3 {
         match self {
-            TargetMode::Point => r,
-            TargetMode::Normal
-            | TargetMode::Field
-            | TargetMode::Predicted
-            | TargetMode::Auto
-            | TargetMode::Baseline => r - t * r.dot(t),
+            Residual::Point => r,
+            Residual::Normal => r - t * r.dot(t),
         }
     }
 }
@@ -170,12 +183,12 @@ impl Objective<'_> {
                 let scale = 1.0 / (light.spacing() * light.spacing() * self.length_scale);
                 let points: Vec<DVec3> = run.iter().map(|&k| models[t.light].nodes[k as usize].position).collect();
                 for (i, (target, tangent)) in targets_along(&points, t).into_iter().enumerate() {
-                    let r = self.mode.project(points[i + 1] - target, tangent);
+                    let r = self.residual.project(points[i + 1] - target, tangent);
                     f_diff += scale * weight_along(&points, i + 1) * r.length_squared();
                 }
             }
         }
-        if self.mode == TargetMode::Field {
+        if self.source.is_field() {
             f_diff = 0.0;
             let areas = barycentric_areas(&positions, patch_mesh.triangles());
             for f in self.fields {
@@ -252,7 +265,7 @@ impl Objective<'_> {
                 (!k.jac.is_empty()).then_some(Term { weight: self.w_fair * area, residual: k })
             })
             .collect();
-        if self.mode == TargetMode::Field {
+        if self.source.is_field() {
             let fields: Vec<Vec<Term>> = self
                 .fields
                 .par_iter()
@@ -296,9 +309,9 @@ impl Objective<'_> {
                         continue;
                     }
                     g.value -= target;
-                    g.value = self.mode.project(g.value, tangent);
+                    g.value = self.residual.project(g.value, tangent);
                     for (_, d) in &mut g.jac {
-                        *d = self.mode.project(*d, tangent);
+                        *d = self.residual.project(*d, tangent);
                     }
                     out.push(Term { weight: scale * weight_along(&points, i + 1), residual: g });
                 }

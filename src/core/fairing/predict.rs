@@ -1,4 +1,4 @@
-//! Predicted targets ([`TargetMode::Predicted`], beyond the paper): the highlight distance field of the
+//! Predicted targets ([`TargetSource::Predicted`], beyond the paper): the highlight distance field of the
 //! surface as it would be without the defect, predicted from the surface around the region.
 //!
 //! An OGH curve knows only the two ends of its line and their tangents: on the quality benchmark its
@@ -23,7 +23,7 @@ use super::anisotropy::Anisotropy;
 use super::bilaplacian::{self, Rows};
 use super::energy::FieldTarget;
 #[cfg(doc)]
-use super::energy::TargetMode;
+use super::energy::TargetSource;
 use super::patch::{Patch, PATCH_RINGS};
 use super::region::{distance_to_outside, movable_off_features, rings_from, rings_from_blocked, Region};
 use super::{region_side, FairingError};
@@ -49,7 +49,7 @@ pub const GROW_FRACTION: f64 = 0.25;
 /// than the prediction (on the benchmark's defects near a corner the spread fell from 0.03–0.09 to 0.001).
 pub const BORDER_RINGS: u32 = 3;
 
-/// [`TargetMode::Auto`] takes the predicted targets only where the predictions from the margin and from
+/// [`TargetSource::Auto`] takes the predicted targets only where the predictions from the margin and from
 /// twice the margin agree to this RMS, in spacings. Calibrated on the quality benchmark and on dents in
 /// cylinders and spheres: where the predicted targets beat the OGH curves the spread was 0.0002–0.008 on
 /// the panels, 0.0008–0.005 on cylinders of radius 0.5–2, 0.007–0.012 on the fender, 0.015–0.017 on the
@@ -73,7 +73,7 @@ pub struct Prediction {
 }
 
 impl Prediction {
-    /// Whether [`TargetMode::Auto`] should use it: the two predictions agree (see [`SPREAD_LIMIT`]).
+    /// Whether [`TargetSource::Auto`] should use it: the two predictions agree (see [`SPREAD_LIMIT`]).
     pub fn trusted(&self) -> bool {
         self.spread <= SPREAD_LIMIT
     }
@@ -194,8 +194,8 @@ pub fn read_predicted_field(patch: &Patch, predicted: &[DVec3], light: &LightArr
 /// The field targets of one fill (margin `grow_rings`, Laplacian `anisotropy`) for the arrays with runs
 /// through the region: the predicted u at the region's vertices two or more edges inside, wherever the
 /// predicted and the present normals face the same side of the light plane (elsewhere, near a silhouette,
-/// there is no target; the rest of the region keeps its). `Ok(None)` where the fill cannot be made or no
-/// vertex gets a target.
+/// there is no target; the rest of the region keeps its), with the fill's positions of `patch`'s vertices.
+/// `Ok(None)` where the fill cannot be made or no vertex gets a target.
 #[allow(clippy::too_many_arguments)]
 pub fn fill_targets(
     surface: &Surface,
@@ -206,7 +206,7 @@ pub fn fill_targets(
     grow_rings: u32,
     anisotropy: Anisotropy,
     cancel: &AtomicBool,
-) -> Result<Option<Vec<FieldTarget>>, FairingError> {
+) -> Result<Option<(Vec<FieldTarget>, Vec<DVec3>)>, FairingError> {
     let Some(predicted) = predicted_positions(surface, region, patch, grow_rings, anisotropy, cancel)? else {
         return Ok(None);
     };
@@ -232,7 +232,7 @@ pub fn fill_targets(
         let target = vertices.iter().map(|&v| field.u[v as usize]).collect();
         fields.push(FieldTarget { light: k, vertices, target });
     }
-    Ok((!fields.is_empty()).then_some(fields))
+    Ok((!fields.is_empty()).then_some((fields, predicted)))
 }
 
 /// The positions of the vertices of `patch` (the fairing's patch around `region`) on the predicted
@@ -253,7 +253,7 @@ pub fn predicted_positions(
     let topology = surface.topology();
     let mesh = surface.mesh();
     // The margin does not grow across a design crease, and crease vertices do not move.
-    let sharp = crate::core::features::design_creases(mesh, topology, region);
+    let sharp = crate::core::features::design_creases_of(surface, region);
     let ring_of = rings_from_blocked(topology, region.vertices(), grow_rings, &sharp);
     // The margin stays off the mesh's border (the region itself may reach it).
     let border: Vec<u32> = (0..mesh.vertex_count() as u32)

@@ -172,6 +172,24 @@ pub fn extract(
     }
     check_index_range(positions, light)?;
     let field = HighlightField::new(positions, normals, light);
+    extract_field(positions, triangles, topology, field, light)
+}
+
+/// Extracts the highlight lines of a given distance field `field` over the mesh `positions`: the lines a
+/// predicted or target field would draw on the present surface, for comparing them with its own lines.
+pub fn extract_field(
+    positions: &[DVec3],
+    triangles: &[[u32; 3]],
+    topology: &Topology,
+    field: HighlightField,
+    light: &LightArray,
+) -> Result<HighlightModel, HighlightError> {
+    if positions.len() != topology.vertex_count()
+        || field.u.len() != positions.len()
+        || field.side.len() != positions.len()
+    {
+        return Err(HighlightError::Mismatch("positions, field and topology disagree in size".into()));
+    }
     let (m_lo, m_hi) = light.index_range();
     let edges = topology.edges();
 

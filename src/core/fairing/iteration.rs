@@ -1,0 +1,417 @@
+//! The run itself ([`fair`], the paper's Algorithm 2): the bi-Laplacian baseline, or the sequence of
+//! bound-constrained QPs that move the region's vertices along their normals, with the line search that
+//! keeps every triangle's orientation and the guard that leaves the region as it is where the result
+//! went astray.
+
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::time::Instant;
+
+use glam::DVec3;
+
+use super::energy::{assemble, Evaluation, Objective, TargetSource};
+use super::params::{check_params, FairingParams, Method};
+use super::patch::Patch;
+use super::prepare::crease_edges;
+use super::prepare::{prepare, Prepared};
+use super::region::Region;
+use super::report::{FairingOutcome, FairingReport, IterationFigures, Progress, UntargetedRunReport};
+use super::resolve::resolve_targets;
+use super::{bilaplacian, choice, FairingError};
+use crate::core::light::LightArray;
+use crate::core::normals::triangle_cross;
+use crate::core::qp::{BoxQp, BoxQpSolver, QpError, QpOptions, SparseSymmetric};
+use crate::core::surface::Surface;
+
+/// Each fairing QP stops once an active-set iteration gains less than this fraction of the model decrease
+/// reached so far ([`QpOptions::stall_fraction`]). The early Gauss–Newton steps are far from the solution
+/// and bound-limited, so their last active-set changes only cost factorizations; the later QPs converge
+/// in one or two iterations and stay exact. Measured on the 10k benchmark in BENCHMARKS.md.
+const QP_STALL_FRACTION: f64 = 0.01;
+
+/// Relative KKT tolerance of the fairing QPs. The QP is a Gauss–Newton model of the energy, so 1e-8 is far
+/// below what changes a step; compared with the solver's default (1e-10) it spares the last refinement solve
+/// of each Newton step.
+const QP_TOLERANCE: f64 = 1e-8;
+
+/// Fairs `region` of `surface` against `lights` (the highlight method) or with the bi-Laplacian baseline.
+///
+/// `progress` receives every iteration's figures and positions; `cancel` is checked between phases and
+/// inside the solver, and a cancelled run returns [`FairingError::Cancelled`] with nothing changed.
+pub fn fair(
+    surface: &Surface,
+    region: &Region,
+    lights: &[LightArray],
+    params: &FairingParams,
+    progress: &mut dyn FnMut(&Progress),
+    cancel: &AtomicBool,
+) -> Result<FairingOutcome, FairingError> {
+    check_params(params)?;
+    if params.method == Method::Highlight && lights.is_empty() {
+        return Err(FairingError::NoLight);
+    }
+    let start = Instant::now();
+    let mut prepared = prepare(surface, region, lights, params.border)?;
+    let mut report = FairingReport {
+        params: *params,
+        region_vertices: region.len(),
+        movable_vertices: prepared.patch.movable.len(),
+        crossing_runs: prepared.targets.len() + prepared.untargeted.len(),
+        runs_without_target: prepared.untargeted.iter().map(UntargetedRunReport::from).collect(),
+        clamped_targets: prepared.targets.iter().filter(|t| t.curve.clamped()).count(),
+        crease_edges: crease_edges(&prepared.patch),
+        mean_edge_length: prepared.mean_edge_length,
+        iterations: Vec::new(),
+        converged: false,
+        times: prepared.times,
+        max_displacement: 0.0,
+        prediction: None,
+        target_choice: None,
+        folded_input_faces: 0,
+        reversed_faces: 0,
+    };
+    let movable_global: Vec<u32> =
+        prepared.patch.movable.iter().map(|&v| prepared.patch.global_of_local[v as usize]).collect();
+    let final_local = match params.method {
+        Method::Bilaplacian => {
+            let t = Instant::now();
+            let positions = baseline_positions(&prepared.patch, cancel)?;
+            report.times.solve = t.elapsed().as_secs_f64();
+            report.converged = true;
+            positions
+        }
+        Method::Highlight => {
+            let local =
+                run_highlight(surface, &mut prepared, lights, params, &mut report, &movable_global, progress, cancel)?;
+            overreach_guard(&prepared, lights, local, &mut report)
+        }
+    };
+    let mut positions = surface.mesh().positions().to_vec();
+    let before = positions.clone();
+    for (&v, &g) in prepared.patch.movable.iter().zip(&movable_global) {
+        positions[g as usize] = final_local[v as usize];
+    }
+    report.max_displacement =
+        movable_global.iter().map(|&g| positions[g as usize].distance(before[g as usize])).fold(0.0, f64::max);
+    report.times.total = start.elapsed().as_secs_f64();
+    if params.method == Method::Bilaplacian {
+        let movable_positions: Vec<DVec3> = movable_global.iter().map(|&g| positions[g as usize]).collect();
+        let figures = IterationFigures {
+            iteration: 1,
+            f: 0.0,
+            f_fair: 0.0,
+            f_diff: 0.0,
+            max_step: report.max_displacement / prepared.mean_edge_length,
+            matched_runs: 0,
+            qp_iterations: 1,
+            kkt_residual: 0.0,
+            step_factor: 1.0,
+        };
+        progress(&Progress { figures: &figures, vertices: &movable_global, positions: &movable_positions });
+    }
+    Ok(FairingOutcome { positions, report })
+}
+
+/// Algorithm 2 on the patch; returns the final patch positions.
+#[allow(clippy::too_many_arguments)]
+fn run_highlight(
+    surface: &Surface,
+    prepared: &mut Prepared,
+    lights: &[LightArray],
+    params: &FairingParams,
+    report: &mut FairingReport,
+    movable_global: &[u32],
+    progress: &mut dyn FnMut(&Progress),
+    cancel: &AtomicBool,
+) -> Result<Vec<DVec3>, FairingError> {
+    let t = Instant::now();
+    let (mut mode, prediction) = resolve_targets(surface, prepared, lights, params.target_source, cancel)?;
+    report.times.targets += t.elapsed().as_secs_f64();
+    report.prediction = prediction;
+    report.params.target_source = mode;
+    report.target_choice = prepared.choice.clone();
+    if prepared.choice.as_ref().is_some_and(|c| c.do_no_harm) {
+        // No candidate can tell the defect from its surroundings: writing a prediction could only make the
+        // region worse. It is left as it is (the report and the app say so and propose the baseline or a
+        // larger region).
+        report.converged = true;
+        return Ok(prepared.patch.surface.mesh().positions().to_vec());
+    }
+    if mode == TargetSource::Baseline {
+        let t = Instant::now();
+        let positions = baseline_positions(&prepared.patch, cancel)?;
+        report.times.solve += t.elapsed().as_secs_f64();
+        report.converged = true;
+        return Ok(positions);
+    }
+    // The energy's field term does not care where its targets came from.
+    if mode == TargetSource::Predicted {
+        mode = TargetSource::Field;
+    }
+    let patch = &prepared.patch;
+    let objective = Objective {
+        patch,
+        lights,
+        targets: &prepared.targets,
+        w_fair: params.w_fair,
+        w_diff: params.w_diff,
+        length_scale: prepared.length_scale,
+        fair_vertices: &prepared.fair_vertices,
+        source: mode,
+        residual: params.residual,
+        fair_mode: params.fair_mode,
+        fields: &prepared.fields,
+        region_area: prepared.region_area,
+    };
+    let n = patch.movable.len();
+    let triangles = patch.surface.mesh().triangles();
+    let topology = patch.surface.topology();
+    // Triangles that can change: those with a movable corner, checked for flips after every step against
+    // their orientation in the input, or its reverse where the defect folded them (`folded`).
+    let moving_triangles: Vec<usize> =
+        (0..triangles.len()).filter(|&t| triangles[t].iter().any(|&v| patch.is_movable(v))).collect();
+    let input = patch.surface.mesh().positions();
+    let folded = folded_triangles(patch, &moving_triangles);
+    let reference: Vec<DVec3> = moving_triangles
+        .iter()
+        .zip(&folded)
+        .map(|(&t, &f)| {
+            let [a, b, c] = triangles[t].map(|i| i as usize);
+            let n = triangle_cross(input[a], input[b], input[c]);
+            if f {
+                -n
+            } else {
+                n
+            }
+        })
+        .collect();
+    report.folded_input_faces = folded.iter().filter(|&&f| f).count();
+    // A fold cannot be undone by steps along the normals that never pass through a flat triangle: start
+    // from the baseline's fill, which unfolds it (as CGAL's fair does), and keep the orientation it has
+    // there (the fold's own triangles, whose corners' normals the fold corrupts, are not all found above).
+    let start_positions = if report.folded_input_faces > 0 {
+        let t = Instant::now();
+        let p = bilaplacian::solve_unfolding(patch, cancel)?;
+        report.times.solve += t.elapsed().as_secs_f64();
+        p
+    } else if params.start_from_baseline {
+        let t = Instant::now();
+        let p = bilaplacian::solve(patch, cancel)?;
+        report.times.solve += t.elapsed().as_secs_f64();
+        p
+    } else {
+        patch.surface.mesh().positions().to_vec()
+    };
+    let reference: Vec<DVec3> = if report.folded_input_faces > 0 {
+        moving_triangles
+            .iter()
+            .zip(&reference)
+            .map(|(&t, &r)| {
+                let [a, b, c] = triangles[t].map(|i| i as usize);
+                let n = triangle_cross(start_positions[a], start_positions[b], start_positions[c]);
+                // The baseline's orientation where it agrees with the input's (or the fold's reverse)...
+                if n.dot(r) > 0.0 || n.length_squared() == 0.0 {
+                    r
+                } else {
+                    // ...and where the fold hid a triangle from the test above, the baseline's.
+                    n
+                }
+            })
+            .collect()
+    } else {
+        reference
+    };
+    let t = Instant::now();
+    let mut eval = objective.evaluate(start_positions)?;
+    report.times.extraction += t.elapsed().as_secs_f64();
+    let matched = |e: &Evaluation| e.runs.iter().filter(|r| r.is_some()).count();
+    report.iterations.push(IterationFigures {
+        iteration: 0,
+        f: eval.total,
+        f_fair: eval.f_fair,
+        f_diff: eval.f_diff,
+        max_step: 0.0,
+        matched_runs: matched(&eval),
+        qp_iterations: 0,
+        kkt_residual: 0.0,
+        step_factor: 0.0,
+    });
+    let mut solver: Option<BoxQpSolver> = None;
+    let mut warm: Option<Vec<i8>> = None;
+    for iteration in 1..=params.max_iterations {
+        if cancel.load(Ordering::Relaxed) {
+            return Err(FairingError::Cancelled);
+        }
+        let t = Instant::now();
+        let terms = objective.terms(&eval);
+        let (triplets, c) = assemble(&terms, n);
+        let mut triplets = triplets;
+        // Diagonal entries for every variable keep the pattern fixed across iterations (a variable can lose
+        // all its terms when a line moves away) and let the symbolic factorization be reused.
+        triplets.extend((0..n as u32).map(|k| (k, k, 0.0)));
+        let q = SparseSymmetric::from_triplets(n, &triplets)?;
+        let p = &eval.positions;
+        let bounds: Vec<f64> = patch
+            .movable
+            .iter()
+            .map(|&v| {
+                let shortest = topology
+                    .neighbors(v as usize)
+                    .iter()
+                    .map(|&w| p[v as usize].distance(p[w as usize]))
+                    .fold(f64::INFINITY, f64::min);
+                0.5 * shortest
+            })
+            .collect();
+        let lo: Vec<f64> = bounds.iter().map(|b| -b).collect();
+        report.times.assembly += t.elapsed().as_secs_f64();
+        let t = Instant::now();
+        // Reuse the symbolic factorization while the pattern stays the same.
+        let mut active_solver = match solver.take() {
+            Some(s) if s.matches(&q) => s,
+            _ => BoxQpSolver::new(&q)?,
+        };
+        let options = QpOptions {
+            warm_start: warm.clone(),
+            tolerance: QP_TOLERANCE,
+            stall_fraction: QP_STALL_FRACTION,
+            ..QpOptions::default()
+        };
+        let solved = active_solver.solve(&BoxQp { q: &q, c: &c, lo: &lo, hi: &bounds }, &options, cancel);
+        solver = Some(active_solver);
+        let solution = match solved {
+            Ok(s) => s,
+            // The best iterate is feasible and lowers the model: still a valid Gauss–Newton step.
+            Err(QpError::NoConvergence { best, .. }) => *best,
+            Err(e) => return Err(e.into()),
+        };
+        report.times.solve += t.elapsed().as_secs_f64();
+        warm = Some(solution.active.clone());
+        // Line search on the true objective, rejecting steps that flip a triangle.
+        let t = Instant::now();
+        let mut factor = 1.0;
+        let mut accepted = None;
+        for _ in 0..6 {
+            let mut trial = eval.positions.clone();
+            for (k, &v) in patch.movable.iter().enumerate() {
+                trial[v as usize] += eval.normals[v as usize] * (solution.x[k] * factor);
+            }
+            // A triangle that faces its reference way must keep facing it; one that does not yet (a fold
+            // still being undone) may do anything but is counted at the end.
+            let flips = moving_triangles.iter().zip(&reference).any(|(&t, r)| {
+                let [a, b, c] = triangles[t].map(|i| i as usize);
+                let now = triangle_cross(p[a], p[b], p[c]);
+                let after = triangle_cross(trial[a], trial[b], trial[c]);
+                r.dot(now) > 0.0 && r.dot(after) <= 0.0
+            });
+            if !flips {
+                let candidate = objective.evaluate(trial)?;
+                if candidate.total <= eval.total {
+                    accepted = Some(candidate);
+                    break;
+                }
+            }
+            factor *= 0.5;
+        }
+        report.times.extraction += t.elapsed().as_secs_f64();
+        let max_x = solution.x.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+        let Some(next) = accepted else {
+            // No step decreases F: the current state is a (local) optimum of the model.
+            report.converged = true;
+            break;
+        };
+        eval = next;
+        let figures = IterationFigures {
+            iteration,
+            f: eval.total,
+            f_fair: eval.f_fair,
+            f_diff: eval.f_diff,
+            max_step: max_x * factor / prepared.mean_edge_length,
+            matched_runs: matched(&eval),
+            qp_iterations: solution.iterations,
+            kkt_residual: solution.kkt_residual,
+            step_factor: factor,
+        };
+        report.iterations.push(figures);
+        let current: Vec<DVec3> = patch.movable.iter().map(|&v| eval.positions[v as usize]).collect();
+        progress(&Progress { figures: &figures, vertices: movable_global, positions: &current });
+        if figures.max_step < params.epsilon {
+            report.converged = true;
+            break;
+        }
+    }
+    let p = &eval.positions;
+    report.reversed_faces = moving_triangles
+        .iter()
+        .zip(&reference)
+        .filter(|(&t, r)| {
+            let [a, b, c] = triangles[t].map(|i| i as usize);
+            r.dot(triangle_cross(p[a], p[b], p[c])) <= 0.0
+        })
+        .count();
+    Ok(eval.positions)
+}
+
+/// How many times the chosen source's own estimate of the defect (its change plus its validation error) the
+/// result may move the region's lines before the run is judged to have gone astray ([`overreach_guard`]).
+pub const OVERREACH: f64 = 3.0;
+
+/// The last line of defence of [`TargetSource::Auto`]: where the result moved the region's lines (RMS, across
+/// the lines, in spacings) by more than [`OVERREACH`] times what the chosen source said the defect is (its
+/// change plus its validation error), the fairing followed something that is not the defect (a region
+/// across a thin part, lines grazing the surface) and the region is left as it is, with the report saying
+/// so (`target_choice.do_no_harm`, `overreach`). A fold is never left.
+fn overreach_guard(
+    prepared: &Prepared,
+    lights: &[LightArray],
+    result: Vec<DVec3>,
+    report: &mut FairingReport,
+) -> Vec<DVec3> {
+    let Some(choice) = report.target_choice.as_mut() else { return result };
+    if choice.do_no_harm || report.folded_input_faces > 0 {
+        return result;
+    }
+    let Some(expected) = choice.change.map(|c| c + choice.validation_error) else { return result };
+    let patch = &prepared.patch;
+    let models: Vec<crate::core::highlight::HighlightModel> =
+        lights.iter().map(|l| patch.surface.highlight_lines(l).unwrap_or_default()).collect();
+    let lines = choice::surface_lines(patch, &result, lights, |_| true);
+    let moved = choice::lines_change(patch, &models, &lines, lights);
+    choice.result_change = moved;
+    match moved {
+        Some(m) if m > OVERREACH * expected => {
+            choice.do_no_harm = true;
+            choice.overreach = true;
+            patch.surface.mesh().positions().to_vec()
+        }
+        _ => result,
+    }
+}
+
+/// The baseline's fill of the patch: [`bilaplacian::solve`], or where the input is folded,
+/// [`bilaplacian::solve_unfolding`] (the folded triangles' cotangent weights would keep the fold).
+fn baseline_positions(patch: &Patch, cancel: &AtomicBool) -> Result<Vec<DVec3>, FairingError> {
+    let triangles = patch.surface.mesh().triangles();
+    let moving: Vec<usize> =
+        (0..triangles.len()).filter(|&t| triangles[t].iter().any(|&v| patch.is_movable(v))).collect();
+    if folded_triangles(patch, &moving).into_iter().any(|f| f) {
+        bilaplacian::solve_unfolding(patch, cancel)
+    } else {
+        bilaplacian::solve(patch, cancel)
+    }
+}
+
+/// Which of `triangles` (of the patch) the input has folded over: facing against the mean normal of their
+/// corners (the area-weighted vertex normals, which the neighbouring triangles dominate).
+pub(crate) fn folded_triangles(patch: &Patch, triangles: &[usize]) -> Vec<bool> {
+    let mesh = patch.surface.mesh();
+    let p = mesh.positions();
+    let normals = patch.surface.normals();
+    triangles
+        .iter()
+        .map(|&t| {
+            let [a, b, c] = mesh.triangles()[t].map(|i| i as usize);
+            let n = triangle_cross(p[a], p[b], p[c]);
+            n.length_squared() > 0.0 && n.dot(normals[a] + normals[b] + normals[c]) < 0.0
+        })
+        .collect()
+}

@@ -1,0 +1,200 @@
+//! Resolving the requested target source into the targets of a run: for [`TargetSource::Auto`], the
+//! candidate that predicts a hidden band of known rings best ([`super::choice`]), with the do-no-harm
+//! rule; for an explicit source, its own targets.
+
+use std::sync::atomic::AtomicBool;
+
+use super::energy::TargetSource;
+use super::iteration::folded_triangles;
+use super::patch::Patch;
+use super::prepare::{field_targets, Prepared};
+use super::report::PredictionReport;
+use super::targets::RunTarget;
+use super::{anisotropy, choice, predict, region, FairingError};
+use crate::core::light::LightArray;
+use crate::core::surface::Surface;
+
+/// Field targets take over from the OGH curves ([`TargetSource::Auto`]) where the runs through the region,
+/// weighted by their length, are on average this many times longer than the region is wide (twice its
+/// inradius). Round regions measure 0.84–1.0 on the quality benchmark, the elongated scratch 2.9.
+pub const FIELD_ELONGATION: f64 = 1.5;
+
+/// What [`TargetSource::Auto`] resolves to for this region and these runs: [`TargetSource::Field`] where the
+/// runs are much longer than the region is wide (see [`FIELD_ELONGATION`]), else [`TargetSource::Ogh`].
+/// The width is twice the inradius, measured in rings from the outside times the mean edge length.
+///
+/// Why: an OGH curve knows only its two ends. A run whose ends are far apart compared with its distance to
+/// the region's border is better determined by the lines beside it, which the field's bi-harmonic fill
+/// uses; across the same region the runs are short and the OGH curves do better (BENCHMARKS.md).
+pub fn choose_target_source(patch: &Patch, targets: &[RunTarget]) -> TargetSource {
+    let inradius = region_inradius(patch);
+    let (sum, sum_sq) = targets.iter().fold((0.0, 0.0), |(s, q), t| {
+        let (a, b) = t.curve.end_points();
+        let chord = a.distance(b);
+        (s + chord, q + chord * chord)
+    });
+    if !(inradius > 0.0 && sum > 0.0) {
+        return TargetSource::Ogh;
+    }
+    // Length-weighted mean chord: the long runs, which carry most of the nodes, decide.
+    let mean_chord = sum_sq / sum;
+    if mean_chord > FIELD_ELONGATION * 2.0 * inradius {
+        TargetSource::Field
+    } else {
+        TargetSource::Ogh
+    }
+}
+
+/// The largest distance from a region vertex to the outside: its ring count ([`region::distance_to_outside`])
+/// times the mean edge length.
+fn region_inradius(patch: &Patch) -> f64 {
+    let rings = region::distance_to_outside(&patch.region, patch.surface.topology());
+    let deepest = rings.iter().copied().filter(|&r| r != u32::MAX).max().unwrap_or(0);
+    f64::from(deepest) * patch.surface.mean_edge_length()
+}
+
+/// Decides the target mode for `requested` and builds what it needs: for [`TargetSource::Auto`] and
+/// [`TargetSource::Predicted`] the surface prediction ([`predict::predict_targets`]), for the field modes
+/// `prepared.fields`. Returns the mode resolved (never `Auto`) and the prediction's figures where one was
+/// made. The fairing and the app's target preview both call it, so the preview shows what the fairing
+/// will aim at.
+pub fn resolve_targets(
+    surface: &Surface,
+    prepared: &mut Prepared,
+    lights: &[LightArray],
+    requested: TargetSource,
+    cancel: &AtomicBool,
+) -> Result<(TargetSource, Option<PredictionReport>), FairingError> {
+    prepared.fields.clear();
+    prepared.choice = None;
+    // The arrays with runs through the region (with a target or not).
+    let with_runs: Vec<bool> = (0..lights.len())
+        .map(|k| prepared.targets.iter().any(|t| t.light == k) || prepared.untargeted.iter().any(|u| u.light == k))
+        .collect();
+    if requested == TargetSource::Auto && !lights.is_empty() {
+        if let Some(mode) = choose_by_validation(surface, prepared, lights, &with_runs, cancel)? {
+            return Ok((mode, None));
+        }
+    }
+    let prediction = if matches!(requested, TargetSource::Auto | TargetSource::Predicted) && !lights.is_empty() {
+        predict::predict_targets(surface, &prepared.region, &prepared.patch, lights, &with_runs, cancel)?
+    } else {
+        None
+    };
+    let figures = prediction.as_ref().map(|p| PredictionReport {
+        grow_rings: p.grow_rings,
+        spread: p.spread,
+        stiffness_ratio: p.anisotropy.ratio(),
+    });
+    let mut mode = match (requested, prediction) {
+        // Asked for explicitly, the prediction is used however far the two predictions spread.
+        (TargetSource::Auto, Some(p)) | (TargetSource::Predicted, Some(p))
+            if p.trusted() || requested == TargetSource::Predicted =>
+        {
+            prepared.fields = p.fields;
+            TargetSource::Predicted
+        }
+        (TargetSource::Auto | TargetSource::Predicted, _) => choose_target_source(&prepared.patch, &prepared.targets),
+        (chosen, _) => chosen,
+    };
+    if mode == TargetSource::Field {
+        prepared.fields = match field_targets(&prepared.patch, lights, cancel) {
+            Ok(fields) => fields,
+            Err(e) if requested == TargetSource::Field || e == FairingError::Cancelled => return Err(e),
+            // Chosen automatically: a fill that fails leaves the OGH curves, below.
+            Err(_) => Vec::new(),
+        };
+        // The automatic choice keeps the OGH curves unless every array with runs here has a field target
+        // (the field is left out where the highlight distance is undefined or changes side in the region):
+        // an array without either would lose its highlight term.
+        let with_runs = (0..lights.len()).filter(|&k| prepared.targets.iter().any(|t| t.light == k));
+        let covered = with_runs.clone().all(|k| prepared.fields.iter().any(|f| f.light == k));
+        if requested != TargetSource::Field && !(covered && with_runs.count() > 0) {
+            mode = TargetSource::Ogh;
+            prepared.fields.clear();
+        }
+    }
+    Ok((mode, figures))
+}
+
+/// [`TargetSource::Auto`] by validation ([`choice`]): scores every candidate on the hidden band, builds the
+/// winner's targets into `prepared` and returns the mode they need ([`TargetSource::Baseline`] for the
+/// baseline's fill, or where no candidate tells the defect from its surroundings); `Ok(None)` where the
+/// band cannot be hidden or the winner's targets cannot be built (the caller falls back to the prediction's
+/// spread).
+fn choose_by_validation(
+    surface: &Surface,
+    prepared: &mut Prepared,
+    lights: &[LightArray],
+    with_runs: &[bool],
+    cancel: &AtomicBool,
+) -> Result<Option<TargetSource>, FairingError> {
+    use choice::Candidate;
+    let Some(validation) = choice::validate(
+        surface,
+        &prepared.region,
+        &prepared.patch,
+        lights,
+        with_runs,
+        prepared.mean_edge_length,
+        prepared.border,
+        cancel,
+    )?
+    else {
+        return Ok(None);
+    };
+    let mut choice = validation.choice;
+    let patch = &prepared.patch;
+    let models: Vec<crate::core::highlight::HighlightModel> =
+        lights.iter().map(|l| patch.surface.highlight_lines(l).unwrap_or_default()).collect();
+    let with = |k: usize| with_runs.get(k).copied().unwrap_or(false);
+    let (mode, fields, lines) = match choice.chosen {
+        Candidate::Ogh => (TargetSource::Ogh, Vec::new(), Vec::new()),
+        Candidate::Field => {
+            let fields = field_targets(patch, lights, cancel)?;
+            let lines = choice::target_lines(patch, &models, &fields, lights);
+            (TargetSource::Field, fields, lines)
+        }
+        Candidate::Fill { margin, anisotropic } => {
+            let a = if anisotropic { validation.anisotropy } else { anisotropy::Anisotropy::ISOTROPIC };
+            match predict::fill_targets(surface, &prepared.region, patch, lights, with_runs, margin, a, cancel)? {
+                Some((fields, predicted)) => {
+                    let lines = choice::surface_lines(patch, &predicted, lights, with);
+                    (if margin > 0 { TargetSource::Predicted } else { TargetSource::Baseline }, fields, lines)
+                }
+                None => return Ok(None),
+            }
+        }
+    };
+    choice.change = match choice.chosen {
+        Candidate::Ogh => choice::ogh_change(patch, &models, &prepared.targets, lights),
+        _ => choice::lines_change(patch, &models, &lines, lights),
+    };
+    // A fold is a defect whatever the lines say: it is always undone.
+    let moving: Vec<usize> = {
+        let triangles = patch.surface.mesh().triangles();
+        (0..triangles.len()).filter(|&t| triangles[t].iter().any(|&v| patch.is_movable(v))).collect()
+    };
+    let folded = folded_triangles(patch, &moving).into_iter().any(|f| f);
+    choice.do_no_harm = !folded && choice.change.is_some_and(|c| c <= choice.validation_error);
+    let (mode, fields) = if choice.do_no_harm && mode != TargetSource::Baseline {
+        // The baseline's fill, for the preview: it is what the run will do.
+        let baseline = predict::fill_targets(
+            surface,
+            &prepared.region,
+            patch,
+            lights,
+            with_runs,
+            0,
+            anisotropy::Anisotropy::ISOTROPIC,
+            cancel,
+        )?;
+        (TargetSource::Baseline, baseline.map(|(fields, _)| fields).unwrap_or_default())
+    } else {
+        (mode, fields)
+    };
+    // With the baseline the fields only show its lines in the preview; the run does not follow them.
+    prepared.fields = fields;
+    prepared.choice = Some(choice);
+    Ok(Some(mode))
+}
