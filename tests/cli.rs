@@ -317,7 +317,7 @@ fn fair_writes_the_mesh_and_the_report() {
     let o = fair(&obj, &region, &light, &out3, &["--targets", "ogh", "--report", &s(&report3)]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let doc: serde_json::Value = serde_json::from_slice(&std::fs::read(&report3).expect("read")).expect("json");
-    assert_eq!(doc["params"]["target_source"], "normal");
+    assert_eq!(doc["params"]["target_source"], "ogh");
     assert!(doc["prediction"].is_null());
 }
 

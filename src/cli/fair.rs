@@ -191,14 +191,32 @@ pub fn run(args: FairArgs) -> Result<(), CliError> {
             crate::core::fairing::CREASE_ANGLE_DEGREES
         );
     }
-    if let Some(choice) = outcome.report.target_choice.as_ref().filter(|c| c.do_no_harm) {
-        eprintln!(
-            "sheen: warning: no target source predicts the surface around the region better ({:.4} s) than the \
-             region already fits it ({:.4} s): the region was left as it is; try --method bilaplacian or a \
-             larger region",
-            choice.validation_error,
-            choice.change.unwrap_or(0.0)
-        );
+    if let Some(choice) = outcome.report.target_choice.as_ref() {
+        let (error, change) = (choice.validation_error, choice.change.unwrap_or(0.0));
+        if choice.do_no_harm && choice.result_error.is_none() {
+            eprintln!(
+                "sheen: warning: the best target source ({}) predicts the lines around the region to {error:.4} \
+                 spacings, too close to how far it would move the region's lines ({change:.4}) to tell the defect \
+                 from its surroundings: the region was left as it is; try --method bilaplacian or a larger region",
+                choice.chosen.name()
+            );
+        } else if choice.do_no_harm {
+            eprintln!(
+                "sheen: warning: neither the result ({:.4} spacings from the targets' lines) nor the baseline came \
+                 close enough to the targets ({}, error {error:.4}, change {change:.4}) to be better than the region \
+                 as it is: the region was left as it is; try --method bilaplacian or a larger region",
+                choice.result_error.unwrap_or(f64::NAN),
+                choice.chosen.name()
+            );
+        } else if choice.fell_back_to_baseline {
+            eprintln!(
+                "sheen: warning: the result stayed {:.4} spacings from the targets' lines ({}): the bi-Laplacian \
+                 baseline ({:.4}) came closer and was kept instead",
+                choice.result_error.unwrap_or(f64::NAN),
+                choice.chosen.name(),
+                choice.baseline_error.unwrap_or(f64::NAN)
+            );
+        }
     }
     for r in &outcome.report.runs_without_target {
         eprintln!("sheen: warning: light {} line m={} has no target inside the region ({})", r.light, r.m, r.reason);

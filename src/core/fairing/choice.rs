@@ -28,7 +28,7 @@ use super::anisotropy::Anisotropy;
 use super::energy::FieldTarget;
 #[cfg(doc)]
 use super::energy::TargetSource;
-use super::line_distance::{add_distances, LinesByIndex, Rms};
+use super::line_distance::{add_distances, at_site, border_distances, LinesByIndex, Rms};
 use super::patch::{target_rings, Patch, PATCH_RINGS};
 use super::predict::{band_anisotropy, grow_rings_for, predicted_positions};
 use super::region::{distance_to_outside, movable_off_features, rings_from, Border, Region};
@@ -120,17 +120,33 @@ pub struct TargetChoice {
     /// RMS distance, across the lines, by which the chosen candidate would move the region's lines
     /// (spacings); `None` where it could not be measured.
     pub change: Option<f64>,
-    /// The change is no larger than the validation error: no candidate can tell the defect from its
-    /// surroundings better than leaving the region as it is, and the run leaves it as it is.
+    /// The region was left as it is: the chosen source cannot tell the defect from its surroundings
+    /// ([`improves`] fails for its change and validation error), or neither the result nor the baseline
+    /// came close enough to it.
     pub do_no_harm: bool,
     /// Nodes of the hidden band.
     pub band_nodes: usize,
     /// RMS distance, across the lines, by which the result moved the region's lines (spacings), where
     /// measured.
     pub result_change: Option<f64>,
-    /// The result moved the lines far more than the chosen source said the defect is, and the region was
-    /// left as it is ([`crate::core::fairing::OVERREACH`]).
-    pub overreach: bool,
+    /// RMS distance of the result's lines from the chosen source's (spacings), where measured.
+    pub result_error: Option<f64>,
+    /// The same for the baseline, where the result did not come close enough and the baseline was tried.
+    pub baseline_error: Option<f64>,
+    /// The result did not come close enough to the chosen source ([`improves`]) and the baseline, which
+    /// did, was kept instead.
+    pub fell_back_to_baseline: bool,
+}
+
+/// Whether a result whose lines lie `distance` from the chosen source's lines is expected to be closer to
+/// the true lines than the region as it is, given how far the source's lines lie from the present ones
+/// (`change`) and the source's validation error (`validation_error`, its expected distance from the true
+/// lines). The three deviations are taken as independent, so their squares add: the present lines are
+/// expected `√(change² − error²)` from the truth, the result `√(distance² + error²)`. So a source is
+/// worth following only where its change exceeds √2 times its error, and a result is kept only where
+/// `distance² + 2·error² < change²`: no threshold to calibrate, only the run's own measurements.
+pub fn improves(change: f64, validation_error: f64, distance: f64) -> bool {
+    distance * distance + 2.0 * validation_error * validation_error < change * change
 }
 
 /// Validates the candidates for the region `region` (the fairing's working region on the full mesh) of
@@ -170,6 +186,9 @@ pub fn validate(
         return Ok(None);
     }
     let known: Vec<Option<LinesByIndex>> = models.iter().map(|m| m.as_ref().map(LinesByIndex::new)).collect();
+    let vtopology = vpatch.surface.topology();
+    let to_border = border_distances(vtopology, vpatch.surface.mean_edge_length());
+    let missing = |site: NodeSite| at_site(&to_border, vtopology, site);
     // Both ways: the predicted band nodes to the known lines (as the result is scored) and the known band
     // nodes to the predicted lines (so that a prediction cannot do well by drawing fewer lines). The
     // coverage is the share of the known nodes that have a predicted line of their index.
@@ -180,8 +199,8 @@ pub fn validate(
             else {
                 continue;
             };
-            add_distances(&mut rms, lines, known, light.spacing(), &in_band);
-            add_distances(&mut covered, model, &LinesByIndex::new(lines), light.spacing(), &in_band);
+            add_distances(&mut rms, lines, known, light.spacing(), &in_band, &missing);
+            add_distances(&mut covered, model, &LinesByIndex::new(lines), light.spacing(), &in_band, &missing);
         }
         let count = covered.count();
         rms.merge(covered);
@@ -234,7 +253,9 @@ pub fn validate(
             do_no_harm: false,
             band_nodes,
             result_change: None,
-            overreach: false,
+            result_error: None,
+            baseline_error: None,
+            fell_back_to_baseline: false,
         },
         anisotropy,
     }))
@@ -419,11 +440,13 @@ pub fn lines_change(
             region.contains_edge(a, b)
         }
     };
+    let to_border = border_distances(topology, patch.surface.mean_edge_length());
+    let missing = |site: NodeSite| at_site(&to_border, topology, site);
     let mut rms = Rms::default();
     for (k, light) in lights.iter().enumerate() {
         let (Some(model), Some(Some(other))) = (models.get(k), lines.get(k)) else { continue };
-        add_distances(&mut rms, model, &LinesByIndex::new(other), light.spacing(), inside);
-        add_distances(&mut rms, other, &LinesByIndex::new(model), light.spacing(), inside);
+        add_distances(&mut rms, model, &LinesByIndex::new(other), light.spacing(), inside, &missing);
+        add_distances(&mut rms, other, &LinesByIndex::new(model), light.spacing(), inside, &missing);
     }
     rms.value().map(|(v, _)| v)
 }

@@ -8,6 +8,7 @@ use std::time::Instant;
 
 use glam::DVec3;
 
+use super::choice::Candidate;
 use super::energy::{assemble, Evaluation, Objective, TargetSource};
 use super::params::{check_params, FairingParams, Method};
 use super::patch::Patch;
@@ -17,6 +18,7 @@ use super::region::Region;
 use super::report::{FairingOutcome, FairingReport, IterationFigures, Progress, UntargetedRunReport};
 use super::resolve::resolve_targets;
 use super::{bilaplacian, choice, FairingError};
+use crate::core::highlight::HighlightModel;
 use crate::core::light::LightArray;
 use crate::core::normals::triangle_cross;
 use crate::core::qp::{BoxQp, BoxQpSolver, QpError, QpOptions, SparseSymmetric};
@@ -82,7 +84,7 @@ pub fn fair(
         Method::Highlight => {
             let local =
                 run_highlight(surface, &mut prepared, lights, params, &mut report, &movable_global, progress, cancel)?;
-            overreach_guard(&prepared, lights, local, &mut report)
+            result_guard(&mut prepared, lights, local, &mut report, cancel)?
         }
     };
     let mut positions = surface.mesh().positions().to_vec();
@@ -351,40 +353,60 @@ fn run_highlight(
     Ok(eval.positions)
 }
 
-/// How many times the chosen source's own estimate of the defect (its change plus its validation error) the
-/// result may move the region's lines before the run is judged to have gone astray ([`overreach_guard`]).
-pub const OVERREACH: f64 = 3.0;
-
-/// The last line of defence of [`TargetSource::Auto`]: where the result moved the region's lines (RMS, across
-/// the lines, in spacings) by more than [`OVERREACH`] times what the chosen source said the defect is (its
-/// change plus its validation error), the fairing followed something that is not the defect (a region
-/// across a thin part, lines grazing the surface) and the region is left as it is, with the report saying
-/// so (`target_choice.do_no_harm`, `overreach`). A fold is never left.
-fn overreach_guard(
-    prepared: &Prepared,
+/// The last line of defence of [`TargetSource::Auto`]: the result is kept only where its lines came close
+/// enough to the chosen source's to be expected closer to the true lines than the region as it is
+/// ([`choice::improves`]). Where they did not (a region across a thin part, lines grazing the surface, a
+/// fairing held back by the fixed rings), the baseline is tried in its place by the same test, and where
+/// it fails too the region is left as it is. The report says which (`target_choice`). A fold is never
+/// left.
+fn result_guard(
+    prepared: &mut Prepared,
     lights: &[LightArray],
     result: Vec<DVec3>,
     report: &mut FairingReport,
-) -> Vec<DVec3> {
-    let Some(choice) = report.target_choice.as_mut() else { return result };
+    cancel: &AtomicBool,
+) -> Result<Vec<DVec3>, FairingError> {
+    let Some(choice) = report.target_choice.as_mut() else { return Ok(result) };
     if choice.do_no_harm || report.folded_input_faces > 0 {
-        return result;
+        return Ok(result);
     }
-    let Some(expected) = choice.change.map(|c| c + choice.validation_error) else { return result };
+    let Some(change) = choice.change else { return Ok(result) };
     let patch = &prepared.patch;
-    let models: Vec<crate::core::highlight::HighlightModel> =
+    let models: Vec<HighlightModel> =
         lights.iter().map(|l| patch.surface.highlight_lines(l).unwrap_or_default()).collect();
-    let lines = choice::surface_lines(patch, &result, lights, |_| true);
-    let moved = choice::lines_change(patch, &models, &lines, lights);
+    let error = choice.validation_error;
+    let distance_to_source = |positions: &[DVec3]| {
+        let lines: Vec<HighlightModel> = choice::surface_lines(patch, positions, lights, |_| true)
+            .into_iter()
+            .map(Option::unwrap_or_default)
+            .collect();
+        let distance = match choice.chosen {
+            Candidate::Ogh => choice::ogh_change(patch, &lines, &prepared.targets, lights),
+            _ => choice::lines_change(patch, &lines, &prepared.source_lines, lights),
+        };
+        let moved = choice::lines_change(patch, &models, &lines.into_iter().map(Some).collect::<Vec<_>>(), lights);
+        (distance, moved)
+    };
+    let (distance, moved) = distance_to_source(&result);
+    choice.result_error = distance;
     choice.result_change = moved;
-    match moved {
-        Some(m) if m > OVERREACH * expected => {
-            choice.do_no_harm = true;
-            choice.overreach = true;
-            patch.surface.mesh().positions().to_vec()
-        }
-        _ => result,
+    // A result whose distance cannot be measured (no node of it has a source line) is kept.
+    if distance.is_none_or(|d| choice::improves(change, error, d)) {
+        return Ok(result);
     }
+    if report.params.target_source != TargetSource::Baseline {
+        let baseline = baseline_positions(patch, cancel)?;
+        let (distance, moved) = distance_to_source(&baseline);
+        choice.baseline_error = distance;
+        if distance.is_some_and(|d| choice::improves(change, error, d)) {
+            choice.fell_back_to_baseline = true;
+            choice.result_change = moved;
+            report.params.target_source = TargetSource::Baseline;
+            return Ok(baseline);
+        }
+    }
+    choice.do_no_harm = true;
+    Ok(patch.surface.mesh().positions().to_vec())
 }
 
 /// The baseline's fill of the patch: [`bilaplacian::solve`], or where the input is folded,

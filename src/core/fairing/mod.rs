@@ -32,7 +32,7 @@ pub mod targets;
 
 pub use self::energy::{FairMode, FieldTarget, Residual, TargetSource};
 pub use self::error::{FairingError, FAIRING_LENGTHS};
-pub use self::iteration::{fair, OVERREACH};
+pub use self::iteration::fair;
 pub use self::params::{FairingParams, Method};
 pub(crate) use self::prepare::region_side;
 pub use self::prepare::{field_targets, prepare, Prepared, CREASE_ANGLE_DEGREES};

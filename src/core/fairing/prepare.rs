@@ -44,6 +44,9 @@ pub struct Prepared {
     pub fields: Vec<FieldTarget>,
     /// How [`TargetSource::Auto`] chose the targets, once [`resolve_targets`] ran.
     pub choice: Option<choice::TargetChoice>,
+    /// The lines of the chosen source inside the region (per array; empty where the source is the OGH
+    /// curves or was not chosen by validation), against which the result is checked.
+    pub source_lines: Vec<Option<crate::core::highlight::HighlightModel>>,
     /// Time spent.
     pub times: PhaseTimes,
 }
@@ -155,6 +158,7 @@ pub fn prepare(
         region_area: area.max(f64::MIN_POSITIVE),
         fields: Vec::new(),
         choice: None,
+        source_lines: Vec::new(),
         times,
     })
 }

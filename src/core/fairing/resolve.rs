@@ -14,12 +14,14 @@ use super::{anisotropy, choice, predict, region, FairingError};
 use crate::core::light::LightArray;
 use crate::core::surface::Surface;
 
-/// Field targets take over from the OGH curves ([`TargetSource::Auto`]) where the runs through the region,
+/// Field targets take over from the OGH curves (where [`TargetSource::Predicted`] was asked for but no
+/// prediction can be made) where the runs through the region,
 /// weighted by their length, are on average this many times longer than the region is wide (twice its
 /// inradius). Round regions measure 0.84–1.0 on the quality benchmark, the elongated scratch 2.9.
 pub const FIELD_ELONGATION: f64 = 1.5;
 
-/// What [`TargetSource::Auto`] resolves to for this region and these runs: [`TargetSource::Field`] where the
+/// What a request for [`TargetSource::Predicted`] falls back to where the surface cannot be predicted, for
+/// this region and these runs: [`TargetSource::Field`] where the
 /// runs are much longer than the region is wide (see [`FIELD_ELONGATION`]), else [`TargetSource::Ogh`].
 /// The width is twice the inradius, measured in rings from the outside times the mean edge length.
 ///
@@ -53,8 +55,9 @@ fn region_inradius(patch: &Patch) -> f64 {
     f64::from(deepest) * patch.surface.mean_edge_length()
 }
 
-/// Decides the target mode for `requested` and builds what it needs: for [`TargetSource::Auto`] and
-/// [`TargetSource::Predicted`] the surface prediction ([`predict::predict_targets`]), for the field modes
+/// Decides the target source for `requested` and builds what it needs: for [`TargetSource::Auto`] the
+/// validated choice (the baseline where nothing can be validated), for [`TargetSource::Predicted`] the
+/// surface prediction ([`predict::predict_targets`]), for the field sources
 /// `prepared.fields`. Returns the mode resolved (never `Auto`) and the prediction's figures where one was
 /// made. The fairing and the app's target preview both call it, so the preview shows what the fairing
 /// will aim at.
@@ -71,12 +74,29 @@ pub fn resolve_targets(
     let with_runs: Vec<bool> = (0..lights.len())
         .map(|k| prepared.targets.iter().any(|t| t.light == k) || prepared.untargeted.iter().any(|u| u.light == k))
         .collect();
-    if requested == TargetSource::Auto && !lights.is_empty() {
-        if let Some(mode) = choose_by_validation(surface, prepared, lights, &with_runs, cancel)? {
-            return Ok((mode, None));
+    if requested == TargetSource::Auto {
+        if !lights.is_empty() {
+            if let Some(mode) = choose_by_validation(surface, prepared, lights, &with_runs, cancel)? {
+                return Ok((mode, None));
+            }
         }
+        // Nothing to validate on (the band around the region cannot be hidden or holds no line, or the
+        // winner's targets cannot be built): no source can show it beats the baseline, so the run is the
+        // baseline. Its fill's lines are the preview.
+        let baseline = predict::fill_targets(
+            surface,
+            &prepared.region,
+            &prepared.patch,
+            lights,
+            &with_runs,
+            0,
+            anisotropy::Anisotropy::ISOTROPIC,
+            cancel,
+        )?;
+        prepared.fields = baseline.map(|(fields, _)| fields).unwrap_or_default();
+        return Ok((TargetSource::Baseline, None));
     }
-    let prediction = if matches!(requested, TargetSource::Auto | TargetSource::Predicted) && !lights.is_empty() {
+    let prediction = if requested == TargetSource::Predicted && !lights.is_empty() {
         predict::predict_targets(surface, &prepared.region, &prepared.patch, lights, &with_runs, cancel)?
     } else {
         None
@@ -88,13 +108,11 @@ pub fn resolve_targets(
     });
     let mut mode = match (requested, prediction) {
         // Asked for explicitly, the prediction is used however far the two predictions spread.
-        (TargetSource::Auto, Some(p)) | (TargetSource::Predicted, Some(p))
-            if p.trusted() || requested == TargetSource::Predicted =>
-        {
+        (TargetSource::Predicted, Some(p)) => {
             prepared.fields = p.fields;
             TargetSource::Predicted
         }
-        (TargetSource::Auto | TargetSource::Predicted, _) => choose_target_source(&prepared.patch, &prepared.targets),
+        (TargetSource::Predicted, None) => choose_target_source(&prepared.patch, &prepared.targets),
         (chosen, _) => chosen,
     };
     if mode == TargetSource::Field {
@@ -176,7 +194,7 @@ fn choose_by_validation(
         (0..triangles.len()).filter(|&t| triangles[t].iter().any(|&v| patch.is_movable(v))).collect()
     };
     let folded = folded_triangles(patch, &moving).into_iter().any(|f| f);
-    choice.do_no_harm = !folded && choice.change.is_some_and(|c| c <= choice.validation_error);
+    choice.do_no_harm = !folded && choice.change.is_some_and(|c| !choice::improves(c, choice.validation_error, 0.0));
     let (mode, fields) = if choice.do_no_harm && mode != TargetSource::Baseline {
         // The baseline's fill, for the preview: it is what the run will do.
         let baseline = predict::fill_targets(
@@ -195,6 +213,7 @@ fn choose_by_validation(
     };
     // With the baseline the fields only show its lines in the preview; the run does not follow them.
     prepared.fields = fields;
+    prepared.source_lines = lines;
     prepared.choice = Some(choice);
     Ok(Some(mode))
 }
