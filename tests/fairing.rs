@@ -527,3 +527,57 @@ fn a_design_crease_through_the_region_is_kept() {
         assert!(moved > 10, "{method:?}: the dent beside the ridge was not faired");
     }
 }
+
+/// A dent far smaller than the surface's own roughness: no source can tell it from its surroundings (its
+/// change stays within √2 times its validation error), so the region is left exactly as it is, and the
+/// report says so.
+#[test]
+fn a_dent_within_the_surface_roughness_is_left_as_it_is() {
+    let defect = Defect::Gauss { amp: 0.00002, rho: 0.15 };
+    // Roughness: a deterministic bump per vertex, ten times the dent's depth.
+    let rough = |x: f64, y: f64| 0.0002 * ((x * 131.0).sin() * (y * 173.0).cos());
+    let mesh = shapes::height_field(40, 40, (-1.0, 1.0), (-1.0, 1.0), 0.3, 5, move |x, y| {
+        shapes::panel_height(x, y) + rough(x, y) + defect.dz((0.1, -0.05), x, y)
+    })
+    .expect("mesh");
+    let c = DVec3::new(0.1, -0.05, shapes::panel_height(0.1, -0.05));
+    let region = Region::from_sphere(mesh.positions(), c, 0.36).expect("region");
+    let light =
+        LightArray::new(DVec3::new(0.0, 0.0, 1.0), DVec3::Z, DVec3::new(1.0, 0.3, 0.0), 0.04, None).expect("light");
+    let surface = Surface::new(mesh.clone());
+    let out = fair(&surface, &region, &[light], &FairingParams::default(), &mut |_| {}, &AtomicBool::new(false))
+        .expect("fair");
+    let choice = out.report.target_choice.expect("validated");
+    let change = choice.change.expect("change");
+    assert!(
+        change * change <= 2.0 * choice.validation_error * choice.validation_error,
+        "change {change} against validation {}",
+        choice.validation_error
+    );
+    assert!(choice.do_no_harm);
+    assert!(out.positions == mesh.positions(), "the region was changed");
+}
+
+/// A region that reaches to two rings of the mesh's border all round leaves no band to validate on: the automatic choice
+/// is then the baseline, exactly as `--method bilaplacian` computes it.
+#[test]
+fn auto_without_a_band_to_validate_on_is_the_baseline() {
+    let case = dent_case(30, 1.0);
+    let surface = Surface::new(case.dented.clone());
+    // Everything but the mesh's outer two rings: the held band would need rings the mesh does not have.
+    let topology = surface.topology();
+    let border: Vec<u32> =
+        (0..topology.vertex_count() as u32).filter(|&v| topology.is_boundary_vertex(v as usize)).collect();
+    let rings = sheen::core::fairing::region::rings_from(topology, border, 2);
+    let inner: Vec<u32> = (0..rings.len() as u32).filter(|&v| rings[v as usize] >= 2).collect();
+    let region = Region::from_vertices(case.dented.vertex_count(), &inner).expect("region");
+    let cancel = AtomicBool::new(false);
+    let auto = fair(&surface, &region, &[case.light], &FairingParams::default(), &mut |_| {}, &cancel).expect("fair");
+    let baseline = FairingParams { method: Method::Bilaplacian, ..FairingParams::default() };
+    let base = fair(&surface, &region, &[case.light], &baseline, &mut |_| {}, &cancel).expect("fair");
+    assert!(auto.report.target_choice.is_none());
+    assert_eq!(auto.report.params.target_source, sheen::core::fairing::TargetSource::Baseline);
+    assert!(auto.positions == base.positions, "the automatic choice is not the baseline");
+    let faired = Mesh::new(base.positions.clone(), case.dented.triangles().to_vec()).expect("mesh");
+    assert!(deviation_over_s(&faired, &case) < deviation_over_s(&case.dented, &case));
+}

@@ -914,6 +914,7 @@ fn target_source_name(mode: TargetSource) -> &'static str {
 
 /// Every candidate's validation error on the band around the region, the chosen one marked.
 fn validation_ui(ui: &mut egui::Ui, choice: &crate::core::fairing::choice::TargetChoice) {
+    use crate::core::fairing::choice::improves;
     egui::CollapsingHeader::new(format!("validation: {} band nodes", choice.band_nodes)).id_salt("validation").show(
         ui,
         |ui| {
@@ -930,6 +931,17 @@ fn validation_ui(ui: &mut egui::Ui, choice: &crate::core::fairing::choice::Targe
             }
             if let Some(change) = choice.change {
                 ui.label(format!("the chosen source moves the region's lines by {change:.4} s"));
+                ui.label(if improves(change, choice.validation_error, 0.0) {
+                    "above √2 × its validation error: it can tell the defect from its surroundings"
+                } else {
+                    "within √2 × its validation error: it cannot tell the defect from its surroundings"
+                });
+            }
+            if let Some(distance) = choice.result_error {
+                ui.label(format!("the last result's lines lie {distance:.4} s from the source's"));
+            }
+            if choice.fell_back_to_baseline {
+                ui.label("the result did not come close enough, so the baseline was kept");
             }
         },
     );
@@ -953,6 +965,6 @@ fn target_source_label(
         TargetSource::Ogh => format!("targets: OGH curves{spread}"),
         TargetSource::Field => "targets: filled field".to_string(),
         TargetSource::Auto => "targets: automatic".to_string(),
-        TargetSource::Baseline => "targets: none (the baseline predicts best)".to_string(),
+        TargetSource::Baseline => "targets: none, the baseline (no band around the region to validate on)".to_string(),
     }
 }

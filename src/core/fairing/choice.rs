@@ -28,7 +28,7 @@ use super::anisotropy::Anisotropy;
 use super::energy::FieldTarget;
 #[cfg(doc)]
 use super::energy::TargetSource;
-use super::line_distance::{add_distances, at_site, border_distances, LinesByIndex, Rms};
+use super::line_distance::{add_distances, LinesByIndex, Rms};
 use super::patch::{target_rings, Patch, PATCH_RINGS};
 use super::predict::{band_anisotropy, grow_rings_for, predicted_positions};
 use super::region::{distance_to_outside, movable_off_features, rings_from, Border, Region};
@@ -186,9 +186,6 @@ pub fn validate(
         return Ok(None);
     }
     let known: Vec<Option<LinesByIndex>> = models.iter().map(|m| m.as_ref().map(LinesByIndex::new)).collect();
-    let vtopology = vpatch.surface.topology();
-    let to_border = border_distances(vtopology, vpatch.surface.mean_edge_length());
-    let missing = |site: NodeSite| at_site(&to_border, vtopology, site);
     // Both ways: the predicted band nodes to the known lines (as the result is scored) and the known band
     // nodes to the predicted lines (so that a prediction cannot do well by drawing fewer lines). The
     // coverage is the share of the known nodes that have a predicted line of their index.
@@ -199,8 +196,8 @@ pub fn validate(
             else {
                 continue;
             };
-            add_distances(&mut rms, lines, known, light.spacing(), &in_band, &missing);
-            add_distances(&mut covered, model, &LinesByIndex::new(lines), light.spacing(), &in_band, &missing);
+            add_distances(&mut rms, lines, known, light.spacing(), &in_band);
+            add_distances(&mut covered, model, &LinesByIndex::new(lines), light.spacing(), &in_band);
         }
         let count = covered.count();
         rms.merge(covered);
@@ -440,13 +437,11 @@ pub fn lines_change(
             region.contains_edge(a, b)
         }
     };
-    let to_border = border_distances(topology, patch.surface.mean_edge_length());
-    let missing = |site: NodeSite| at_site(&to_border, topology, site);
     let mut rms = Rms::default();
     for (k, light) in lights.iter().enumerate() {
         let (Some(model), Some(Some(other))) = (models.get(k), lines.get(k)) else { continue };
-        add_distances(&mut rms, model, &LinesByIndex::new(other), light.spacing(), inside, &missing);
-        add_distances(&mut rms, other, &LinesByIndex::new(model), light.spacing(), inside, &missing);
+        add_distances(&mut rms, model, &LinesByIndex::new(other), light.spacing(), inside);
+        add_distances(&mut rms, other, &LinesByIndex::new(model), light.spacing(), inside);
     }
     rms.value().map(|(v, _)| v)
 }
@@ -471,4 +466,22 @@ pub fn ogh_change(
         }
     }
     (count > 0).then(|| (sum / count as f64).sqrt())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The deviations' squares add: a source is worth following only where its change exceeds √2 times
+    /// its error, and a result only where its distance from the source leaves room for the error twice.
+    #[test]
+    fn improves_follows_the_sum_of_squares() {
+        assert!(improves(1.5, 1.0, 0.0));
+        assert!(!improves(1.4, 1.0, 0.0));
+        assert!(improves(2.0, 1.0, 1.4));
+        assert!(!improves(2.0, 1.0, 1.5));
+        // No error: any result closer to the source than the present lines improves.
+        assert!(improves(1.0, 0.0, 0.99));
+        assert!(!improves(1.0, 0.0, 1.0));
+    }
 }

@@ -13,7 +13,6 @@ use glam::DVec3;
 
 use super::quality::point_segment_distance;
 use crate::core::highlight::{HighlightModel, NodeSite};
-use crate::core::topology::Topology;
 
 /// The segments of one set of lines, by index, for nearest-segment queries.
 #[derive(Debug, Clone, Default)]
@@ -75,42 +74,22 @@ impl Rms {
 }
 
 /// Adds, for every node of `from` whose site `select` keeps, its distance to the line of the same index in
-/// `to`, over `spacing`. A node whose line `to` does not have counts at `missing(site)` (a length): the
-/// score would find its line outside the patch `to` covers, at least about that far, or not at all.
+/// `to`, over `spacing`. Nodes whose line `to` does not have are left out, as the score leaves them out
+/// (a penalty at their distance to the patch's border was tried and lost on the tune half of the real-mesh
+/// benchmark: BENCHMARKS.md, "Real meshes").
 pub fn add_distances(
     rms: &mut Rms,
     from: &HighlightModel,
     to: &LinesByIndex,
     spacing: f64,
     mut select: impl FnMut(NodeSite) -> bool,
-    missing: &dyn Fn(NodeSite) -> f64,
 ) {
     for node in &from.nodes {
         if !select(node.site) {
             continue;
         }
-        let d = to.distance(node.position, node.m).unwrap_or_else(|| missing(node.site));
-        rms.add(d / spacing);
-    }
-}
-
-/// How far each vertex of a patch (`topology`, mean edge length `mean_edge`) lies from the patch's
-/// border: its ring count from the border vertices times the mean edge length. A line missing from the
-/// whole patch lies outside it, so about this far from any node inside.
-pub fn border_distances(topology: &Topology, mean_edge: f64) -> Vec<f64> {
-    let border: Vec<u32> =
-        (0..topology.vertex_count() as u32).filter(|&v| topology.is_boundary_vertex(v as usize)).collect();
-    let rings = super::region::rings_from(topology, border, u32::MAX - 1);
-    rings.iter().map(|&r| if r == u32::MAX { f64::INFINITY } else { f64::from(r) * mean_edge }).collect()
-}
-
-/// [`border_distances`] at a node's site: the nearer end of its edge.
-pub fn at_site(distances: &[f64], topology: &Topology, site: NodeSite) -> f64 {
-    match site {
-        NodeSite::Vertex(v) => distances[v as usize],
-        NodeSite::Edge(e) => {
-            let [a, b] = topology.edges()[e as usize];
-            distances[a as usize].min(distances[b as usize])
+        if let Some(d) = to.distance(node.position, node.m) {
+            rms.add(d / spacing);
         }
     }
 }
@@ -138,7 +117,7 @@ mod tests {
         let index = LinesByIndex::new(&base);
         let rms_to = |model: &HighlightModel| {
             let mut rms = Rms::default();
-            add_distances(&mut rms, model, &index, light.spacing(), |_| true, &|_| f64::INFINITY);
+            add_distances(&mut rms, model, &index, light.spacing(), |_| true);
             rms.value().expect("nodes").0
         };
         assert!(rms_to(&base) < 1e-12);
