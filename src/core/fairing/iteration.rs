@@ -358,7 +358,7 @@ fn run_highlight(
 /// ([`choice::improves`]). Where they did not (a region across a thin part, lines grazing the surface, a
 /// fairing held back by the fixed rings), the baseline is tried in its place by the same test, and where
 /// it fails too the region is left as it is. The report says which (`target_choice`). A fold is never
-/// left.
+/// left: with a folded input the closer of the result and the (unfolding) baseline is kept.
 fn result_guard(
     prepared: &mut Prepared,
     lights: &[LightArray],
@@ -366,8 +366,9 @@ fn result_guard(
     report: &mut FairingReport,
     cancel: &AtomicBool,
 ) -> Result<Vec<DVec3>, FairingError> {
+    let folded = report.folded_input_faces > 0;
     let Some(choice) = report.target_choice.as_mut() else { return Ok(result) };
-    if choice.do_no_harm || report.folded_input_faces > 0 {
+    if choice.do_no_harm {
         return Ok(result);
     }
     let Some(change) = choice.change else { return Ok(result) };
@@ -396,14 +397,19 @@ fn result_guard(
     }
     if report.params.target_source != TargetSource::Baseline {
         let baseline = baseline_positions(patch, cancel)?;
-        let (distance, moved) = distance_to_source(&baseline);
-        choice.baseline_error = distance;
-        if distance.is_some_and(|d| choice::improves(change, error, d)) {
+        let (baseline_distance, baseline_moved) = distance_to_source(&baseline);
+        choice.baseline_error = baseline_distance;
+        let closer = baseline_distance.is_some_and(|b| distance.is_none_or(|d| b < d));
+        // With a folded input the region cannot stay as it is: the closer of the two is kept.
+        if baseline_distance.is_some_and(|d| choice::improves(change, error, d)) || (folded && closer) {
             choice.fell_back_to_baseline = true;
-            choice.result_change = moved;
+            choice.result_change = baseline_moved;
             report.params.target_source = TargetSource::Baseline;
             return Ok(baseline);
         }
+    }
+    if folded {
+        return Ok(result);
     }
     choice.do_no_harm = true;
     Ok(patch.surface.mesh().positions().to_vec())
