@@ -49,13 +49,10 @@ pub const GROW_FRACTION: f64 = 0.25;
 /// than the prediction (on the benchmark's defects near a corner the spread fell from 0.03–0.09 to 0.001).
 pub const BORDER_RINGS: u32 = 3;
 
-/// [`TargetSource::Auto`] takes the predicted targets only where the predictions from the margin and from
-/// twice the margin agree to this RMS, in spacings. Calibrated on the quality benchmark and on dents in
-/// cylinders and spheres: where the predicted targets beat the OGH curves the spread was 0.0002–0.008 on
-/// the panels, 0.0008–0.005 on cylinders of radius 0.5–2, 0.007–0.012 on the fender, 0.015–0.017 on the
-/// coarse panel and a sphere of radius 1.5; where the OGH curves won it was 0.06 or more (a unit sphere, a
-/// sphere of radius 0.75, the demo's dent with some lassos) but for one known case, the demo's dent with a
-/// lasso that takes in its crown line (0.023; docs/decisions.md, "Trust").
+/// The predictions from the margin and from twice the margin were trusted where they agree to this RMS, in
+/// spacings: the default's rule before [`TargetSource::Auto`] chose by validation, now only reported (with
+/// [`Prediction::trusted`]) for an explicit [`TargetSource::Predicted`]. Calibrated on the quality
+/// benchmark and on dents in cylinders and spheres (docs/decisions.md, "Trust").
 pub const SPREAD_LIMIT: f64 = 0.05;
 
 /// The predicted target field of each light array, with how far it can be trusted.
@@ -73,7 +70,7 @@ pub struct Prediction {
 }
 
 impl Prediction {
-    /// Whether [`TargetSource::Auto`] should use it: the two predictions agree (see [`SPREAD_LIMIT`]).
+    /// Whether the two predictions agree (see [`SPREAD_LIMIT`]).
     pub fn trusted(&self) -> bool {
         self.spread <= SPREAD_LIMIT
     }
