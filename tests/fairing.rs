@@ -38,13 +38,7 @@ fn dent_case(n: usize, scale: f64) -> Case {
 }
 
 fn inside(region: &Region) -> impl Fn(NodeSite, &Topology) -> bool + '_ {
-    move |site, topo| match site {
-        NodeSite::Vertex(v) => region.contains(v),
-        NodeSite::Edge(e) => {
-            let [a, b] = topo.edges()[e as usize];
-            region.contains_edge(a, b)
-        }
-    }
+    move |site, topo| region.contains_site(site, topo)
 }
 
 fn deviation_over_s(mesh: &Mesh, case: &Case) -> f64 {

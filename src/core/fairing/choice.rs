@@ -430,13 +430,7 @@ pub fn lines_change(
 ) -> Option<f64> {
     let topology = patch.surface.topology();
     let region = &patch.region;
-    let inside = |site: NodeSite| match site {
-        NodeSite::Vertex(v) => region.contains(v),
-        NodeSite::Edge(e) => {
-            let [a, b] = topology.edges()[e as usize];
-            region.contains_edge(a, b)
-        }
-    };
+    let inside = |site: NodeSite| region.contains_site(site, topology);
     let mut rms = Rms::default();
     for (k, light) in lights.iter().enumerate() {
         let (Some(model), Some(Some(other))) = (models.get(k), lines.get(k)) else { continue };

@@ -53,22 +53,13 @@ pub fn line_deviation(
     select: impl Fn(NodeSite, &Topology) -> bool,
     topology: &Topology,
 ) -> Deviation {
-    use std::collections::HashMap;
-    let mut by_m: HashMap<i64, Vec<(DVec3, DVec3)>> = HashMap::new();
-    for s in &reference.segments {
-        let a = reference.nodes[s.nodes[0] as usize].position;
-        let b = reference.nodes[s.nodes[1] as usize].position;
-        by_m.entry(s.m).or_default().push((a, b));
-    }
-    let mut distances = Vec::new();
-    for node in &model.nodes {
-        if !select(node.site, topology) {
-            continue;
-        }
-        let Some(segs) = by_m.get(&node.m) else { continue };
-        let d = segs.iter().map(|&(a, b)| point_segment_distance(node.position, a, b)).fold(f64::INFINITY, f64::min);
-        distances.push(d);
-    }
+    let lines = super::line_distance::LinesByIndex::new(reference);
+    let distances: Vec<f64> = model
+        .nodes
+        .iter()
+        .filter(|node| select(node.site, topology))
+        .filter_map(|node| lines.distance(node.position, node.m))
+        .collect();
     Deviation::of(&distances)
 }
 
@@ -81,13 +72,7 @@ pub fn target_deviation(
     region: &crate::core::fairing::Region,
     curves: &[(i64, Vec<DVec3>)],
 ) -> Deviation {
-    let inside = |site: NodeSite| match site {
-        NodeSite::Vertex(v) => region.contains(v),
-        NodeSite::Edge(e) => {
-            let [a, b] = topology.edges()[e as usize];
-            region.contains_edge(a, b)
-        }
-    };
+    let inside = |site: NodeSite| region.contains_site(site, topology);
     let mut distances = Vec::new();
     for node in &model.nodes {
         if !inside(node.site) {

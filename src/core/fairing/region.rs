@@ -244,6 +244,18 @@ impl Region {
     pub fn contains_edge(&self, a: u32, b: u32) -> bool {
         self.contains(a) && self.contains(b)
     }
+
+    /// Whether a highlight node at `site` (of a mesh with `topology`) lies inside: its vertex, or both
+    /// ends of its edge, in the region.
+    pub fn contains_site(&self, site: crate::core::highlight::NodeSite, topology: &Topology) -> bool {
+        match site {
+            crate::core::highlight::NodeSite::Vertex(v) => self.contains(v),
+            crate::core::highlight::NodeSite::Edge(e) => {
+                let [a, b] = topology.edges()[e as usize];
+                self.contains_edge(a, b)
+            }
+        }
+    }
 }
 
 /// Even–odd test of a point against a closed polygon.
