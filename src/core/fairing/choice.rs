@@ -212,30 +212,35 @@ pub fn validate(
     if !anisotropy.is_isotropic() {
         fills.extend([(margin, true), (2 * margin, true)]);
     }
-    let filled: Vec<Result<Option<Vec<DVec3>>, FairingError>> = fills
-        .par_iter()
-        .map(|&(g, aniso)| {
-            let a = if aniso { anisotropy } else { Anisotropy::ISOTROPIC };
-            predicted_positions(surface, &held, &vpatch, g, a, cancel)
-        })
-        .collect();
     let with = |k: usize| models[k].is_some();
+    // The fills (each scored where it is made) and, beside them, the field fill and the OGH curves: all
+    // independent, spread over the cores.
+    let (filled, (field, ogh)) = rayon::join(
+        || {
+            fills
+                .par_iter()
+                .map(|&(g, aniso)| {
+                    let a = if aniso { anisotropy } else { Anisotropy::ISOTROPIC };
+                    let predicted = predicted_positions(surface, &held, &vpatch, g, a, cancel)?;
+                    Ok(predicted.and_then(|p| band_error(&surface_lines(&vpatch, &p, lights, with))))
+                })
+                .collect::<Vec<Result<Option<(f64, usize)>, FairingError>>>()
+        },
+        || {
+            let field = super::field_targets(&vpatch, lights, cancel).map(|fields| {
+                let known_models: Vec<HighlightModel> = models.iter().map(|m| m.clone().unwrap_or_default()).collect();
+                band_error(&target_lines(&vpatch, &known_models, &fields, lights))
+            });
+            // The OGH curves, built exactly as the fairing builds them, for the held region.
+            let ogh = ogh_error(surface, &held, &movable, region, lights, with_runs, mean_edge_length);
+            (field, ogh)
+        },
+    );
     let mut scores = Vec::new();
-    for (&(g, aniso), result) in fills.iter().zip(filled) {
-        let candidate = Candidate::Fill { margin: g, anisotropic: aniso };
-        let error = match result? {
-            Some(predicted) => band_error(&surface_lines(&vpatch, &predicted, lights, with)),
-            None => None,
-        };
-        scores.push(score(candidate, error, band_nodes));
+    for (&(g, aniso), error) in fills.iter().zip(filled) {
+        scores.push(score(Candidate::Fill { margin: g, anisotropic: aniso }, error?, band_nodes));
     }
-    // The field fill.
-    let fields = super::field_targets(&vpatch, lights, cancel)?;
-    let known_models: Vec<HighlightModel> = models.iter().map(|m| m.clone().unwrap_or_default()).collect();
-    let field_lines = target_lines(&vpatch, &known_models, &fields, lights);
-    scores.push(score(Candidate::Field, band_error(&field_lines), band_nodes));
-    // The OGH curves, built exactly as the fairing builds them, for the held region.
-    let ogh = ogh_error(surface, &held, &movable, region, lights, with_runs, mean_edge_length);
+    scores.push(score(Candidate::Field, field?, band_nodes));
     scores.push(score(Candidate::Ogh, ogh, band_nodes));
     if cancel.load(std::sync::atomic::Ordering::Relaxed) {
         return Err(FairingError::Cancelled);
