@@ -575,3 +575,30 @@ fn auto_without_a_band_to_validate_on_is_the_baseline() {
     let faired = Mesh::new(base.positions.clone(), case.dented.triangles().to_vec()).expect("mesh");
     assert!(deviation_over_s(&faired, &case) < deviation_over_s(&case.dented, &case));
 }
+
+/// Lines far denser than the mesh (a grazing light, or a spacing far below the triangles) cannot be drawn
+/// around the region within the node budget: the automatic choice then has nothing to validate on and
+/// leaves the region as it is, saying why; the baseline, which needs no lines, runs; an explicit source
+/// fails as before.
+#[test]
+fn lines_too_dense_to_draw_leave_the_region_to_auto_and_run_the_baseline() {
+    let case = dent_case(40, 1.0);
+    let light =
+        LightArray::new(DVec3::new(0.0, 0.0, 1.0), DVec3::Z, DVec3::new(1.0, 0.3, 0.0), 1e-5, None).expect("light");
+    let surface = Surface::new(case.dented.clone());
+    let cancel = AtomicBool::new(false);
+    let auto =
+        fair(&surface, &case.region, &[light], &FairingParams::default(), &mut |_| {}, &cancel).expect("auto runs");
+    assert!(auto.report.lines_unavailable.as_deref().is_some_and(|r| r.contains("nodes")), "{:?}", auto.report);
+    assert!(auto.positions == case.dented.positions(), "the region was changed");
+    let baseline = FairingParams { method: Method::Bilaplacian, ..FairingParams::default() };
+    let base = fair(&surface, &case.region, &[light], &baseline, &mut |_| {}, &cancel).expect("baseline");
+    assert!(base.report.lines_unavailable.is_some());
+    let faired = Mesh::new(base.positions.clone(), case.dented.triangles().to_vec()).expect("mesh");
+    assert!(deviation_over_s(&faired, &case) < deviation_over_s(&case.dented, &case));
+    let ogh = FairingParams { target_source: sheen::core::fairing::TargetSource::Ogh, ..FairingParams::default() };
+    assert!(matches!(
+        fair(&surface, &case.region, &[light], &ogh, &mut |_| {}, &cancel),
+        Err(FairingError::Highlight(sheen::core::highlight::HighlightError::TooManyNodes { .. }))
+    ));
+}

@@ -900,6 +900,9 @@ impl SheenApp {
                 if !report.runs_without_target.is_empty() {
                     self.notify(format!("{} runs had no target", report.runs_without_target.len()), false);
                 }
+                if let Some(reason) = &report.lines_unavailable {
+                    self.notify(format!("{reason}: the region was left as it is; try the bi-Laplacian"), false);
+                }
                 if report.crease_edges > 0 {
                     self.notify(
                         format!("the region spans a crease ({} sharp edges): it was smoothed too", report.crease_edges),

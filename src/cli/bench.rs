@@ -253,7 +253,7 @@ pub fn run_case_with(case: &QualityCase, params: &FairingParams, extras: &Extras
         cgal,
         cgal_failure,
         oracle,
-        do_no_harm: hl.report.target_choice.is_some_and(|c| c.do_no_harm),
+        do_no_harm: hl.report.target_choice.is_some_and(|c| c.do_no_harm) || hl.report.lines_unavailable.is_some(),
     })
 }
 

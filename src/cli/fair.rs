@@ -191,6 +191,16 @@ pub fn run(args: FairArgs) -> Result<(), CliError> {
             crate::core::fairing::CREASE_ANGLE_DEGREES
         );
     }
+    if let Some(reason) = &outcome.report.lines_unavailable {
+        if outcome.report.params.method == Method::Bilaplacian {
+            eprintln!("sheen: warning: {reason}; the baseline needs no lines and ran");
+        } else {
+            eprintln!(
+                "sheen: warning: {reason}: no target source can be checked around the region, so it was left as \
+                 it is; try --method bilaplacian, a larger spacing or a tilted light"
+            );
+        }
+    }
     if let Some(choice) = outcome.report.target_choice.as_ref() {
         let (error, change) = (choice.validation_error, choice.change.unwrap_or(0.0));
         if choice.do_no_harm && choice.result_error.is_none() {

@@ -18,7 +18,7 @@ use super::region::Region;
 use super::report::{FairingOutcome, FairingReport, IterationFigures, Progress, UntargetedRunReport};
 use super::resolve::resolve_targets;
 use super::{bilaplacian, choice, FairingError};
-use crate::core::highlight::HighlightModel;
+use crate::core::highlight::{HighlightError, HighlightModel};
 use crate::core::light::LightArray;
 use crate::core::normals::triangle_cross;
 use crate::core::qp::{BoxQp, BoxQpSolver, QpError, QpOptions, SparseSymmetric};
@@ -52,7 +52,20 @@ pub fn fair(
         return Err(FairingError::NoLight);
     }
     let start = Instant::now();
-    let mut prepared = prepare(surface, region, lights, params.border)?;
+    // Lines that graze the surface around the region cannot be drawn within the node budget. The baseline
+    // needs no lines. The automatic choice then has nothing to validate a source on, so, as wherever no
+    // source can be shown to help, it leaves the region as it is and says why; an explicit source fails.
+    let mut lines_unavailable = None;
+    let mut prepared = match prepare(surface, region, lights, params.border) {
+        Ok(prepared) => prepared,
+        Err(FairingError::Highlight(e @ HighlightError::TooManyNodes { .. }))
+            if params.method == Method::Bilaplacian || params.target_source == TargetSource::Auto =>
+        {
+            lines_unavailable = Some(e.to_string());
+            prepare(surface, region, &[], params.border)?
+        }
+        Err(e) => return Err(e),
+    };
     let mut report = FairingReport {
         params: *params,
         region_vertices: region.len(),
@@ -70,10 +83,15 @@ pub fn fair(
         target_choice: None,
         folded_input_faces: 0,
         reversed_faces: 0,
+        lines_unavailable,
     };
     let movable_global: Vec<u32> =
         prepared.patch.movable.iter().map(|&v| prepared.patch.global_of_local[v as usize]).collect();
     let final_local = match params.method {
+        Method::Highlight if report.lines_unavailable.is_some() => {
+            report.converged = true;
+            prepared.patch.surface.mesh().positions().to_vec()
+        }
         Method::Bilaplacian => {
             let t = Instant::now();
             let positions = baseline_positions(&prepared.patch, cancel)?;

@@ -90,6 +90,10 @@ pub struct FairingReport {
     /// Triangles touching a movable vertex that face against the input's orientation after the run (the
     /// reverse of it where the input was folded); 0 unless a fold could not be undone.
     pub reversed_faces: usize,
+    /// Why the highlight lines could not be drawn around the region (they graze the surface there and would
+    /// exceed the node budget), where that happened: the automatic choice then left the region as it is
+    /// (the baseline, which needs no lines, still runs).
+    pub lines_unavailable: Option<String>,
 }
 
 /// How the predicted targets were made and how far the two predictions agreed ([`predict::Prediction`]).
