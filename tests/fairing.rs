@@ -267,8 +267,8 @@ fn willmore_energy_of_a_unit_sphere_is_four_pi_and_scale_invariant() {
 /// (0.0351 s against 0.0184 s).
 #[test]
 fn auto_targets_predict_on_smooth_panels_and_along_the_fender_ridge() {
-    use sheen::cli::builtin_cases;
     use sheen::core::fairing::TargetSource;
+    use sheen::core::testing::builtin_cases;
     let cases = builtin_cases().expect("cases");
     let cancel = AtomicBool::new(false);
     let chosen = |name: &str, mode: TargetSource, method: Method| {

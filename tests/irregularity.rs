@@ -2,12 +2,12 @@
 //! are known) and the clean surfaces themselves, with the benchmark's light arrays and with the app's.
 
 use glam::DVec3;
-use sheen::cli::builtin_cases;
 use sheen::core::fairing::region::movable_vertices;
 use sheen::core::highlight::NodeSite;
 use sheen::core::irregularity::{
     find_spots, score_lines, suggest_region, touching, widen_with_crossing_arrays, LineScores, Spot, DEFAULT_THRESHOLD,
 };
+use sheen::core::testing::builtin_cases;
 use sheen::core::{shapes, LightArray, Mesh, Surface};
 
 /// Scores every light array on `mesh`; returns the surface, the models and their scores.

@@ -303,7 +303,7 @@ mod tests {
     /// field), not across the dent's depth.
     #[test]
     fn the_preview_draws_the_predicted_lines_where_the_fairing_uses_them() {
-        let cases = crate::cli::builtin_cases().expect("cases");
+        let cases = crate::core::testing::builtin_cases().expect("cases");
         let case = cases.iter().find(|c| c.name == "panel-gauss").expect("case");
         let job = PreviewJob {
             surface: Arc::new(Surface::new(case.dented.clone())),

@@ -1,7 +1,7 @@
 //! The headless `sheen` subcommands: argument parsing and thin wrappers over [`crate::core`].
 
 mod bench;
-pub use bench::{builtin_cases, case_from_dir, run_case, QualityCase};
+pub use bench::{case_from_dir, run_case};
 mod fair;
 mod info;
 mod inspect;

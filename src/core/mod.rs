@@ -19,6 +19,7 @@ pub mod qp;
 pub mod session;
 pub mod shapes;
 pub mod surface;
+pub mod testing;
 pub mod topology;
 pub mod visibility;
 pub mod weld;
