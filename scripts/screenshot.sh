@@ -52,7 +52,7 @@ xvfb-run -a -s "-screen 0 1280x800x24" bash -c '
   sleep 4
   import -window root "$1/screenshot-region.png"
   # The Fair button sits under the parameters once a region exists.
-  click 1027 416
+  click 1027 485
   sleep 6
   import -window root "$1/screenshot-faired.png"
   kill $app 2>/dev/null || true
