@@ -6,7 +6,7 @@ use std::sync::atomic::AtomicBool;
 use criterion::{criterion_group, criterion_main, Criterion};
 use glam::DVec3;
 use sheen::core::fairing::{fair, FairingParams, Method, Region};
-use sheen::core::shapes::{self, Defect};
+use sheen::core::testing::shapes::{self, Defect};
 use sheen::core::{LightArray, Surface};
 
 /// A dented panel of `n × n` vertices and a round region holding about `movable` movable vertices.

@@ -8,7 +8,7 @@ use sheen::core::highlight::extract;
 use sheen::core::irregularity::{find_spots, score_lines, DEFAULT_THRESHOLD};
 use sheen::core::light::LightArray;
 use sheen::core::normals::vertex_normals;
-use sheen::core::shapes;
+use sheen::core::testing::shapes;
 use sheen::core::Topology;
 
 fn bench(c: &mut Criterion) {

@@ -7,7 +7,7 @@ use std::sync::Arc;
 
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion};
 use sheen::app::{extract_highlights, Axis, Camera, HighlightJob, LightControls, UpAxis};
-use sheen::core::{shapes, Surface};
+use sheen::core::{testing::shapes, Surface};
 use sheen::render::{DisplaySettings, LineData, MeshData, OffscreenRenderer, SceneFrame, Stripes};
 
 const SIZE: [u32; 2] = [1280, 800];

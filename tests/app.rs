@@ -9,7 +9,7 @@ use egui_kittest::kittest::Queryable;
 use egui_kittest::{Harness, SnapshotOptions};
 use glam::DVec3;
 use sheen::app::{SheenApp, ViewMode};
-use sheen::core::shapes;
+use sheen::core::testing::shapes;
 
 const WINDOW: [f32; 2] = [1280.0, 800.0];
 /// Where the demo panel's dent is (see `shapes::demo_panel`).

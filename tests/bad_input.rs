@@ -8,7 +8,7 @@ use std::sync::atomic::AtomicBool;
 use glam::DVec3;
 use sheen::core::fairing::{self, FairingParams, Region};
 use sheen::core::io::{load_from_bytes, FileFormat, LoadOptions, LoadedMesh};
-use sheen::core::{shapes, LightArray, Mesh, Surface};
+use sheen::core::{testing::shapes, LightArray, Mesh, Surface};
 
 fn load(bytes: &[u8], format: FileFormat) -> Result<LoadedMesh, String> {
     let name = format!("case.{}", format.name().to_ascii_lowercase());

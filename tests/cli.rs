@@ -3,7 +3,7 @@
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
-use sheen::core::shapes;
+use sheen::core::testing::shapes;
 
 fn sheen(args: &[&str]) -> std::process::Output {
     Command::new(env!("CARGO_BIN_EXE_sheen")).args(args).output().expect("run sheen")
@@ -235,7 +235,7 @@ fn write_dent(dir: &Path) -> (PathBuf, PathBuf, PathBuf) {
 
 /// A panel of `n` × `n` samples with a dent, its light and a region around the dent.
 fn write_dent_with(dir: &Path, n: usize) -> (PathBuf, PathBuf, PathBuf) {
-    use sheen::core::shapes::Defect;
+    use sheen::core::testing::shapes::Defect;
     let d = Defect::Gauss { amp: 0.006, rho: 0.15 };
     let mesh = shapes::height_field(n, n, (-1.0, 1.0), (-1.0, 1.0), 0.3, 9, move |x, y| {
         shapes::panel_height(x, y) + d.dz((0.1, -0.05), x, y)

@@ -5,7 +5,7 @@ use std::sync::atomic::AtomicBool;
 
 use glam::DVec3;
 use sheen::core::fairing::{self, FairingParams, Region};
-use sheen::core::shapes::{self, Defect};
+use sheen::core::testing::shapes::{self, Defect};
 use sheen::core::{LightArray, Surface};
 
 fn case() -> (Surface, Region, Vec<LightArray>) {

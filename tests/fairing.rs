@@ -7,7 +7,7 @@ use glam::DVec3;
 use sheen::core::fairing::quality::line_deviation;
 use sheen::core::fairing::{fair, FairingError, FairingParams, Method, Region, RegionError};
 use sheen::core::highlight::NodeSite;
-use sheen::core::shapes::{self, Defect};
+use sheen::core::testing::shapes::{self, Defect};
 use sheen::core::{LightArray, Mesh, Surface, Topology};
 
 struct Case {
@@ -376,7 +376,7 @@ fn auto_targets_on_curved_shapes_trust_the_prediction_only_where_the_fill_follow
 #[test]
 fn a_dent_on_the_fender_flank_is_predicted_along_the_ridge() {
     use sheen::core::fairing::TargetSource;
-    use sheen::core::shapes::Defect;
+    use sheen::core::testing::shapes::Defect;
     fn fender(x: f64, y: f64) -> f64 {
         0.45 * (-(x * x) / 0.35).exp() * (1.0 - 0.15 * y * y) + 0.05 * y
     }

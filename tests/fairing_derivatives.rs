@@ -6,7 +6,7 @@ use sheen::core::fairing::derivatives::Linearization;
 use sheen::core::highlight::{extract, NodeSite};
 use sheen::core::light::LightArray;
 use sheen::core::normals::vertex_normals_of;
-use sheen::core::shapes;
+use sheen::core::testing::shapes;
 use sheen::core::Topology;
 
 fn bumpy() -> sheen::core::Mesh {

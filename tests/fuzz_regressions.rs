@@ -1,8 +1,8 @@
 //! Inputs the fuzzers (`fuzz/`, see FUZZING.md) found crashing, kept as tests named after what they pin.
 //! Each replays the input through the same check the fuzz target runs.
 
-use sheen::core::fuzzing::{exercise_json, exercise_loader, exercise_pipeline};
 use sheen::core::io::FileFormat;
+use sheen::core::testing::fuzzing::{exercise_json, exercise_loader, exercise_pipeline};
 
 #[test]
 fn off_header_line_of_only_a_vertical_tab_is_an_error_not_an_index_panic() {
@@ -100,7 +100,8 @@ fn an_isolated_vertex_inside_the_region_is_not_movable_and_does_not_panic_the_pa
     exercise_pipeline(include_bytes!("fuzz_cases/pipeline_isolated_vertex_in_region.bin"));
     use glam::DVec3;
     use sheen::core::fairing::{region::movable_vertices, Region};
-    let mesh = sheen::core::shapes::height_field(12, 12, (0.0, 1.0), (0.0, 1.0), 0.0, 1, |_, _| 0.0).expect("grid");
+    let mesh =
+        sheen::core::testing::shapes::height_field(12, 12, (0.0, 1.0), (0.0, 1.0), 0.0, 1, |_, _| 0.0).expect("grid");
     let mut positions = mesh.positions().to_vec();
     positions.push(DVec3::new(0.5, 0.5, 0.0)); // isolated, in the middle of the region
     let mesh = sheen::core::Mesh::new(positions, mesh.triangles().to_vec()).expect("mesh");
@@ -114,7 +115,7 @@ fn an_isolated_vertex_inside_the_region_is_not_movable_and_does_not_panic_the_pa
 /// secret beside the glTF's folder, and no pair of outputs that passes the check overlaps or hits the input.
 #[test]
 fn buffer_uris_and_output_names_of_the_adversarial_run_pass_the_file_system_checks() {
-    use sheen::core::fuzzing::{exercise_buffer_uri, exercise_output_paths};
+    use sheen::core::testing::fuzzing::{exercise_buffer_uri, exercise_output_paths};
     let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("fuzz/seeds");
     for (target, run) in
         [("gltf_buffer_uri", exercise_buffer_uri as fn(&[u8])), ("output_paths", exercise_output_paths)]

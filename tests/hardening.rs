@@ -10,7 +10,7 @@ use std::time::Instant;
 
 use glam::DVec3;
 use sheen::core::io::{load, LoadOptions, SaveOptions};
-use sheen::core::shapes;
+use sheen::core::testing::shapes;
 
 fn sheen(args: &[&str]) -> Output {
     Command::new(env!("CARGO_BIN_EXE_sheen")).args(args).output().expect("run sheen")

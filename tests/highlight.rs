@@ -7,8 +7,8 @@ use proptest::prelude::*;
 use sheen::core::highlight::{extract, HighlightModel, NodeSite};
 use sheen::core::light::LightArray;
 use sheen::core::normals::vertex_normals;
-use sheen::core::shapes::{self, SplitMix};
 use sheen::core::surface::Surface;
+use sheen::core::testing::shapes::{self, SplitMix};
 use sheen::core::{Mesh, Topology};
 
 fn light(origin: DVec3, z: DVec3, h: DVec3, s: f64) -> LightArray {

@@ -8,7 +8,7 @@ use sheen::core::irregularity::{
     find_spots, score_lines, suggest_region, touching, widen_with_crossing_arrays, LineScores, Spot, DEFAULT_THRESHOLD,
 };
 use sheen::core::testing::builtin_cases;
-use sheen::core::{shapes, LightArray, Mesh, Surface};
+use sheen::core::{testing::shapes, LightArray, Mesh, Surface};
 
 /// Scores every light array on `mesh`; returns the surface, the models and their scores.
 fn score(
@@ -238,7 +238,7 @@ fn point_segment(p: DVec3, a: DVec3, b: DVec3) -> f64 {
 
 #[test]
 fn scores_do_not_depend_on_the_mesh_resolution_once_it_resolves_the_defect() {
-    use sheen::core::shapes::Defect;
+    use sheen::core::testing::shapes::Defect;
     let d = Defect::Gauss { amp: 0.004, rho: 0.12 };
     let light =
         LightArray::new(DVec3::new(0.0, 0.0, 1.0), DVec3::Z, DVec3::new(1.0, 0.3, 0.0), 0.04, None).expect("light");

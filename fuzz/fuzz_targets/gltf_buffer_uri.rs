@@ -4,5 +4,5 @@
 use libfuzzer_sys::fuzz_target;
 
 fuzz_target!(|data: &[u8]| {
-    sheen::core::fuzzing::exercise_buffer_uri(data);
+    sheen::core::testing::fuzzing::exercise_buffer_uri(data);
 });

@@ -8,6 +8,6 @@ use sheen::core::io::FileFormat;
 fuzz_target!(|data: &[u8]| {
     if let Some((&pick, rest)) = data.split_first() {
         let (format, name) = if pick & 1 == 0 { (FileFormat::Glb, "fuzz.glb") } else { (FileFormat::Gltf, "fuzz.gltf") };
-        sheen::core::fuzzing::exercise_loader(rest, format, name);
+        sheen::core::testing::fuzzing::exercise_loader(rest, format, name);
     }
 });

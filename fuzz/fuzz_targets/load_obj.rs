@@ -6,5 +6,5 @@ use libfuzzer_sys::fuzz_target;
 use sheen::core::io::FileFormat;
 
 fuzz_target!(|data: &[u8]| {
-    sheen::core::fuzzing::exercise_loader(data, FileFormat::Obj, "fuzz.obj");
+    sheen::core::testing::fuzzing::exercise_loader(data, FileFormat::Obj, "fuzz.obj");
 });

@@ -5,5 +5,5 @@
 use libfuzzer_sys::fuzz_target;
 
 fuzz_target!(|data: &[u8]| {
-    sheen::core::fuzzing::exercise_pipeline(data);
+    sheen::core::testing::fuzzing::exercise_pipeline(data);
 });

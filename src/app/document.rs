@@ -8,7 +8,7 @@ use glam::DVec3;
 
 use super::camera::UpAxis;
 use crate::core::io::{FileFormat, LoadedMesh, SaveOptions};
-use crate::core::{shapes, Surface};
+use crate::core::{testing::shapes, Surface};
 
 /// An open mesh.
 pub struct Document {

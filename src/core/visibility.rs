@@ -105,7 +105,7 @@ impl DepthBuffer {
 mod tests {
     use super::*;
     use crate::core::fairing::Region;
-    use crate::core::shapes;
+    use crate::core::testing::shapes;
     use glam::DVec2;
 
     #[test]

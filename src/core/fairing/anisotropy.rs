@@ -207,7 +207,7 @@ const CUBIC_TERMS: usize = 10;
 mod tests {
     use super::*;
     use crate::core::mesh::Mesh;
-    use crate::core::shapes;
+    use crate::core::testing::shapes;
 
     fn grid(f: impl Fn(f64, f64) -> f64) -> Mesh {
         shapes::height_field(30, 30, (-1.0, 1.0), (-1.0, 1.0), 0.3, 5, f).expect("mesh")

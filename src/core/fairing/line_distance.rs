@@ -98,8 +98,8 @@ pub fn add_distances(
 mod tests {
     use super::*;
     use crate::core::light::LightArray;
-    use crate::core::shapes;
     use crate::core::surface::Surface;
+    use crate::core::testing::shapes;
 
     /// The same lines are at distance zero; a surface tilted a little moves every line, and the distance
     /// grows with the tilt.

@@ -299,7 +299,7 @@ pub fn predicted_positions(
 mod tests {
     use super::*;
     use crate::core::fairing::region::movable_vertices;
-    use crate::core::shapes;
+    use crate::core::testing::shapes;
 
     fn plane(x: f64, y: f64) -> f64 {
         0.2 * x - 0.1 * y

@@ -429,7 +429,7 @@ pub fn rings_from(topology: &Topology, seeds: Vec<u32>, max_rings: u32) -> Vec<u
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::core::shapes;
+    use crate::core::testing::shapes;
 
     #[test]
     fn movable_is_three_rings_in_and_off_the_boundary() {

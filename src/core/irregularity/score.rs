@@ -378,7 +378,7 @@ fn refit_without_outliers(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::core::{shapes, LightArray, Surface};
+    use crate::core::{testing::shapes, LightArray, Surface};
 
     /// A gently curved panel with an optional sinusoidal bump of amplitude `amp` in the middle.
     fn panel(amp: f64) -> (Surface, LightArray) {

@@ -7,7 +7,7 @@ use glam::DVec3;
 use crate::core::fairing::Region;
 use crate::core::light::LightArray;
 use crate::core::mesh::Mesh;
-use crate::core::shapes::{self, Defect};
+use crate::core::testing::shapes::{self, Defect};
 
 /// Why a case could not be made (a mesh or light the generator built was refused).
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]

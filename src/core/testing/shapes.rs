@@ -3,7 +3,7 @@
 
 use glam::DVec3;
 
-use super::mesh::{Mesh, MeshError};
+use crate::core::mesh::{Mesh, MeshError};
 
 /// A height field `z = f(x, y)` sampled on an `nx × ny` grid over `[x0, x1] × [y0, y1]`, each grid cell split
 /// into two triangles, counter-clockwise seen from +z. `jitter` (0 … 0.45) moves interior samples by up to
