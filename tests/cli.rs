@@ -468,3 +468,59 @@ fn inspect_on_a_clean_panel_reports_nothing_and_bad_arguments_write_nothing() {
         assert_eq!(std::fs::read(&obj).expect("read"), before, "the mesh is untouched");
     }
 }
+
+#[test]
+fn lines_grazing_leaves_out_nodes_near_the_silhouette_and_refuses_a_bad_angle() {
+    // A unit sphere under a horizontal light plane: with `--grazing 20` no node lies within about 20° of
+    // the equator, and the stderr says how many were left out; without it, nodes reach the equator.
+    let dir = tempfile::tempdir().expect("tempdir");
+    let mesh = shapes::uv_sphere(glam::DVec3::ZERO, 1.0, 40, 80).expect("mesh");
+    let mut text = String::new();
+    for p in mesh.positions() {
+        text.push_str(&format!("v {:?} {:?} {:?}\n", p.x, p.y, p.z));
+    }
+    for t in mesh.triangles() {
+        text.push_str(&format!("f {} {} {}\n", t[0] + 1, t[1] + 1, t[2] + 1));
+    }
+    let obj = dir.path().join("sphere.obj");
+    std::fs::write(&obj, text).expect("write");
+    let light = dir.path().join("light.json");
+    std::fs::write(&light, r#"{"origin":[0,0,3],"plane_normal":[0,0,1],"direction":[1,0,0],"spacing":0.2}"#)
+        .expect("write");
+    let lowest_node = |extra: &[&str]| {
+        let out = dir.path().join("lines.json");
+        let _ = std::fs::remove_file(&out);
+        let mut args = vec!["lines", obj.to_str().unwrap_or_default(), "--light", light.to_str().unwrap_or_default()];
+        args.extend_from_slice(&["--out", out.to_str().unwrap_or_default()]);
+        args.extend_from_slice(extra);
+        let o = sheen(&args);
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        let doc: serde_json::Value = serde_json::from_slice(&std::fs::read(&out).expect("read")).expect("json");
+        let lowest = doc["nodes"]
+            .as_array()
+            .expect("nodes")
+            .iter()
+            .filter_map(|n| n["position"][2].as_f64())
+            .fold(f64::INFINITY, |m, z| m.min(z.abs()));
+        (lowest, String::from_utf8_lossy(&o.stderr).into_owned())
+    };
+    let (full, _) = lowest_node(&[]);
+    assert!(full < 0.1, "without a cut-off the lines reach the equator ({full})");
+    let (cut, stderr) = lowest_node(&["--grazing", "20"]);
+    assert!(cut > 20f64.to_radians().sin() - 0.02, "a node at height {cut}");
+    assert!(stderr.contains("grazing cut-off (20°) left out"), "{stderr}");
+    let out = dir.path().join("bad.json");
+    let o = sheen(&[
+        "lines",
+        obj.to_str().unwrap_or_default(),
+        "--light",
+        light.to_str().unwrap_or_default(),
+        "--out",
+        out.to_str().unwrap_or_default(),
+        "--grazing",
+        "95",
+    ]);
+    assert!(!o.status.success());
+    assert!(String::from_utf8_lossy(&o.stderr).contains("between 0 and 90"));
+    assert!(!out.exists(), "no output on a refused angle");
+}

@@ -69,7 +69,9 @@ fn check_invariants(mesh: &Mesh, topo: &Topology, model: &HighlightModel) {
                 assert!(side != 0 && side == model.field.side[b as usize], "node on an edge across the silhouette");
                 let (ua, ub) = (model.field.u[a as usize], model.field.u[b as usize]);
                 let t = (node.m as f64 - ua) / (ub - ua);
-                assert!(t > 0.0 && t < 1.0);
+                // Strictly between the ends' levels (t itself may round to 0 or 1 next to a level).
+                let mf = node.m as f64;
+                assert!(mf > ua.min(ub) && mf < ua.max(ub), "level {mf} not inside ({ua}, {ub})");
                 let expect = p[a as usize].lerp(p[b as usize], t);
                 assert!((node.position - expect).length() < 1e-12 * (1.0 + expect.length()));
             }
@@ -345,5 +347,133 @@ proptest! {
         check_invariants(&mesh, &topo, &model);
         let fast: HashSet<(NodeSite, i64)> = model.nodes.iter().map(|n| (n.site, n.m)).collect();
         prop_assert_eq!(fast, brute_force_nodes(&mesh, &topo, &model));
+    }
+}
+
+/// The nodes of `full` (a model without cut-off) whose interpolated unit normal has `|N·Z| ≥ sin`, and those
+/// within `1e-9` of the threshold (either answer is right for them), by brute force per node.
+/// A spacing at which an 81×80 unit sphere under a plane through its axis exceeds the node budget.
+const SPACING_TOO_FINE: f64 = 1e-2;
+
+fn lit_nodes_by_brute_force(
+    topo: &Topology,
+    normals: &[DVec3],
+    full: &HighlightModel,
+    z: DVec3,
+    sin: f64,
+) -> (HashSet<(NodeSite, i64)>, HashSet<(NodeSite, i64)>) {
+    let (mut lit, mut borderline) = (HashSet::new(), HashSet::new());
+    for node in &full.nodes {
+        let n = match node.site {
+            NodeSite::Vertex(v) => normals[v as usize],
+            NodeSite::Edge(e) => {
+                let [a, b] = topo.edges()[e as usize];
+                let (ua, ub) = (full.field.u[a as usize], full.field.u[b as usize]);
+                let t = (ua - node.m as f64) / (ua - ub);
+                normals[a as usize] * (1.0 - t) + normals[b as usize] * t
+            }
+        };
+        let margin = n.dot(z).abs() / n.length() - sin;
+        if margin.abs() < 1e-9 {
+            borderline.insert((node.site, node.m));
+        } else if margin > 0.0 {
+            lit.insert((node.site, node.m));
+        }
+    }
+    (lit, borderline)
+}
+
+#[test]
+fn grazing_cut_off_leaves_out_nodes_near_the_silhouette_of_a_sphere() {
+    // On a sphere N·Z = (P − c)·Z / r: with a 15° cut-off no node may lie within 15° of the equator
+    // (up to the interpolation of the normals), the lines stop there instead of packing towards it, and the
+    // count of nodes left out is what the full model has beyond the cut.
+    let c = DVec3::new(0.3, -0.1, 0.2);
+    let r = 1.5;
+    let surface = Surface::new(shapes::uv_sphere(c, r, 80, 160).expect("mesh"));
+    let l = light(DVec3::new(0.0, 0.0, 4.0), DVec3::Z, DVec3::new(1.0, 1.0, 0.0).normalize(), 0.3);
+    let full = surface.highlight_lines(&l).expect("model");
+    let cut_light = l.with_grazing(15.0).expect("cut-off");
+    assert!((cut_light.grazing_degrees() - 15.0).abs() < 1e-9);
+    let cut = surface.highlight_lines(&cut_light).expect("model");
+    check_invariants(surface.mesh(), surface.topology(), &cut);
+    let sin = 15f64.to_radians().sin();
+    for node in &cut.nodes {
+        let height = (node.position - c).dot(DVec3::Z).abs() / r;
+        assert!(height > sin - 0.01, "node at {height} of the radius from the equator plane");
+    }
+    assert!(cut.nodes.len() < full.nodes.len());
+    assert_eq!(cut.grazing_left_out, (full.nodes.len() - cut.nodes.len()) as u64);
+    assert_eq!(full.grazing_left_out, 0);
+    // The lines are cut, not thinned: every open line ends near the cut-off circle.
+    for p in cut.polylines.iter().filter(|p| !p.closed) {
+        for end in [p.nodes[0], p.nodes[p.nodes.len() - 1]] {
+            let height = (cut.nodes[end as usize].position - c).dot(DVec3::Z).abs() / r;
+            assert!(height < sin + 0.05, "a line ends at {height} of the radius, far inside the cut-off");
+        }
+    }
+}
+
+#[test]
+fn grazing_cut_off_lets_lines_near_a_silhouette_fit_the_node_budget() {
+    // A fine spacing on a sphere seen edge-on: towards the equator eq. 1 packs the levels without bound and
+    // the full model exceeds the node budget; with the cut-off the same array draws its lines.
+    let surface = Surface::new(shapes::uv_sphere(DVec3::ZERO, 1.0, 81, 80).expect("mesh"));
+    let l = light(DVec3::new(0.0, 0.0, 3.0), DVec3::Z, DVec3::X, SPACING_TOO_FINE);
+    let err = surface.highlight_lines(&l).expect_err("too many nodes without a cut-off");
+    assert!(err.to_string().contains("nearly perpendicular"), "{err}");
+    let model = surface.highlight_lines(&l.with_grazing(10.0).expect("cut-off")).expect("model");
+    check_invariants(surface.mesh(), surface.topology(), &model);
+    assert!(model.grazing_left_out > model.nodes.len() as u64);
+    assert!(!model.polylines.is_empty());
+}
+
+#[test]
+fn grazing_cut_off_rejects_angles_outside_a_quarter_turn() {
+    let l = light(DVec3::ZERO, DVec3::Z, DVec3::X, 0.1);
+    for bad in [-1.0, 90.0, 120.0, f64::NAN] {
+        let err = l.with_grazing(bad).expect_err("must refuse");
+        assert!(err.to_string().contains("between 0 and 90"), "{err}");
+    }
+    assert_eq!(l.with_grazing(0.0).expect("off").grazing_sin(), 0.0);
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(48))]
+
+    #[test]
+    fn grazing_cut_off_keeps_exactly_the_nodes_whose_interpolated_normal_passes(
+        seed in 0u64..10_000,
+        n in 4usize..20,
+        spacing in 0.01f64..0.3,
+        zx in -1.5f64..1.5, zy in -1.5f64..1.5,
+        degrees in 1.0f64..60.0,
+        jitter in 0.0f64..0.8,
+    ) {
+        // Steep light planes over a bumpy panel, with the normals jittered so that they swing along the
+        // edges: the cut model's nodes are the full model's nodes that pass, one by one.
+        let mesh = random_bumpy(seed, n);
+        let topo = Topology::new(&mesh);
+        let mut rng = SplitMix(seed ^ 0x5eed);
+        let normals: Vec<DVec3> = vertex_normals(&mesh)
+            .into_iter()
+            .map(|v| {
+                let d = DVec3::new(rng.next_f64() - 0.5, rng.next_f64() - 0.5, rng.next_f64() - 0.5) * jitter;
+                (v + d).normalize()
+            })
+            .collect();
+        let z = DVec3::new(zx, zy, 1.0).normalize();
+        let h = z.any_orthonormal_vector();
+        let l = light(DVec3::new(0.1, -0.3, 1.5), z, h, spacing);
+        let full = extract(mesh.positions(), mesh.triangles(), &topo, &normals, &l).expect("model");
+        let cut_light = l.with_grazing(degrees).expect("cut-off");
+        let cut = extract(mesh.positions(), mesh.triangles(), &topo, &normals, &cut_light).expect("model");
+        check_invariants(&mesh, &topo, &cut);
+        let (lit, borderline) = lit_nodes_by_brute_force(&topo, &normals, &full, z, cut_light.grazing_sin());
+        let kept: HashSet<(NodeSite, i64)> = cut.nodes.iter().map(|n| (n.site, n.m)).collect();
+        prop_assert_eq!(kept.len(), cut.nodes.len());
+        let kept_clear: HashSet<_> = kept.difference(&borderline).copied().collect();
+        prop_assert_eq!(kept_clear, lit);
+        prop_assert_eq!(cut.grazing_left_out, (full.nodes.len() - cut.nodes.len()) as u64);
     }
 }

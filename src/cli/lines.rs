@@ -23,6 +23,10 @@ pub struct LinesArgs {
     /// Merge vertices closer than this distance first (for CAD exports with cracked seams).
     #[arg(long, value_name = "EPS")]
     pub weld: Option<f64>,
+    /// Leave out the nodes where the surface grazes the light plane: where the unit normal interpolated at
+    /// the node has |N·Z| < sin(DEG). Lines are split there. Off by default (every node is written).
+    #[arg(long, value_name = "DEG")]
+    pub grazing: Option<f64>,
 }
 
 /// The output encodings of `sheen lines`.
@@ -48,7 +52,10 @@ pub fn run(args: LinesArgs) -> Result<(), CliError> {
     };
     let inputs = [args.mesh.as_path(), args.light.as_path()];
     check_outputs(&[args.out.as_path()], &inputs)?;
-    let light = load_light(&args.light)?;
+    let mut light = load_light(&args.light)?;
+    if let Some(degrees) = args.grazing {
+        light = light.with_grazing(degrees).map_err(|e| CliError(format!("--grazing: {e}")))?;
+    }
     let mut loaded = load_mesh(&args.mesh, args.weld)?;
     let source_of_vertex = std::mem::take(&mut loaded.source_of_vertex);
     let surface = Surface::new(loaded.into_mesh());
@@ -68,6 +75,9 @@ pub fn run(args: LinesArgs) -> Result<(), CliError> {
         LinesFormat::Svg => export::model_to_svg(&model, &light),
     };
     write_outputs(&[OutputFile { path: args.out.clone(), bytes }], &inputs)?;
+    if let Some(degrees) = args.grazing {
+        eprintln!("sheen: the grazing cut-off ({degrees}°) left out {} nodes", model.grazing_left_out);
+    }
     eprintln!(
         "sheen: {} nodes, {} segments, {} polylines -> {}",
         model.nodes.len(),

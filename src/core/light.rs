@@ -21,6 +21,9 @@ pub enum LightError {
     /// A count of zero sources.
     #[error("count must be at least 1")]
     Count,
+    /// A grazing cut-off outside 0°..90°.
+    #[error("the grazing cut-off must be between 0 and 90 degrees, got {0}")]
+    Grazing(f64),
     /// The JSON text does not describe a light array.
     #[error("{0}")]
     Json(String),
@@ -31,6 +34,10 @@ pub enum LightError {
 ///
 /// With a `count` of n, only sources `m = 0 … n−1` exist (the origin lies on the first); without one the
 /// array is unbounded.
+///
+/// It also carries the grazing cut-off of its lines ([`LightArray::with_grazing`]): a viewing choice, not
+/// part of the physical array, so it is not written to `LIGHT.json`, but every consumer of the lines (the
+/// viewport, `sheen lines`, the irregularity finder) must see the same one.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct LightArray {
     origin: DVec3,
@@ -38,6 +45,7 @@ pub struct LightArray {
     direction: DVec3,
     spacing: f64,
     count: Option<u32>,
+    grazing_sin: f64,
 }
 
 /// The on-disk form of a light array (`LIGHT.json`).
@@ -94,7 +102,7 @@ impl LightArray {
         if count == Some(0) {
             return Err(LightError::Count);
         }
-        Ok(Self { origin, plane_normal: z, direction: h, spacing, count })
+        Ok(Self { origin, plane_normal: z, direction: h, spacing, count, grazing_sin: 0.0 })
     }
 
     /// Parses and validates `LIGHT.json` text.
@@ -161,6 +169,28 @@ impl LightArray {
             Some(n) => (0, i64::from(n) - 1),
             None => (i64::MIN, i64::MAX),
         }
+    }
+
+    /// The same array with its lines cut off where the surface grazes the light plane: no highlight node
+    /// is made where the unit normal interpolated at it has `|N·Z| < sin(degrees)` (issue 15). Near a
+    /// silhouette eq. 1 packs the lines ever closer until they merge into black bands that read as
+    /// defects; Alias and NX fade or bound them too. 0 turns the cut-off off (the default).
+    pub fn with_grazing(mut self, degrees: f64) -> Result<Self, LightError> {
+        if !(0.0..90.0).contains(&degrees) {
+            return Err(LightError::Grazing(degrees));
+        }
+        self.grazing_sin = degrees.to_radians().sin();
+        Ok(self)
+    }
+
+    /// `sin` of the grazing cut-off angle (0 when off): nodes need `|N·Z|` at least this.
+    pub fn grazing_sin(&self) -> f64 {
+        self.grazing_sin
+    }
+
+    /// The grazing cut-off in degrees (0 when off).
+    pub fn grazing_degrees(&self) -> f64 {
+        self.grazing_sin.asin().to_degrees()
     }
 
     /// The same array moved so that its origin is `origin`; used by sweeping.

@@ -17,6 +17,12 @@ pub struct HighlightField {
     /// Sign of `Z·N` per vertex: +1 or −1, or 0 where the distance is undefined (normal zero or in the plane,
     /// or `|u|` beyond the i32 range of source indices).
     pub side: Vec<i8>,
+    /// The vertex normals, kept only where the light has a grazing cut-off
+    /// ([`LightArray::with_grazing`]): the extraction interpolates them along the edges to find where
+    /// nodes are left out. Empty otherwise.
+    pub normals: Vec<DVec3>,
+    /// The light plane's unit normal Z and the cut-off's sine, where `normals` is kept.
+    pub grazing: Option<(DVec3, f64)>,
 }
 
 impl HighlightField {
@@ -34,7 +40,67 @@ impl HighlightField {
                 _ => (0.0, 0),
             })
             .unzip();
-        Self { u, side }
+        let grazing_sin = light.grazing_sin();
+        if grazing_sin > 0.0 {
+            Self { u, side, normals: normals.to_vec(), grazing: Some((light.plane_normal(), grazing_sin)) }
+        } else {
+            Self { u, side, normals: Vec::new(), grazing: None }
+        }
+    }
+
+    /// Whether the unit normal at vertex `v` leans at least the cut-off out of the light plane (always,
+    /// without a cut-off).
+    #[inline]
+    pub fn vertex_lit(&self, v: usize) -> bool {
+        match (self.grazing, self.normals.get(v)) {
+            (Some((z, sin)), Some(n)) => {
+                let len = n.length();
+                len > 0.0 && n.dot(z).abs() >= sin * len
+            }
+            _ => true,
+        }
+    }
+
+    /// The part of the edge from `a` (t = 0) to `b` (t = 1) where the interpolated normal
+    /// `(1 − t)·N_a + t·N_b`, normalized, has `|N·Z|` at least the cut-off, as a `[t0, t1]` interval
+    /// (`None` where no part does). Without a cut-off, the whole edge.
+    ///
+    /// Along the edge `N·Z` keeps its sign (both ends lie on the same side of the plane for a valid edge),
+    /// and the normalized normal runs along a great-circle arc on which `|N·Z|` is a concave arc of a
+    /// cosine, so the part that passes is one interval: where the quadratic
+    /// `(N(t)·Z)² − sin²·|N(t)|²` is non-negative.
+    pub fn lit_interval(&self, a: usize, b: usize) -> Option<(f64, f64)> {
+        let (Some((z, sin)), Some(&na), Some(&nb)) = (self.grazing, self.normals.get(a), self.normals.get(b)) else {
+            return Some((0.0, 1.0));
+        };
+        let s2 = sin * sin;
+        let (za, dz) = (na.dot(z), (nb - na).dot(z));
+        let dn = nb - na;
+        // g(t) = qa·t² + qb·t + qc
+        let qa = dz * dz - s2 * dn.length_squared();
+        let qb = 2.0 * (za * dz - s2 * na.dot(dn));
+        let qc = za * za - s2 * na.length_squared();
+        let g = |t: f64| (qa * t + qb) * t + qc;
+        let (g0, g1) = (g(0.0), g(1.0));
+        if g0 >= 0.0 && g1 >= 0.0 {
+            return Some((0.0, 1.0));
+        }
+        let disc = qb * qb - 4.0 * qa * qc;
+        if !(disc >= 0.0) || qa == 0.0 && qb == 0.0 {
+            return None;
+        }
+        // Roots in a cancellation-free form.
+        let q = -0.5 * (qb + qb.signum() * disc.sqrt());
+        let (r1, r2) = if qa != 0.0 { (q / qa, if q != 0.0 { qc / q } else { q / qa }) } else { (-qc / qb, -qc / qb) };
+        let (lo, hi) = (r1.min(r2), r1.max(r2));
+        // One end passes: the interval runs from it to the first root met going inwards.
+        let interval = match (g0 >= 0.0, g1 >= 0.0) {
+            (true, false) => (0.0, (if lo >= 0.0 { lo } else { hi }).min(1.0)),
+            (false, true) => ((if hi <= 1.0 { hi } else { lo }).max(0.0), 1.0),
+            _ => (lo.max(0.0), hi.min(1.0)),
+        };
+        let mid = 0.5 * (interval.0 + interval.1);
+        (interval.0 <= interval.1 && g(mid) >= 0.0).then_some(interval)
     }
 
     /// Whether an edge between `a` and `b` can carry nodes: both distances defined and the normals on the same

@@ -108,6 +108,9 @@ pub struct HighlightModel {
     edge_node_start: Vec<u32>,
     /// For vertex v, the index of its node, or `u32::MAX`.
     vertex_node: Vec<u32>,
+    /// Nodes the light's grazing cut-off left out ([`LightArray::with_grazing`]), so that the app and
+    /// `sheen lines` can say how many; 0 without a cut-off.
+    pub grazing_left_out: u64,
 }
 
 impl HighlightModel {
@@ -158,6 +161,25 @@ fn interior_levels(a: f64, b: f64, lo: i64, hi: i64) -> (i64, i64) {
     (first as i64, last as i64)
 }
 
+/// The source indices whose nodes edge `a`–`b` carries, as an inclusive range (may be empty): those strictly
+/// between the ends' distances, within the array's range and, with a grazing cut-off, where the
+/// interpolated normal passes it ([`HighlightField::lit_interval`]). Also the count before the cut-off.
+#[inline]
+fn edge_levels(field: &HighlightField, a: usize, b: usize, m_lo: i64, m_hi: i64) -> ((i64, i64), i128) {
+    let (ua, ub) = (field.u[a], field.u[b]);
+    let (first, last) = interior_levels(ua, ub, m_lo, m_hi);
+    let all = (i128::from(last) - i128::from(first) + 1).max(0);
+    if field.grazing.is_none() || all == 0 {
+        return ((first, last), all);
+    }
+    let Some((t0, t1)) = field.lit_interval(a, b) else { return ((0, -1), all) };
+    let (u0, u1) = (ua + t0 * (ub - ua), ua + t1 * (ub - ua));
+    let (lo, hi) = (u0.min(u1), u0.max(u1));
+    let first = first.max(ceil(lo).clamp(i64::MIN as f64, i64::MAX as f64) as i64);
+    let last = last.min(floor(hi).clamp(i64::MIN as f64, i64::MAX as f64) as i64);
+    ((first, last), all)
+}
+
 /// Extracts the highlight line model of a mesh for `light`, given its topology and vertex normals (computed
 /// once per mesh state, not per light).
 pub fn extract(
@@ -198,25 +220,27 @@ pub fn extract_field(
     // Each block writes its local running sums into its part of `edge_node_start`; the block totals are
     // then scanned and added back, all without a separate counts array.
     let mut edge_node_start = vec![0u32; edges.len() + 1];
-    let block_totals: Vec<u64> = edge_node_start[1..]
+    let (block_totals, block_left_out): (Vec<u64>, Vec<u64>) = edge_node_start[1..]
         .par_chunks_mut(BLOCK)
         .enumerate()
         .map(|(b, out)| {
-            let mut local = 0u64;
+            let (mut local, mut left_out) = (0u64, 0u64);
             for (k, slot) in out.iter_mut().enumerate() {
                 let [a, b] = edges[b * BLOCK + k];
                 let (a, b) = (a as usize, b as usize);
                 if field.edge_valid(a, b) {
-                    let (first, last) = interior_levels(field.u[a], field.u[b], m_lo, m_hi);
-                    let count = i128::from(last) - i128::from(first) + 1;
-                    local = local.saturating_add(u64::try_from(count.max(0)).unwrap_or(u64::MAX));
+                    let ((first, last), all) = edge_levels(&field, a, b, m_lo, m_hi);
+                    let count = (i128::from(last) - i128::from(first) + 1).max(0);
+                    local = local.saturating_add(u64::try_from(count).unwrap_or(u64::MAX));
+                    left_out = left_out.saturating_add(u64::try_from(all - count).unwrap_or(u64::MAX));
                 }
                 // Clamped here; the total check below rejects anything that does not fit.
                 *slot = local.min(u64::from(u32::MAX)) as u32;
             }
-            local
+            (local, left_out)
         })
-        .collect();
+        .unzip();
+    let mut grazing_left_out = block_left_out.iter().fold(0u64, |s, &x| s.saturating_add(x));
     let mut block_offsets = Vec::with_capacity(block_totals.len());
     let mut total = 0u64;
     let budget = node_budget(triangles.len());
@@ -246,6 +270,10 @@ pub fn extract_field(
             continue;
         }
         if topology.neighbors(v).iter().any(|&w| field.edge_valid(v, w as usize)) {
+            if !field.vertex_lit(v) {
+                grazing_left_out += 1;
+                continue;
+            }
             vertex_node[v] = nodes.len() as u32;
             nodes.push(Node { position: positions[v], m, site: NodeSite::Vertex(v as u32) });
         }
@@ -267,7 +295,7 @@ pub fn extract_field(
                 let [a, b] = edges[e];
                 let (ua, ub) = (field.u[a as usize], field.u[b as usize]);
                 let (pa, pb) = (positions[a as usize], positions[b as usize]);
-                let (first, last) = interior_levels(ua, ub, m_lo, m_hi);
+                let ((first, last), _) = edge_levels(&field, a as usize, b as usize, m_lo, m_hi);
                 let inv = 1.0 / (ua - ub);
                 for m in first..=last {
                     let mf = m as f64;
@@ -297,7 +325,7 @@ pub fn extract_field(
     };
     let segments = triangle_segments(triangles, &ctx);
     let polylines = chain(&segments, nodes.len());
-    Ok(HighlightModel { field, nodes, segments, polylines, edge_node_start, vertex_node })
+    Ok(HighlightModel { field, nodes, segments, polylines, edge_node_start, vertex_node, grazing_left_out })
 }
 
 /// Connects, inside every triangle whose three vertices have valid distances on the same side, the nodes of
@@ -395,9 +423,13 @@ fn segments_of_triangle(
                 count += 1;
             } else if c[k] * c[k1] < 0 {
                 let e = tri_edges[k] as usize;
-                let start = edge_node_start[e];
-                let first_m = nodes[start as usize].m;
-                points[count] = (start + (m - first_m) as u32, 2 * k + 1);
+                let (start, end) = (edge_node_start[e], edge_node_start[e + 1]);
+                // The edge's nodes are a run of consecutive levels; the cut-off may have left this one out.
+                let node = match nodes.get(start as usize) {
+                    Some(n) if start < end && m >= n.m && m - n.m < i64::from(end - start) => start + (m - n.m) as u32,
+                    _ => u32::MAX,
+                };
+                points[count] = (node, 2 * k + 1);
                 count += 1;
             }
         }
