@@ -8,7 +8,7 @@ struct Frame {
     light_origin_model: vec4<f32>,
     light_normal: vec4<f32>,
     light_direction: vec4<f32>,
-    // x: spacing, y: count (0 = unbounded), z: stripe width in pixels, w: unused
+    // x: spacing, y: count (0 = unbounded), z: stripe width in pixels, w: sine of the grazing cut-off
     light_params: vec4<f32>,
     // x, y: viewport size in pixels, z: line width in pixels, w: point size in pixels
     viewport: vec4<f32>,

@@ -44,10 +44,15 @@ fn ramp(t: f32) -> vec3<f32> {
 }
 
 // Coverage in 0..1 of an anti-aliased stripe centred on every integer of `u`, `width_px` pixels wide.
+// Where the stripes come closer than about two pixels apart (near a silhouette eq. 1 packs them without
+// bound) they fade out over one more pixel of period instead of aliasing into black bands that read as
+// defects: at a period of 3 px and more they are drawn in full.
 fn stripe(u: f32, width_px: f32) -> f32 {
     let du = max(fwidth(u), 1e-6);
     let dist_px = abs(fract(u + 0.5) - 0.5) / du;
-    return clamp(0.5 * width_px + 0.5 - dist_px, 0.0, 1.0);
+    let period_px = 1.0 / du;
+    let fade = clamp(period_px - 2.0, 0.0, 1.0);
+    return fade * clamp(0.5 * width_px + 0.5 - dist_px, 0.0, 1.0);
 }
 
 @fragment
@@ -85,7 +90,8 @@ fn fs_main(in: VertexOut, @builtin(front_facing) front: bool) -> @location(0) ve
         if frame.flags.y == 1u {
             // Highlight lines, eq. 1 with the interpolated (unit) normal: d = ((P − A0) × H) · N / (Z · N).
             let zn = dot(frame.light_normal.xyz, nn);
-            if abs(zn) > 1e-6 {
+            // The grazing cut-off (light_params.w = its sine), as the exact model applies it.
+            if abs(zn) > max(1e-6, frame.light_params.w) {
                 let d = dot(cross(in.position_model - frame.light_origin_model.xyz, frame.light_direction.xyz), nn) / zn;
                 u = d / frame.light_params.x;
                 defined = true;

@@ -572,3 +572,60 @@ fn find_irregularities_heat_map_suggest_region_and_fair_the_worst_spot() {
         .fold(0.0, f64::max);
     assert!(spot_after < 0.5 * worst.score, "the spot scored {} and still scores {spot_after}", worst.score);
 }
+
+/// Regression for issue 15 ("near silhouettes the lines are unreadable"): on a sphere under a plane through
+/// its axis, eq. 1 packs the lines into black bands along the equator; the grazing cut-off (the light
+/// panel's default) leaves them out in the polyline mode, and the per-pixel mode stops there too, and fades
+/// what gets denser than about 2 pixels.
+#[test]
+fn grazing_cut_off_clears_the_black_bands_along_a_sphere_silhouette() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let sphere = shapes::uv_sphere(DVec3::ZERO, 1.0, 60, 120).expect("mesh");
+    let mut text = String::new();
+    for p in sphere.positions() {
+        text.push_str(&format!("v {:?} {:?} {:?}\n", p.x, p.y, p.z));
+    }
+    for t in sphere.triangles() {
+        text.push_str(&format!("f {} {} {}\n", t[0] + 1, t[1] + 1, t[2] + 1));
+    }
+    let path = dir.path().join("sphere.obj");
+    std::fs::write(&path, text).expect("write");
+    let mut h = harness();
+    ready(&mut h);
+    h.state_mut().open(path);
+    wait_for(&mut h, "the sphere", |a| !a.is_loading() && a.document().is_some() && a.highlights_ready());
+    let default = h.state().light_controls().grazing_deg;
+    assert_eq!(default, sheen::app::DEFAULT_GRAZING_DEG);
+    assert!(default > 0.0, "the app opens with the cut-off on");
+    // Sources enough to reach the equator, where the lines pack.
+    h.state_mut().light_controls_mut().count = 400;
+    h.state_mut().light_controls_mut().sweep = -0.6;
+    let rect = h.state().viewport_rect();
+    let status = egui::Rect::from_min_max(Pos2::new(0.0, WINDOW[1] - 26.0), Pos2::new(WINDOW[0], WINDOW[1]));
+    let options = SnapshotOptions::new().threshold(1.0).max_failed_pixels(50);
+    let mut dark = Vec::new();
+    for (mode, name) in [(ViewMode::Polylines, "polylines"), (ViewMode::PerPixel, "per_pixel")] {
+        h.state_mut().set_view_mode(mode);
+        for grazing in [0.0, default] {
+            h.state_mut().light_controls_mut().grazing_deg = grazing;
+            wait_for(&mut h, "the lines", |a| a.highlights_ready());
+            h.step();
+            h.step();
+            let image = h.render().expect("render");
+            dark.push(dark_pixels(&image, rect, 40));
+            if grazing > 0.0 {
+                assert!(h.state().grazing_left_out() > 0, "the status bar says how many nodes were left out");
+                h.mask(status);
+                h.snapshot_options(format!("viewport_sphere_grazing_{name}"), &options);
+            } else {
+                assert_eq!(h.state().grazing_left_out(), 0);
+            }
+        }
+    }
+    // Without the cut-off the bands along the equator are over a third of the polylines' dark pixels.
+    assert!(dark[1] * 3 < dark[0] * 2, "polylines: {} dark pixels with the cut-off, {} without", dark[1], dark[0]);
+    // The per-pixel stripes fade where they pack, with or without the cut-off: no band of black.
+    assert!(dark[2] * 2 < dark[0], "per-pixel without the cut-off: {} dark pixels (polylines {})", dark[2], dark[0]);
+    assert!(dark[3] <= dark[2], "per-pixel: {} dark pixels with the cut-off, {} without", dark[3], dark[2]);
+    assert!(dark[1] > 1000 && dark[3] > 1000, "the lines away from the equator are still drawn: {dark:?}");
+}

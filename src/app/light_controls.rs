@@ -57,6 +57,23 @@ pub struct LightControls {
     pub spacing: f64,
     /// Number of sources.
     pub count: u32,
+    /// The grazing cut-off, degrees ([`LightArray::with_grazing`]): no line is drawn, and nothing is scored
+    /// as an irregularity, where the surface leans less than this out of the light plane. Sessions saved
+    /// before it existed load with the default.
+    #[serde(default = "default_grazing_deg")]
+    pub grazing_deg: f64,
+}
+
+/// The app's grazing cut-off when a model is opened, degrees. Chosen by looking at real models under
+/// Xvfb (the projectile and the motorbike with rider of issue 15, at 0°, 5°, 10°, 15°, 20° and 25°): at 5°
+/// the bands on the helmet and the rider's back stay black (the line density grows like 1/(N·Z)², 130
+/// times the head-on density at 5°, 15 times at 15°); at 15° they are gone and the lines still cover the
+/// flanks; at 25° whole flanks lose their lines. The stripes are also faded where they get denser than
+/// about 2 pixels.
+pub const DEFAULT_GRAZING_DEG: f64 = 15.0;
+
+fn default_grazing_deg() -> f64 {
+    DEFAULT_GRAZING_DEG
 }
 
 impl LightControls {
@@ -71,6 +88,7 @@ impl LightControls {
             sweep: 0.0,
             spacing: 0.06,
             count: 41,
+            grazing_deg: DEFAULT_GRAZING_DEG,
         }
     }
 
@@ -88,7 +106,7 @@ impl LightControls {
         let count = self.count.max(1);
         let plane_center = center + z * (self.height * radius);
         let origin = plane_center + across * (self.sweep * radius - 0.5 * f64::from(count - 1) * spacing);
-        LightArray::new(origin, z, h, spacing, Some(count))
+        LightArray::new(origin, z, h, spacing, Some(count))?.with_grazing(self.grazing_deg.clamp(0.0, 89.0))
     }
 
     /// The same controls with the sources crossed (rotated by 90° in the plane): the second array of a

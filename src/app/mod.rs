@@ -22,7 +22,7 @@ pub use camera::{Camera, StandardView, UpAxis};
 pub use document::Document;
 pub use history::{Change, History};
 pub use latest_worker::{LatestWorker, Waker};
-pub use light_controls::{Axis, LightControls};
+pub use light_controls::{Axis, LightControls, DEFAULT_GRAZING_DEG};
 pub use quality_summary::QualitySummary;
 pub use recovery::{Recovery, RecoveryRecord};
 pub use scene_jobs::{

@@ -59,6 +59,8 @@ pub struct HighlightResult {
     pub nodes: usize,
     /// Polylines over all arrays.
     pub polylines: usize,
+    /// Nodes the grazing cut-off left out, over all arrays (the status bar says how many).
+    pub grazing_left_out: u64,
     /// Seconds spent extracting.
     pub seconds: f64,
     /// Why extraction failed, if it did (for example a light array in the plane of the surface).
@@ -88,7 +90,7 @@ pub fn heat_color(base: [f32; 4], score: f64, threshold: f64) -> [f32; 4] {
 pub fn extract_highlights(job: HighlightJob) -> HighlightResult {
     let t = Instant::now();
     let mut instances = Vec::new();
-    let (mut nodes, mut polylines) = (0, 0);
+    let (mut nodes, mut polylines, mut grazing_left_out) = (0, 0, 0u64);
     let mut error = None;
     let mut scored = Vec::new();
     for (k, light) in job.lights.iter().enumerate() {
@@ -97,6 +99,7 @@ pub fn extract_highlights(job: HighlightJob) -> HighlightResult {
             Ok(model) => {
                 nodes += model.nodes.len();
                 polylines += model.polylines.len();
+                grazing_left_out = grazing_left_out.saturating_add(model.grazing_left_out);
                 instances.reserve(model.segments.len());
                 let scores = job.irregularity_threshold.map(|_| {
                     let mesh = job.surface.mesh();
@@ -136,6 +139,7 @@ pub fn extract_highlights(job: HighlightJob) -> HighlightResult {
         lines: Arc::new(LineData { generation: job.generation, instances }),
         nodes,
         polylines,
+        grazing_left_out,
         seconds: t.elapsed().as_secs_f64(),
         error,
         irregularities,

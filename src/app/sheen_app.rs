@@ -152,7 +152,7 @@ pub struct SheenApp {
     pub(crate) generation: u64,
     pub(crate) highlight_generation: u64,
     pub(crate) highlight_seconds: f64,
-    pub(crate) highlight_counts: (usize, usize),
+    pub(crate) highlight_counts: (usize, usize, u64),
     pub(crate) highlight_error: Option<String>,
     pub(crate) preview_generation: u64,
     pub(crate) preview: Option<PreviewResult>,
@@ -356,6 +356,7 @@ impl SheenApp {
                 lines: Arc::new(LineData::default()),
                 nodes: 0,
                 polylines: 0,
+                grazing_left_out: 0,
                 seconds: 0.0,
                 error: Some(format!("highlight extraction failed: {msg}")),
                 irregularities: None,
@@ -410,7 +411,7 @@ impl SheenApp {
             generation: 1,
             highlight_generation: 0,
             highlight_seconds: 0.0,
-            highlight_counts: (0, 0),
+            highlight_counts: (0, 0, 0),
             highlight_error: None,
             preview_generation: 0,
             preview: None,
@@ -615,6 +616,22 @@ impl SheenApp {
         lights
     }
 
+    /// The light arrays the fairing and its target preview work with: [`Self::lights`] without the grazing
+    /// cut-off, as `sheen fair` and a replayed session see them.
+    pub fn fairing_lights(&self) -> Vec<LightArray> {
+        self.lights().into_iter().map(LightArray::without_grazing).collect()
+    }
+
+    /// The light controls as set.
+    pub fn light_controls(&self) -> &LightControls {
+        &self.light
+    }
+
+    /// Highlight nodes the grazing cut-off left out of the lines on show, over all arrays.
+    pub fn grazing_left_out(&self) -> u64 {
+        self.highlight_counts.2
+    }
+
     /// The light controls (tests and the panel change them).
     pub fn light_controls_mut(&mut self) -> &mut LightControls {
         &mut self.light
@@ -779,7 +796,7 @@ impl SheenApp {
             return;
         }
         let generation = self.next_generation();
-        let lights = self.lights();
+        let lights = self.fairing_lights();
         let Some(doc) = &self.doc else { return };
         self.preview_generation = generation;
         self.preview_worker.request(PreviewJob {
@@ -814,7 +831,7 @@ impl SheenApp {
         let job = FairingJob::start(
             Arc::clone(&doc.surface),
             self.region.clone(),
-            self.lights(),
+            self.fairing_lights(),
             self.params,
             targets,
             Arc::clone(&self.waker),
@@ -1142,7 +1159,7 @@ impl SheenApp {
         if let Some(r) = self.highlight_worker.latest() {
             if r.generation == self.highlight_generation || r.generation == 0 {
                 self.highlight_seconds = r.seconds;
-                self.highlight_counts = (r.nodes, r.polylines);
+                self.highlight_counts = (r.nodes, r.polylines, r.grazing_left_out);
                 self.highlight_error = r.error;
                 self.highlight_lines = r.lines;
                 if r.irregularities.is_some() || !self.find_irregularities {

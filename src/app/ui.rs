@@ -225,6 +225,12 @@ impl SheenApp {
                 self.highlight_seconds * 1000.0,
                 self.highlight_counts.1
             ));
+            if self.highlight_counts.2 > 0 {
+                ui.label(format!("{} nodes left out near silhouettes", self.highlight_counts.2)).on_hover_text(
+                    "The grazing cut-off (Light array panel) leaves out the lines where the surface lies \
+                     almost in the light plane: there they pack into bands that would read as defects.",
+                );
+            }
             ui.separator();
             let worker = if let Some(f) = &self.fair {
                 if f.job.is_cancelling() {
@@ -281,6 +287,10 @@ impl SheenApp {
         ui.add(egui::Slider::new(&mut l.tilt_deg, -80.0..=80.0).text("tilt °"));
         ui.add(egui::Slider::new(&mut l.spacing, 0.005..=0.5).logarithmic(true).text("spacing"));
         ui.add(egui::Slider::new(&mut l.count, 1..=400).text("sources"));
+        ui.add(egui::Slider::new(&mut l.grazing_deg, 0.0..=30.0).text("grazing cut-off °")).on_hover_text(
+            "No line is drawn, and nothing is scored as an irregularity, where the surface leans less than \
+             this out of the light plane (near silhouettes the lines pack into black bands). 0: off.",
+        );
         ui.horizontal(|ui| {
             ui.label("plane normal");
             for a in [Axis::X, Axis::Y, Axis::Z] {

@@ -36,6 +36,10 @@ pub struct InspectArgs {
     /// Merge vertices closer than this distance first (for CAD exports with cracked seams).
     #[arg(long, value_name = "EPS")]
     pub weld: Option<f64>,
+    /// Leave out the lines' nodes where the surface grazes the light plane (|N·Z| < sin(DEG)), as
+    /// `sheen lines --grazing` does, so that the clutter near a silhouette is not scored. Off by default.
+    #[arg(long, value_name = "DEG")]
+    pub grazing: Option<f64>,
 }
 
 /// One spot in `SPOTS.json`.
@@ -67,7 +71,12 @@ pub fn run(args: InspectArgs) -> Result<(), CliError> {
     let inputs: Vec<&Path> = std::iter::once(&args.mesh).chain(&args.light).map(PathBuf::as_path).collect();
     let outputs: Vec<&Path> = args.out.iter().chain(&args.suggest).map(PathBuf::as_path).collect();
     check_outputs(&outputs, &inputs)?;
-    let lights = args.light.iter().map(|p| load_light(p)).collect::<Result<Vec<_>, _>>()?;
+    let mut lights = args.light.iter().map(|p| load_light(p)).collect::<Result<Vec<_>, _>>()?;
+    if let Some(degrees) = args.grazing {
+        for light in &mut lights {
+            *light = light.with_grazing(degrees).map_err(|e| CliError(format!("--grazing: {e}")))?;
+        }
+    }
     let mut loaded = load_mesh(&args.mesh, args.weld)?;
     let source_of_vertex = std::mem::take(&mut loaded.source_of_vertex);
     let surface = Surface::new(loaded.into_mesh());

@@ -183,6 +183,20 @@ impl LightArray {
         Ok(self)
     }
 
+    /// The same array with `other`'s grazing cut-off: for arrays derived from a user's (turned, swept), which
+    /// must cut their lines where the user's do.
+    pub fn with_grazing_of(mut self, other: &LightArray) -> Self {
+        self.grazing_sin = other.grazing_sin;
+        self
+    }
+
+    /// The same array with every node kept: what the fairing works with. The cut-off is a way of viewing
+    /// and inspecting; `sheen fair` and a replayed session have none, so the app's Fair must not either.
+    pub fn without_grazing(mut self) -> Self {
+        self.grazing_sin = 0.0;
+        self
+    }
+
     /// `sin` of the grazing cut-off angle (0 when off): nodes need `|N·Z|` at least this.
     pub fn grazing_sin(&self) -> f64 {
         self.grazing_sin

@@ -20,7 +20,7 @@ pub struct FrameUniforms {
     pub light_normal: [f32; 4],
     /// Unit direction of the sources (H).
     pub light_direction: [f32; 4],
-    /// Spacing, count (0 for unbounded), stripe width in pixels, unused.
+    /// Spacing, count (0 for unbounded), stripe width in pixels, sine of the grazing cut-off.
     pub light_params: [f32; 4],
     /// Viewport width and height in pixels, line width and point size in pixels.
     pub viewport: [f32; 4],
@@ -53,15 +53,16 @@ impl FrameUniforms {
             (Some(_), Stripes::Highlight) => 1,
             (Some(_), Stripes::Reflection) => 2,
         };
-        let (origin, normal, direction, spacing, count) = match &frame.light {
+        let (origin, normal, direction, spacing, count, grazing_sin) = match &frame.light {
             Some(light) if stripes != 0 => (
                 light.origin() - origin_world,
                 light.plane_normal(),
                 light.direction(),
                 light.spacing(),
                 light.count().map_or(0.0, |n| n as f32),
+                light.grazing_sin() as f32,
             ),
-            _ => (DVec3::ZERO, DVec3::Z, DVec3::X, 1.0, 0.0),
+            _ => (DVec3::ZERO, DVec3::Z, DVec3::X, 1.0, 0.0, 0.0),
         };
         Self {
             clip_from_model: clip_from_model.as_mat4().to_cols_array_2d(),
@@ -69,7 +70,7 @@ impl FrameUniforms {
             light_origin_model: vec4(origin),
             light_normal: vec4(normal),
             light_direction: vec4(direction),
-            light_params: [spacing as f32, count, d.stripe_width_px, 0.0],
+            light_params: [spacing as f32, count, d.stripe_width_px, grazing_sin],
             viewport: [width as f32, height as f32, d.line_width_px, d.point_size_px],
             flags: [
                 u32::from(d.shading == Shading::Flat),

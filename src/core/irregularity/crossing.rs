@@ -33,7 +33,8 @@ pub fn crossing_array(light: &LightArray) -> LightArray {
         None => light.origin(),
     };
     // Same plane, a unit direction inside it, the same spacing and count: `new` accepts what `light` did.
-    LightArray::new(origin, z, turned, s, light.count()).unwrap_or(*light)
+    // The grazing cut-off is the user's, so that the crossing lines end where the user's do.
+    LightArray::new(origin, z, turned, s, light.count()).map_or(*light, |l| l.with_grazing_of(light))
 }
 
 /// `group` (one spot and those touching it, see [`touching`]) plus the spots that the arrays crossing
