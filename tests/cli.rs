@@ -524,3 +524,82 @@ fn lines_grazing_leaves_out_nodes_near_the_silhouette_and_refuses_a_bad_angle() 
     assert!(String::from_utf8_lossy(&o.stderr).contains("between 0 and 90"));
     assert!(!out.exists(), "no output on a refused angle");
 }
+
+/// Writes `positions` and `triangles` as an OBJ.
+fn write_obj(path: &Path, positions: &[glam::DVec3], triangles: &[[u32; 3]]) {
+    let mut text = String::new();
+    for p in positions {
+        text.push_str(&format!("v {:?} {:?} {:?}\n", p.x, p.y, p.z));
+    }
+    for t in triangles {
+        text.push_str(&format!("f {} {} {}\n", t[0] + 1, t[1] + 1, t[2] + 1));
+    }
+    std::fs::write(path, text).expect("write");
+}
+
+#[test]
+fn info_json_counts_duplicate_faces_and_misoriented_edges() {
+    // A grid with one face flipped (its three interior edges now run the same way as the neighbours') and
+    // one face repeated, reversed (its boundary edges then have two faces that agree, its interior edge
+    // three).
+    let dir = tempfile::tempdir().expect("tempdir");
+    let mesh = shapes::height_field(6, 6, (0.0, 1.0), (0.0, 1.0), 0.0, 0, |_, _| 0.0).expect("mesh");
+    let mut triangles = mesh.triangles().to_vec();
+    let t = triangles[24];
+    triangles[24] = [t[0], t[2], t[1]];
+    let d = triangles[0];
+    triangles.push([d[2], d[1], d[0]]);
+    let obj = dir.path().join("messy.obj");
+    write_obj(&obj, mesh.positions(), &triangles);
+    let o = sheen(&["info", obj.to_str().unwrap_or_default(), "--json"]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let doc: serde_json::Value = serde_json::from_slice(&o.stdout).expect("json");
+    assert_eq!(doc["duplicate_faces"].as_u64(), Some(1), "{doc}");
+    assert_eq!(doc["misoriented_edges"].as_u64(), Some(3), "{doc}");
+    // The flipped face is a patch of its own: one more than the connected pieces (the repeated face and
+    // its original, cut off by their non-manifold edge, are a piece of their own).
+    let pieces = doc["components"].as_u64().expect("components");
+    assert_eq!(doc["orientation_patches"].as_u64(), Some(pieces + 1), "{doc}");
+    // The text form prints the same counts.
+    let o = sheen(&["info", obj.to_str().unwrap_or_default()]);
+    let text = String::from_utf8_lossy(&o.stdout);
+    assert!(text.contains("duplicate faces: 1") && text.contains("misoriented edges: 3"), "{text}");
+}
+
+#[test]
+fn info_curvature_writes_a_ply_with_mean_gaussian_k1_k2() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let r = 2.0;
+    let mesh = shapes::uv_sphere(glam::DVec3::ZERO, r, 40, 80).expect("mesh");
+    let obj = dir.path().join("sphere.obj");
+    write_obj(&obj, mesh.positions(), mesh.triangles());
+    let out = dir.path().join("curvature.ply");
+    let o = sheen(&["info", obj.to_str().unwrap_or_default(), "--curvature", out.to_str().unwrap_or_default()]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let text = std::fs::read_to_string(&out).expect("read");
+    let (header, body) = text.split_once("end_header\n").expect("header");
+    for property in ["float mean", "float gaussian", "float k1", "float k2"] {
+        assert!(header.contains(&format!("property {property}\n")), "{header}");
+    }
+    assert!(header.contains(&format!("element vertex {}\n", mesh.vertex_count())));
+    assert!(header.contains(&format!("element face {}\n", mesh.triangle_count())));
+    let mut checked = 0;
+    for line in body.lines().take(mesh.vertex_count()) {
+        let v: Vec<f64> = line.split_whitespace().filter_map(|x| x.parse().ok()).collect();
+        assert_eq!(v.len(), 7, "{line}");
+        if v[2].abs() / r > 0.8 {
+            continue;
+        }
+        checked += 1;
+        // A sphere with outward normals: every curvature 1/r (Gaussian 1/r²), in 1/length.
+        assert!((v[3] * r - 1.0).abs() < 0.03, "mean {}", v[3]);
+        assert!((v[4] * r * r - 1.0).abs() < 0.05, "gaussian {}", v[4]);
+        assert!(v[5] >= v[6] && (v[5] * r - 1.0).abs() < 0.15 && (v[6] * r - 1.0).abs() < 0.15);
+    }
+    assert!(checked > 1000);
+    assert_eq!(body.lines().skip(mesh.vertex_count()).filter(|l| l.starts_with("3 ")).count(), mesh.triangle_count());
+    // Anything but .ply is refused before the mesh is read, and nothing is written.
+    let bad = dir.path().join("curvature.obj");
+    let o = sheen(&["info", obj.to_str().unwrap_or_default(), "--curvature", bad.to_str().unwrap_or_default()]);
+    assert!(!o.status.success() && !bad.exists());
+}

@@ -3,10 +3,12 @@
 //! tests all drive the same code.
 
 pub mod areas;
+pub mod curvature;
 pub mod dense;
 pub mod export;
 pub mod fairing;
 pub mod features;
+pub mod health;
 pub mod highlight;
 pub mod io;
 pub mod irregularity;
