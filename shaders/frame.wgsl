@@ -13,7 +13,7 @@ struct Frame {
     // x, y: viewport size in pixels, z: line width in pixels, w: point size in pixels
     viewport: vec4<f32>,
     // x: flat shading, y: per-pixel stripes (0 none, 1 highlight lines, 2 reflection lines),
-    // z: displacement colour map, w: region tint
+    // z: colour map (0 none, 1 displacement, 2 diverging value, 3 sequential value), w: region tint
     flags: vec4<u32>,
     // x: displacement that maps to the top of the colour map
     colormap: vec4<f32>,

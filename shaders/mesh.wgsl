@@ -43,6 +43,18 @@ fn ramp(t: f32) -> vec3<f32> {
     return mix(c1, c2, (x - 0.5) * 2.0);
 }
 
+// Blue (0) through white (0.5) to red (1): the curvature map of signed values, 0 in the middle.
+fn diverging(t: f32) -> vec3<f32> {
+    let c0 = vec3<f32>(0.15, 0.35, 0.85);
+    let c1 = vec3<f32>(0.92, 0.92, 0.92);
+    let c2 = vec3<f32>(0.85, 0.15, 0.12);
+    let x = clamp(t, 0.0, 1.0);
+    if x < 0.5 {
+        return mix(c0, c1, x * 2.0);
+    }
+    return mix(c1, c2, (x - 0.5) * 2.0);
+}
+
 // Coverage in 0..1 of an anti-aliased stripe centred on every integer of `u`, `width_px` pixels wide.
 // Where the stripes come closer than about two pixels apart (near a silhouette eq. 1 packs them without
 // bound) they fade out over one more pixel of period instead of aliasing into black bands that read as
@@ -74,7 +86,9 @@ fn fs_main(in: VertexOut, @builtin(front_facing) front: bool) -> @location(0) ve
     if !front {
         base = vec3<f32>(0.55, 0.45, 0.45);
     }
-    if frame.flags.z != 0u {
+    if frame.flags.z == 2u {
+        base = diverging(in.displacement);
+    } else if frame.flags.z != 0u {
         base = ramp(in.displacement / max(frame.colormap.x, 1e-30));
     }
     if frame.flags.w != 0u && frame.flags.z == 0u && in.region > 0.5 {

@@ -629,3 +629,46 @@ fn grazing_cut_off_clears_the_black_bands_along_a_sphere_silhouette() {
     assert!(dark[3] <= dark[2], "per-pixel: {} dark pixels with the cut-off, {} without", dark[3], dark[2]);
     assert!(dark[1] > 1000 && dark[3] > 1000, "the lines away from the equator are still drawn: {dark:?}");
 }
+
+/// Issue 15's curvature colour map: picked in the Display panel, coloured over a robust symmetric range,
+/// with a legend and the value under the pointer; on the demo the dent's centre is curved the other way
+/// from the panel's crown.
+#[test]
+fn curvature_map_shows_a_legend_and_reads_the_value_under_the_pointer() {
+    use sheen::core::curvature::CurvatureKind;
+    let mut h = harness();
+    ready(&mut h);
+    let rect = h.state().viewport_rect();
+    let status = egui::Rect::from_min_max(Pos2::new(0.0, WINDOW[1] - 26.0), Pos2::new(WINDOW[0], WINDOW[1]));
+    let options = SnapshotOptions::new().threshold(1.0).max_failed_pixels(50);
+    h.state_mut().set_view_mode(ViewMode::Shaded);
+    h.state_mut().set_curvature_map(Some(CurvatureKind::Mean));
+    h.step();
+    h.step();
+    let ((lo, hi), _) = h.state().curvature_readout().expect("the map is on");
+    assert!(lo < 0.0 && hi > 0.0 && (lo + hi).abs() < 1e-9 * hi, "symmetric about 0: {lo} {hi}");
+    // The dent's centre, then a point of the crown far from it: opposite signs of mean curvature.
+    let read = |h: &mut Harness<'static, SheenApp>, p: DVec3| {
+        let at = h.state().screen_point(p).expect("in view");
+        h.hover_at(at);
+        h.step();
+        h.step();
+        h.state().curvature_readout().and_then(|(_, v)| v).expect("a value under the pointer")
+    };
+    let dent = read(&mut h, dent_point());
+    let (x, y) = (-0.5, -0.4);
+    let crown = read(&mut h, DVec3::new(x, y, shapes::demo_panel_height(x, y)));
+    assert!(dent * crown < 0.0, "dent {dent}, crown {crown}");
+    h.remove_cursor();
+    h.step();
+    let image = h.render().expect("render");
+    // The map colours the surface: blue and red pixels both appear.
+    let blue = count_pixels(&image, rect, |p| p[2] > 150 && p[0] < 120);
+    let red = count_pixels(&image, rect, |p| p[0] > 150 && p[2] < 120);
+    assert!(blue > 200 && red > 200, "blue {blue}, red {red}");
+    h.mask(status);
+    h.snapshot_options("viewport_curvature_mean", &options);
+    h.state_mut().set_curvature_map(None);
+    h.step();
+    assert!(h.state().curvature_readout().is_none());
+}

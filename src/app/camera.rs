@@ -61,11 +61,14 @@ pub struct Camera {
     pub scene_radius: f64,
 }
 
+/// How much farther than the tightest fit [`Camera::fit`] places the eye.
+pub const FIT_MARGIN: f64 = 1.08;
+
 const MAX_PITCH: f64 = 89.0 * std::f64::consts::PI / 180.0;
 
 impl Camera {
-    /// A three-quarter view of a bounding box.
-    pub fn fitted(min: DVec3, max: DVec3, up: UpAxis) -> Self {
+    /// A three-quarter view of a bounding box, framed for a viewport of `aspect` = width / height.
+    pub fn fitted(min: DVec3, max: DVec3, up: UpAxis, aspect: f64) -> Self {
         let mut camera = Self {
             target_world: DVec3::ZERO,
             distance: 1.0,
@@ -76,19 +79,40 @@ impl Camera {
             scene_radius: 1.0,
         };
         camera.set_view(StandardView::Iso);
-        camera.fit(min, max);
+        camera.fit(min, max, aspect);
         camera
     }
 
-    /// Frames a bounding box without changing the direction of view.
-    pub fn fit(&mut self, min: DVec3, max: DVec3) {
+    /// Frames a bounding box without changing the direction of view: the eye backs off until all eight
+    /// corners lie inside the viewport of `aspect` = width / height, with a margin of [`FIT_MARGIN`]. A
+    /// long part (a ship hull) seen from three quarters needs far less than its bounding sphere vertically
+    /// and more than it horizontally in a narrow viewport; the sphere alone left its ends outside.
+    pub fn fit(&mut self, min: DVec3, max: DVec3, aspect: f64) {
         if !(min.is_finite() && max.is_finite()) {
             return;
         }
         let radius = (0.5 * (max - min).length()).max(1e-9);
-        self.target_world = 0.5 * (min + max);
+        let center = 0.5 * (min + max);
+        self.target_world = center;
         self.scene_radius = radius;
-        self.distance = 0.9 * radius / (0.5 * self.fov_y).sin();
+        let aspect = if aspect.is_finite() && aspect > 0.0 { aspect } else { 1.0 };
+        let tan_y = (0.5 * self.fov_y).tan();
+        let tan_x = tan_y * aspect;
+        let backward = self.backward();
+        let right = (-backward).cross(self.up.vector()).normalize_or_zero();
+        let up_view = right.cross(-backward);
+        let mut distance: f64 = 0.0;
+        for k in 0..8 {
+            let corner = DVec3::new(
+                if k & 1 == 0 { min.x } else { max.x },
+                if k & 2 == 0 { min.y } else { max.y },
+                if k & 4 == 0 { min.z } else { max.z },
+            );
+            let offset = corner - center;
+            let (x, y, z) = (offset.dot(right), offset.dot(up_view), offset.dot(backward));
+            distance = distance.max(z + (x.abs() / tan_x).max(y.abs() / tan_y));
+        }
+        self.distance = (FIT_MARGIN * distance).max(1e-3 * radius);
     }
 
     /// Turns to a standard view.
@@ -195,7 +219,7 @@ mod tests {
 
     #[test]
     fn zoom_keeps_the_point_under_the_cursor() {
-        let mut camera = Camera::fitted(DVec3::splat(-1.0), DVec3::splat(1.0), UpAxis::Z);
+        let mut camera = Camera::fitted(DVec3::splat(-1.0), DVec3::splat(1.0), UpAxis::Z, 4.0 / 3.0);
         let size = DVec2::new(800.0, 600.0);
         let cursor_px = DVec2::new(600.0, 200.0);
         let ndc = DVec2::new(cursor_px.x / size.x * 2.0 - 1.0, 1.0 - cursor_px.y / size.y * 2.0);
@@ -213,7 +237,7 @@ mod tests {
 
     #[test]
     fn orbit_keeps_the_horizon_level() {
-        let mut camera = Camera::fitted(DVec3::splat(-1.0), DVec3::splat(1.0), UpAxis::Z);
+        let mut camera = Camera::fitted(DVec3::splat(-1.0), DVec3::splat(1.0), UpAxis::Z, 4.0 / 3.0);
         camera.orbit(DVec2::new(137.0, -55.0));
         let world_from_view = camera.view_from_world().inverse();
         let right = world_from_view.transform_vector3(DVec3::X);
@@ -222,9 +246,31 @@ mod tests {
         assert!(camera.pitch <= MAX_PITCH);
     }
 
+    /// Regression for issue 15 ("the ship hull opens partly outside the viewport, until F is pressed").
+    #[test]
+    fn a_long_part_is_fitted_whole_into_a_narrow_viewport() {
+        let (min, max) = (DVec3::new(-5.0, -0.4, -0.3), DVec3::new(5.0, 0.4, 0.3));
+        for (up, size) in [(UpAxis::Z, DVec2::new(690.0, 750.0)), (UpAxis::Y, DVec2::new(1200.0, 500.0))] {
+            let camera = Camera::fitted(min, max, up, size.x / size.y);
+            let mut nearest_border = f64::INFINITY;
+            for k in 0..8 {
+                let c = DVec3::new(
+                    if k & 1 == 0 { min.x } else { max.x },
+                    if k & 2 == 0 { min.y } else { max.y },
+                    if k & 4 == 0 { min.z } else { max.z },
+                );
+                let p = camera.project(c, size).expect("in front of the camera");
+                assert!(p.x >= 0.0 && p.x <= size.x && p.y >= 0.0 && p.y <= size.y, "corner {c} at {p}");
+                nearest_border = nearest_border.min(p.x.min(size.x - p.x).min(p.y).min(size.y - p.y));
+            }
+            // Tight: the part fills the viewport, up to the margin.
+            assert!(nearest_border < 0.1 * size.x.min(size.y), "{nearest_border} px to spare");
+        }
+    }
+
     #[test]
     fn pan_moves_content_with_the_pointer() {
-        let mut camera = Camera::fitted(DVec3::splat(-1.0), DVec3::splat(1.0), UpAxis::Y);
+        let mut camera = Camera::fitted(DVec3::splat(-1.0), DVec3::splat(1.0), UpAxis::Y, 4.0 / 3.0);
         let size = DVec2::new(640.0, 480.0);
         let p = DVec3::new(0.1, 0.2, 0.3);
         let before = camera.project(p, size).expect("visible");

@@ -2,6 +2,7 @@
 //! on a background worker. A thin client of [`crate::core`]; drawing goes through [`crate::render`].
 
 mod camera;
+mod curvature_view;
 mod document;
 mod fairing_worker;
 mod history;

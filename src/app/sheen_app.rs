@@ -125,6 +125,7 @@ pub struct SheenApp {
     pub(crate) show_light_array: bool,
     pub(crate) show_targets: bool,
     pub(crate) show_colormap: bool,
+    pub(crate) curvature: super::curvature_view::CurvatureView,
     pub(crate) show_before: bool,
     pub(crate) tool: Tool,
     pub(crate) lasso: Option<LassoStroke>,
@@ -377,7 +378,7 @@ impl SheenApp {
             });
         Self {
             doc: None,
-            camera: Camera::fitted(DVec3::splat(-1.0), DVec3::splat(1.0), UpAxis::Z),
+            camera: Camera::fitted(DVec3::splat(-1.0), DVec3::splat(1.0), UpAxis::Z, 1.0),
             light: LightControls::preset(Axis::Z, Axis::X),
             crossed: false,
             view_mode: ViewMode::Polylines,
@@ -385,6 +386,7 @@ impl SheenApp {
             show_light_array: true,
             show_targets: true,
             show_colormap: false,
+            curvature: Default::default(),
             show_before: false,
             tool: Tool::Navigate,
             lasso: None,
@@ -477,7 +479,7 @@ impl SheenApp {
         }
         self.fair = None;
         let (min, max) = doc.surface.mesh().bounding_box();
-        self.camera = Camera::fitted(min, max, doc.up);
+        self.camera = Camera::fitted(min, max, doc.up, self.viewport_aspect());
         let up_axis = match doc.up {
             UpAxis::Y => Axis::Y,
             UpAxis::Z => Axis::Z,
@@ -620,6 +622,25 @@ impl SheenApp {
     /// cut-off, as `sheen fair` and a replayed session see them.
     pub fn fairing_lights(&self) -> Vec<LightArray> {
         self.lights().into_iter().map(LightArray::without_grazing).collect()
+    }
+
+    /// The curvature shown by the colour map, or `None` when it is off.
+    pub fn curvature_map(&self) -> Option<crate::core::curvature::CurvatureKind> {
+        self.curvature.kind
+    }
+
+    /// Shows the curvature colour map of `kind` (or turns it off).
+    pub fn set_curvature_map(&mut self, kind: Option<crate::core::curvature::CurvatureKind>) {
+        if self.curvature.kind != kind {
+            self.curvature.kind = kind;
+            self.curvature.hover = None;
+            self.mesh_stale = true;
+        }
+    }
+
+    /// The curvature map's colour range and the value under the pointer, where shown.
+    pub fn curvature_readout(&self) -> Option<((f64, f64), Option<f64>)> {
+        self.curvature.kind.map(|_| (self.curvature.range, self.curvature.hover))
     }
 
     /// The light controls as set.
@@ -989,6 +1010,16 @@ impl SheenApp {
         self.viewport_rect
     }
 
+    /// Width over height of the viewport as last laid out (1 before the first frame).
+    pub fn viewport_aspect(&self) -> f64 {
+        let r = self.viewport_rect;
+        if r.width() > 1.0 && r.height() > 1.0 {
+            f64::from(r.width()) / f64::from(r.height())
+        } else {
+            1.0
+        }
+    }
+
     /// Where a world point appears in the window, in points (for tests that drive the pointer).
     pub fn screen_point(&self, p_world: DVec3) -> Option<egui::Pos2> {
         let r = self.viewport_rect;
@@ -1244,12 +1275,19 @@ impl SheenApp {
                 }
             }
         }
-        let displacement: Vec<f64> = if self.show_colormap {
-            positions.iter().zip(doc.original_positions.iter()).map(|(a, b)| a.distance(*b)).collect()
+        let displacement: Vec<f64> = if self.curvature.kind.is_some() {
+            // The curvature map replaces the displacement map in the vertex buffer, already scaled.
+            self.colormap_max = 0.0;
+            self.curvature.update(positions, mesh.triangles(), doc.surface.topology(), &normals)
+        } else if self.show_colormap {
+            let d: Vec<f64> =
+                positions.iter().zip(doc.original_positions.iter()).map(|(a, b)| a.distance(*b)).collect();
+            self.colormap_max = d.iter().copied().fold(0.0, f64::max);
+            d
         } else {
+            self.colormap_max = 0.0;
             Vec::new()
         };
-        self.colormap_max = displacement.iter().copied().fold(0.0, f64::max);
         let generation = self.generation + 1;
         self.generation = generation;
         let vertices = MeshData::vertices_of(positions, &normals, &marks, &displacement, doc.center);

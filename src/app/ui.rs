@@ -71,11 +71,71 @@ impl SheenApp {
         }
     }
 
+    /// The curvature map's controls in the Display panel: which curvature, its legend (the colour ramp
+    /// with the values at its ends) and the value under the pointer.
+    fn curvature_ui(&mut self, ui: &mut egui::Ui) {
+        use crate::core::curvature::CurvatureKind;
+        let mut kind = self.curvature.kind;
+        egui::ComboBox::from_label("curvature map").selected_text(kind.map_or("off", CurvatureKind::name)).show_ui(
+            ui,
+            |ui| {
+                ui.selectable_value(&mut kind, None, "off");
+                for k in CurvatureKind::ALL {
+                    ui.selectable_value(&mut kind, Some(k), k.name());
+                }
+            },
+        );
+        self.set_curvature_map(kind);
+        let Some(kind) = kind else { return };
+        let (lo, hi) = self.curvature.range;
+        let (w, h) = (ui.available_width().min(260.0), 12.0);
+        let (rect, _) = ui.allocate_exact_size(Vec2::new(w, h), egui::Sense::hover());
+        let painter = ui.painter_at(rect);
+        let steps = 32;
+        for i in 0..steps {
+            let t = (i as f32 + 0.5) / steps as f32;
+            let c = legend_color(self.curvature.value_map(), t);
+            let x0 = rect.left() + rect.width() * i as f32 / steps as f32;
+            let x1 = rect.left() + rect.width() * (i + 1) as f32 / steps as f32;
+            painter.rect_filled(egui::Rect::from_x_y_ranges(x0..=x1, rect.y_range()), 0.0, c);
+        }
+        ui.horizontal(|ui| {
+            ui.label(format!("{lo:.3e}"));
+            ui.with_layout(egui::Layout::right_to_left(egui::Align::Center), |ui| {
+                ui.label(format!("{hi:.3e} {}", kind.unit()));
+            });
+        });
+        match self.curvature.hover {
+            Some(v) => ui.label(format!("at pointer: {v:.4e} {}", kind.unit())),
+            None => ui.label("hover the surface to read the value"),
+        };
+    }
+
+    /// The curvature value on the surface under the viewport point `local` (pixels from its corner).
+    fn value_under(&self, local: Pos2, size: DVec2) -> Option<f64> {
+        let doc = self.doc.as_ref()?;
+        let aspect = size.x / size.y.max(1.0);
+        let world_from_clip = self.camera.clip_from_world(aspect).inverse();
+        let ndc = DVec2::new(f64::from(local.x) / size.x * 2.0 - 1.0, 1.0 - f64::from(local.y) / size.y * 2.0);
+        let near_world = world_from_clip.project_point3(ndc.extend(-1.0));
+        let far_world = world_from_clip.project_point3(ndc.extend(1.0));
+        let mesh = doc.surface.mesh();
+        let positions = self.preview_positions.as_deref().unwrap_or(mesh.positions());
+        let (t, weights) = crate::core::visibility::pick_triangle(
+            positions,
+            mesh.triangles(),
+            near_world,
+            (far_world - near_world).normalize_or_zero(),
+        )?;
+        self.curvature.value_at(&mesh.triangles()[t], weights)
+    }
+
     /// Frames the model.
     pub fn fit_view(&mut self) {
         if let Some(doc) = &self.doc {
             let (min, max) = doc.surface.mesh().bounding_box();
-            self.camera.fit(min, max);
+            let aspect = self.viewport_aspect();
+            self.camera.fit(min, max, aspect);
         }
     }
 
@@ -271,6 +331,7 @@ impl SheenApp {
         if ui.checkbox(&mut self.show_colormap, "Displacement colour map").changed() {
             self.mesh_stale = true;
         }
+        self.curvature_ui(ui);
         if ui.checkbox(&mut self.display.tint_region, "Tint region").changed() {
             self.mesh_stale = true;
         }
@@ -664,6 +725,10 @@ impl SheenApp {
         if response.dragged_by(egui::PointerButton::Secondary) {
             self.camera.orbit(delta);
         }
+        if self.curvature.kind.is_some() {
+            let hover = if response.hovered() { pointer.hover_pos().map(to_local) } else { None };
+            self.curvature.hover = hover.and_then(|p| self.value_under(p, size));
+        }
         if response.dragged_by(egui::PointerButton::Middle) {
             self.camera.pan(delta, size.y);
         }
@@ -758,6 +823,7 @@ impl SheenApp {
             ViewMode::Shaded | ViewMode::Polylines => Stripes::Off,
         };
         display.colormap_max = self.show_colormap.then(|| self.max_displacement().max(1e-12));
+        display.value_map = self.curvature.value_map();
         SceneFrame {
             clip_from_world: self.camera.clip_from_world(aspect),
             eye_world: self.camera.eye_world(),
@@ -976,5 +1042,22 @@ fn target_source_label(
         TargetSource::Field => "targets: filled field".to_string(),
         TargetSource::Auto => "targets: automatic".to_string(),
         TargetSource::Baseline => "targets: none, the baseline (no band around the region to validate on)".to_string(),
+    }
+}
+
+/// The legend's colour at `t` in 0..1, as the shader colours the curvature map.
+fn legend_color(map: Option<crate::render::ValueMap>, t: f32) -> Color32 {
+    let mix = |a: [f32; 3], b: [f32; 3], f: f32| {
+        let c = |i: usize| ((a[i] + (b[i] - a[i]) * f).clamp(0.0, 1.0) * 255.0) as u8;
+        Color32::from_rgb(c(0), c(1), c(2))
+    };
+    let (c0, c1, c2) = match map {
+        Some(crate::render::ValueMap::Diverging) => ([0.15, 0.35, 0.85], [0.92, 0.92, 0.92], [0.85, 0.15, 0.12]),
+        _ => ([0.72, 0.74, 0.78], [0.98, 0.80, 0.25], [0.80, 0.08, 0.08]),
+    };
+    if t < 0.5 {
+        mix(c0, c1, t * 2.0)
+    } else {
+        mix(c1, c2, (t - 0.5) * 2.0)
     }
 }

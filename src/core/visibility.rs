@@ -101,6 +101,44 @@ impl DepthBuffer {
     }
 }
 
+/// The nearest triangle a ray from `origin_world` along `direction_world` hits, with the barycentric
+/// weights of the hit on its three corners: what the pointer is over, for reading a value off the
+/// surface (the curvature map's hover readout).
+pub fn pick_triangle(
+    positions: &[DVec3],
+    triangles: &[[u32; 3]],
+    origin_world: DVec3,
+    direction_world: DVec3,
+) -> Option<(usize, [f64; 3])> {
+    let mut best: Option<(f64, usize, [f64; 3])> = None;
+    for (t, tri) in triangles.iter().enumerate() {
+        let [a, b, c] = tri.map(|i| positions[i as usize]);
+        // Möller–Trumbore, both faces.
+        let (e1, e2) = (b - a, c - a);
+        let p = direction_world.cross(e2);
+        let det = e1.dot(p);
+        if det.abs() < 1e-300 || !det.is_finite() {
+            continue;
+        }
+        let inv = 1.0 / det;
+        let s = origin_world - a;
+        let u = s.dot(p) * inv;
+        if !(0.0..=1.0).contains(&u) {
+            continue;
+        }
+        let q = s.cross(e1);
+        let v = direction_world.dot(q) * inv;
+        if v < 0.0 || u + v > 1.0 {
+            continue;
+        }
+        let distance = e2.dot(q) * inv;
+        if distance > 0.0 && best.is_none_or(|(d, _, _)| distance < d) {
+            best = Some((distance, t, [1.0 - u - v, u, v]));
+        }
+    }
+    best.map(|(_, t, w)| (t, w))
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -3,7 +3,7 @@
 use bytemuck::{Pod, Zeroable};
 use glam::{DMat4, DVec3};
 
-use super::scene_frame::{SceneFrame, Shading, Stripes};
+use super::scene_frame::{SceneFrame, Shading, Stripes, ValueMap};
 
 /// The per-frame constants of `shaders/*.wgsl` (`struct Frame`), in model space (world minus the model
 /// origin), laid out as the shaders expect.
@@ -75,10 +75,15 @@ impl FrameUniforms {
             flags: [
                 u32::from(d.shading == Shading::Flat),
                 stripes,
-                u32::from(d.colormap_max.is_some()),
+                match (d.value_map, d.colormap_max) {
+                    (Some(ValueMap::Diverging), _) => 2,
+                    (Some(ValueMap::Sequential), _) => 3,
+                    (None, Some(_)) => 1,
+                    (None, None) => 0,
+                },
                 u32::from(d.tint_region),
             ],
-            colormap: [d.colormap_max.unwrap_or(1.0) as f32, 0.0, 0.0, 0.0],
+            colormap: [if d.value_map.is_some() { 1.0 } else { d.colormap_max.unwrap_or(1.0) as f32 }, 0.0, 0.0, 0.0],
         }
     }
 }

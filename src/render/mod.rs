@@ -17,5 +17,5 @@ pub use frame_uniforms::FrameUniforms;
 pub use line_instance::{LineData, LineInstance};
 pub use mesh_data::{MeshData, MeshVertex, RegionMark};
 pub use offscreen::{render_to_rgba, OffscreenError, OffscreenRenderer};
-pub use scene_frame::{DisplaySettings, SceneFrame, Shading, Stripes};
+pub use scene_frame::{DisplaySettings, SceneFrame, Shading, Stripes, ValueMap};
 pub use scene_renderer::SceneRenderer;

@@ -30,6 +30,15 @@ pub enum Stripes {
     Reflection,
 }
 
+/// How a per-vertex value in 0..1 is coloured.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum ValueMap {
+    /// Blue (0) through white (0.5) to red (1): signed values with 0 in the middle.
+    Diverging,
+    /// The displacement ramp, grey (0) to red (1).
+    Sequential,
+}
+
 /// The display options of the viewport.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct DisplaySettings {
@@ -41,6 +50,10 @@ pub struct DisplaySettings {
     pub stripe_width_px: f32,
     /// Colour by displacement, with this displacement at the top of the map.
     pub colormap_max: Option<f64>,
+    /// Colour by a per-vertex value already scaled to 0..1 (the curvature map): diverging blue–white–red
+    /// for signed values, or the displacement ramp for a sequential one. Takes precedence over
+    /// `colormap_max`.
+    pub value_map: Option<ValueMap>,
     /// Tint the region and its movable vertices.
     pub tint_region: bool,
     /// Width of polylines in pixels.
@@ -58,6 +71,7 @@ impl Default for DisplaySettings {
             stripes: Stripes::Off,
             stripe_width_px: 2.0,
             colormap_max: None,
+            value_map: None,
             tint_region: true,
             line_width_px: 2.0,
             point_size_px: 4.0,
