@@ -672,3 +672,100 @@ fn curvature_map_shows_a_legend_and_reads_the_value_under_the_pointer() {
     h.step();
     assert!(h.state().curvature_readout().is_none());
 }
+
+/// Issue 15's mesh health flow on a CAD-like export: two patches of one panel whose seam vertices are
+/// duplicated a hair apart, the second patch wound the other way. The Mesh panel shows both; Weld closes
+/// the seam, Orient turns the patch, each is one undo step, and the lines, broken at the seam before, run
+/// across it after (fewer polylines, as many as on the clean panel).
+#[test]
+fn weld_and_orient_a_split_misoriented_panel_join_its_lines_across_the_seam() {
+    let n = 21;
+    let clean = shapes::height_field(n, n, (-1.0, 1.0), (-1.0, 1.0), 0.0, 0, shapes::panel_height).expect("mesh");
+    let p = clean.positions();
+    // Split at the middle column: the right half gets its own copy of the seam column, 1e-7 away.
+    let mid = n / 2;
+    let mut positions = p.to_vec();
+    let mut copy = vec![u32::MAX; p.len()];
+    for j in 0..n {
+        let v = j * n + mid;
+        copy[v] = positions.len() as u32;
+        positions.push(p[v] + DVec3::new(0.0, 0.0, 1e-7));
+    }
+    let mut triangles = Vec::new();
+    for t in clean.triangles() {
+        let right = t.iter().any(|&v| (v as usize % n) > mid);
+        if right {
+            let u = t.map(|v| if copy[v as usize] != u32::MAX { copy[v as usize] } else { v });
+            triangles.push([u[0], u[2], u[1]]);
+        } else {
+            triangles.push(*t);
+        }
+    }
+    let dir = tempfile::tempdir().expect("tempdir");
+    let path = dir.path().join("split.obj");
+    let mut text = String::new();
+    for q in &positions {
+        text.push_str(&format!("v {:?} {:?} {:?}\n", q.x, q.y, q.z));
+    }
+    for t in &triangles {
+        text.push_str(&format!("f {} {} {}\n", t[0] + 1, t[1] + 1, t[2] + 1));
+    }
+    std::fs::write(&path, text).expect("write");
+    let clean_path = dir.path().join("clean.obj");
+    let mut text = String::new();
+    for q in p {
+        text.push_str(&format!("v {:?} {:?} {:?}\n", q.x, q.y, q.z));
+    }
+    for t in clean.triangles() {
+        text.push_str(&format!("f {} {} {}\n", t[0] + 1, t[1] + 1, t[2] + 1));
+    }
+    std::fs::write(&clean_path, text).expect("write");
+
+    let mut h = harness();
+    ready(&mut h);
+    h.state_mut().light_controls_mut().grazing_deg = 0.0;
+    h.state_mut().open(clean_path);
+    wait_for(&mut h, "the clean panel", |a| !a.is_loading() && a.highlights_ready());
+    let clean_lines = h.state().polyline_count();
+    h.state_mut().open(path);
+    wait_for(&mut h, "the split panel", |a| !a.is_loading() && a.highlights_ready());
+    h.step();
+    let health = |h: &Harness<'static, SheenApp>| (*h.state().document().expect("doc").health).clone();
+    let split = health(&h);
+    assert_eq!(split.seam_vertices, n, "{split:?}");
+    assert_eq!(split.components, 2, "{split:?}");
+    let split_lines = h.state().polyline_count();
+    assert!(split_lines > clean_lines, "the lines break at the seam: {split_lines} against {clean_lines}");
+    h.get_by_label_contains("seam vertices");
+    h.get_by_label("Weld seams").click();
+    wait_for(&mut h, "the welded lines", |a| a.highlights_ready());
+    h.step();
+    let welded = health(&h);
+    assert_eq!((welded.seam_vertices, welded.components), (0, 1), "{welded:?}");
+    assert!(welded.misoriented_edges >= n - 1 && welded.orientation_patches == 2, "{welded:?}");
+    h.get_by_label("Orient faces").click();
+    wait_for(&mut h, "the oriented lines", |a| a.highlights_ready());
+    h.step();
+    let oriented = health(&h);
+    assert!(oriented.is_clean(), "{oriented:?}");
+    assert_eq!(h.state().document().expect("doc").surface.mesh().vertex_count(), n * n);
+    assert_eq!(h.state().polyline_count(), clean_lines, "the lines run across the former seam");
+    // Each fix is one undo step.
+    h.state_mut().undo();
+    wait_for(&mut h, "the lines after undo", |a| a.highlights_ready());
+    assert_eq!(health(&h).orientation_patches, 2);
+    h.state_mut().undo();
+    wait_for(&mut h, "the lines after the second undo", |a| a.highlights_ready());
+    assert_eq!(health(&h).seam_vertices, n);
+    h.state_mut().redo();
+    h.state_mut().redo();
+    wait_for(&mut h, "the lines after redo", |a| a.highlights_ready());
+    assert!(health(&h).is_clean());
+    // The save writes the fixed mesh: it loads back clean with the panel's vertices.
+    let out = dir.path().join("fixed.obj");
+    h.state_mut().save_to(&out, false).expect("save");
+    let back = sheen::core::io::load(&out, Default::default()).expect("load");
+    let back_surface = sheen::core::Surface::new(back.mesh);
+    let back_health = sheen::core::health::mesh_health(back_surface.mesh(), back_surface.topology());
+    assert!(back_health.is_clean(), "{back_health:?}");
+}

@@ -477,3 +477,19 @@ proptest! {
         prop_assert_eq!(cut.grazing_left_out, (full.nodes.len() - cut.nodes.len()) as u64);
     }
 }
+
+#[test]
+fn lines_per_edge_of_a_flat_grid_is_its_edge_length_over_the_spacing() {
+    // A flat grid under a plane parallel to it with H = x: u = −(y − y0)/s, so |∇u| = 1/s everywhere and the
+    // ratio is the triangles' mean edge length over s.
+    let n = 11;
+    let mesh = shapes::height_field(n, n, (0.0, 1.0), (0.0, 1.0), 0.0, 0, |_, _| 0.0).expect("mesh");
+    let surface = Surface::new(mesh);
+    let s = 0.05;
+    let model = surface.highlight_lines(&light(DVec3::new(0.0, 0.0, 1.0), DVec3::Z, DVec3::X, s)).expect("model");
+    let ratio = model.field.lines_per_edge(surface.mesh().positions(), surface.mesh().triangles()).expect("ratio");
+    // Right triangles of legs h = 0.1 and hypotenuse h√2: mean edge h(2 + √2)/3.
+    let h = 0.1;
+    let expect = h * (2.0 + 2f64.sqrt()) / 3.0 / s;
+    assert!((ratio - expect).abs() < 1e-9 * expect, "{ratio} against {expect}");
+}

@@ -34,6 +34,9 @@ pub struct Document {
     pub radius: f64,
     /// Seconds the load took.
     pub load_seconds: f64,
+    /// What is wrong with the mesh (seams, duplicated or flipped faces, …), counted on load and after
+    /// every fix, for the Mesh panel.
+    pub health: Arc<crate::core::health::MeshHealth>,
     /// The file the work belongs to: the loaded file, or for a recovered copy the file it was made from
     /// (Save As proposes a name next to it).
     pub source_path: PathBuf,
@@ -49,7 +52,9 @@ impl Document {
         };
         let source_path = loaded.path.clone();
         let name = loaded.path.file_name().map_or_else(|| "mesh".into(), |n| n.to_string_lossy().into_owned());
+        let health = Arc::new(crate::core::health::mesh_health(surface.mesh(), surface.topology()));
         Self {
+            health,
             original_positions: Arc::new(surface.mesh().positions().to_vec()),
             surface: Arc::new(surface),
             loaded: Arc::new(loaded),
@@ -100,6 +105,27 @@ impl Document {
         self.save_path = Some(path.to_path_buf());
         self.dirty = false;
         Ok(warnings)
+    }
+
+    /// The parts a mesh-health fix replaces, for its undo step.
+    pub fn mesh_state(&self, region: &crate::core::fairing::Region) -> super::history::MeshState {
+        super::history::MeshState {
+            loaded: Arc::clone(&self.loaded),
+            surface: Arc::clone(&self.surface),
+            original_positions: Arc::clone(&self.original_positions),
+            health: Arc::clone(&self.health),
+            region: region.clone(),
+        }
+    }
+
+    /// Puts `state` in place (a fix, or its undo); returns its region.
+    pub fn set_mesh_state(&mut self, state: &super::history::MeshState) -> crate::core::fairing::Region {
+        self.loaded = Arc::clone(&state.loaded);
+        self.surface = Arc::clone(&state.surface);
+        self.original_positions = Arc::clone(&state.original_positions);
+        self.health = Arc::clone(&state.health);
+        self.dirty = true;
+        state.region.clone()
     }
 
     /// Replaces the positions of `vertices`.

@@ -1,8 +1,28 @@
-//! Undo and redo: every finished fairing and every region edit is one step.
+//! Undo and redo: every finished fairing, every region edit and every mesh-health fix is one step.
 
 use glam::DVec3;
 
+use std::sync::Arc;
+
 use crate::core::fairing::Region;
+use crate::core::health::MeshHealth;
+use crate::core::io::LoadedMesh;
+use crate::core::Surface;
+
+/// The parts of a document a mesh-health fix replaces (its topology changes), kept whole for undo.
+#[derive(Debug, Clone)]
+pub struct MeshState {
+    /// The file mapping the save writes through.
+    pub loaded: Arc<LoadedMesh>,
+    /// The geometry.
+    pub surface: Arc<Surface>,
+    /// The positions the colour map and "Show before" compare with.
+    pub original_positions: Arc<Vec<DVec3>>,
+    /// The health counts of `surface`.
+    pub health: Arc<MeshHealth>,
+    /// The region (its vertex numbering is the mesh's).
+    pub region: Region,
+}
 
 /// One undoable change.
 #[derive(Debug, Clone)]
@@ -17,6 +37,16 @@ pub enum Change {
         before: Vec<DVec3>,
         /// Their positions after.
         after: Vec<DVec3>,
+    },
+    /// The mesh's topology changed (a weld, duplicated faces dropped, faces oriented): the whole state
+    /// before and after.
+    Mesh {
+        /// What the history list shows.
+        label: String,
+        /// The state before.
+        before: Box<MeshState>,
+        /// The state after.
+        after: Box<MeshState>,
     },
     /// The region changed (lasso, grow, shrink, clear).
     Region {
@@ -33,7 +63,7 @@ impl Change {
     /// What the history list shows.
     pub fn label(&self) -> &str {
         match self {
-            Change::Geometry { label, .. } | Change::Region { label, .. } => label,
+            Change::Geometry { label, .. } | Change::Region { label, .. } | Change::Mesh { label, .. } => label,
         }
     }
 }

@@ -9,6 +9,7 @@ mod history;
 mod latest_worker;
 mod light_controls;
 mod loader;
+mod panels;
 mod quality_summary;
 mod recovery;
 mod scene_jobs;

@@ -49,18 +49,27 @@ pub struct Irregularities {
     pub worst: Option<Spot>,
 }
 
+/// What the status bar and the Mesh panel say about the lines on show.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct HighlightStats {
+    /// Nodes over all arrays.
+    pub nodes: usize,
+    /// Polylines over all arrays.
+    pub polylines: usize,
+    /// Nodes the grazing cut-off left out, over all arrays.
+    pub grazing_left_out: u64,
+    /// Lines per edge length for the first array ([`crate::core::highlight::HighlightField::lines_per_edge`]).
+    pub lines_per_edge: Option<f64>,
+}
+
 /// The polylines of a [`HighlightJob`].
 pub struct HighlightResult {
     /// The request's generation.
     pub generation: u64,
     /// The segments to draw (generation set to the request's).
     pub lines: Arc<LineData>,
-    /// Nodes and polylines over all arrays.
-    pub nodes: usize,
-    /// Polylines over all arrays.
-    pub polylines: usize,
-    /// Nodes the grazing cut-off left out, over all arrays (the status bar says how many).
-    pub grazing_left_out: u64,
+    /// Counts of what was extracted.
+    pub stats: HighlightStats,
     /// Seconds spent extracting.
     pub seconds: f64,
     /// Why extraction failed, if it did (for example a light array in the plane of the surface).
@@ -90,16 +99,20 @@ pub fn heat_color(base: [f32; 4], score: f64, threshold: f64) -> [f32; 4] {
 pub fn extract_highlights(job: HighlightJob) -> HighlightResult {
     let t = Instant::now();
     let mut instances = Vec::new();
-    let (mut nodes, mut polylines, mut grazing_left_out) = (0, 0, 0u64);
+    let mut stats = HighlightStats::default();
     let mut error = None;
     let mut scored = Vec::new();
     for (k, light) in job.lights.iter().enumerate() {
         let color = if k == 0 { HIGHLIGHT_COLOR } else { CROSSED_COLOR };
         match job.surface.highlight_lines(light) {
             Ok(model) => {
-                nodes += model.nodes.len();
-                polylines += model.polylines.len();
-                grazing_left_out = grazing_left_out.saturating_add(model.grazing_left_out);
+                stats.nodes += model.nodes.len();
+                stats.polylines += model.polylines.len();
+                stats.grazing_left_out = stats.grazing_left_out.saturating_add(model.grazing_left_out);
+                if k == 0 {
+                    let mesh = job.surface.mesh();
+                    stats.lines_per_edge = model.field.lines_per_edge(mesh.positions(), mesh.triangles());
+                }
                 instances.reserve(model.segments.len());
                 let scores = job.irregularity_threshold.map(|_| {
                     let mesh = job.surface.mesh();
@@ -137,9 +150,7 @@ pub fn extract_highlights(job: HighlightJob) -> HighlightResult {
     HighlightResult {
         generation: job.generation,
         lines: Arc::new(LineData { generation: job.generation, instances }),
-        nodes,
-        polylines,
-        grazing_left_out,
+        stats,
         seconds: t.elapsed().as_secs_f64(),
         error,
         irregularities,

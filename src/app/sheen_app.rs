@@ -125,6 +125,8 @@ pub struct SheenApp {
     pub(crate) show_light_array: bool,
     pub(crate) show_targets: bool,
     pub(crate) show_colormap: bool,
+    /// The Mesh panel's weld tolerance; `None` until the panel proposes one for the open mesh.
+    pub(crate) weld_tolerance: Option<f64>,
     pub(crate) curvature: super::curvature_view::CurvatureView,
     pub(crate) show_before: bool,
     pub(crate) tool: Tool,
@@ -153,7 +155,7 @@ pub struct SheenApp {
     pub(crate) generation: u64,
     pub(crate) highlight_generation: u64,
     pub(crate) highlight_seconds: f64,
-    pub(crate) highlight_counts: (usize, usize, u64),
+    pub(crate) highlight_stats: super::scene_jobs::HighlightStats,
     pub(crate) highlight_error: Option<String>,
     pub(crate) preview_generation: u64,
     pub(crate) preview: Option<PreviewResult>,
@@ -355,9 +357,7 @@ impl SheenApp {
             LatestWorker::spawn("sheen highlights", Arc::clone(&waker), extract_highlights, |msg| HighlightResult {
                 generation: 0,
                 lines: Arc::new(LineData::default()),
-                nodes: 0,
-                polylines: 0,
-                grazing_left_out: 0,
+                stats: Default::default(),
                 seconds: 0.0,
                 error: Some(format!("highlight extraction failed: {msg}")),
                 irregularities: None,
@@ -386,6 +386,7 @@ impl SheenApp {
             show_light_array: true,
             show_targets: true,
             show_colormap: false,
+            weld_tolerance: None,
             curvature: Default::default(),
             show_before: false,
             tool: Tool::Navigate,
@@ -413,7 +414,7 @@ impl SheenApp {
             generation: 1,
             highlight_generation: 0,
             highlight_seconds: 0.0,
-            highlight_counts: (0, 0, 0),
+            highlight_stats: Default::default(),
             highlight_error: None,
             preview_generation: 0,
             preview: None,
@@ -486,6 +487,7 @@ impl SheenApp {
         };
         self.light = LightControls::preset(up_axis, Axis::X);
         self.region = Region::empty(doc.surface.mesh().vertex_count());
+        self.weld_tolerance = None;
         self.history.clear();
         self.summary = None;
         self.last_figures.clear();
@@ -508,6 +510,92 @@ impl SheenApp {
         self.mesh_stale = true;
         self.last_light = None;
         self.request_preview();
+    }
+
+    /// The GPU index buffer, the lines, the preview and the fairing summary follow a change of the mesh's
+    /// triangles.
+    fn topology_changed(&mut self) {
+        let topology_generation = self.next_generation();
+        let Some(doc) = &self.doc else { return };
+        self.mesh_data = Arc::new(MeshData {
+            generation: topology_generation,
+            topology_generation,
+            origin_world: doc.center,
+            vertices: Vec::new(),
+            indices: MeshData::indices_of(doc.surface.mesh().triangles()),
+        });
+        self.summary = None;
+        self.last_figures.clear();
+        self.preview = None;
+        self.preview_lines = Arc::new(LineData::default());
+        self.preview_positions = None;
+        self.show_before = false;
+        self.mesh_stale = true;
+        self.last_light = None;
+        self.write_recovery();
+        self.request_preview();
+    }
+
+    /// Applies a mesh-health fix: `fix` turns the document's state into the fixed one (or says why not);
+    /// the change is one undo step labelled `label`, and the region is cleared (its vertices are numbered
+    /// by the old mesh).
+    fn apply_mesh_fix(&mut self, label: &str, fix: impl FnOnce(&Document) -> Result<MeshFix, String>) {
+        if self.fair.is_some() {
+            self.notify("wait for the fairing to finish (or cancel it) before fixing the mesh", true);
+            return;
+        }
+        let Some(doc) = &mut self.doc else { return };
+        let (loaded, surface, original_positions, message) = match fix(doc) {
+            Ok(fixed) => fixed,
+            Err(e) => {
+                self.notify(format!("{label}: {e}"), true);
+                return;
+            }
+        };
+        let before = Box::new(doc.mesh_state(&self.region));
+        let health = Arc::new(crate::core::health::mesh_health(surface.mesh(), surface.topology()));
+        let after = Box::new(super::history::MeshState {
+            loaded,
+            region: Region::empty(surface.mesh().vertex_count()),
+            surface: Arc::new(surface),
+            original_positions,
+            health,
+        });
+        self.region = doc.set_mesh_state(&after);
+        self.history.push(Change::Mesh { label: label.into(), before, after });
+        self.notify(message, false);
+        self.topology_changed();
+    }
+
+    /// Merges the vertices closer than `eps` (the Mesh panel proposes
+    /// [`crate::core::health::MeshHealth::proposed_weld_tolerance`]): open seams close and the lines run
+    /// across them. The file's other bytes are kept by the save.
+    pub fn weld_seams(&mut self, eps: f64) {
+        self.apply_mesh_fix("weld seams", |doc| {
+            let (loaded, merged, collapsed) = doc.loaded.welded(doc.surface.mesh(), eps).map_err(|e| e.to_string())?;
+            let merged_count = doc.surface.mesh().vertex_count() - merged.vertex_count();
+            let original = Arc::new(loaded.mesh.positions().to_vec());
+            let message = format!("welded {merged_count} vertices within {eps:.3e} ({collapsed} triangles collapsed)");
+            Ok((Arc::new(loaded), crate::core::Surface::new(merged), original, message))
+        });
+    }
+
+    /// Drops the triangles whose vertex set repeats an earlier one's.
+    pub fn drop_duplicate_faces(&mut self) {
+        self.apply_mesh_fix("drop duplicated faces", |doc| {
+            let (mesh, dropped) =
+                crate::core::health::drop_duplicate_faces(doc.surface.mesh()).map_err(|e| e.to_string())?;
+            rewritten(doc, &mesh, format!("dropped {dropped} duplicated faces"))
+        });
+    }
+
+    /// Flips triangles so that each connected piece is consistently oriented (the larger area decides).
+    pub fn orient_faces(&mut self) {
+        self.apply_mesh_fix("orient faces", |doc| {
+            let (mesh, flipped) = crate::core::health::orient_consistently(doc.surface.mesh(), doc.surface.topology())
+                .map_err(|e| e.to_string())?;
+            rewritten(doc, &mesh, format!("flipped {flipped} faces"))
+        });
     }
 
     /// The open document.
@@ -648,9 +736,14 @@ impl SheenApp {
         &self.light
     }
 
+    /// Polylines of the lines on show, over all arrays.
+    pub fn polyline_count(&self) -> usize {
+        self.highlight_stats.polylines
+    }
+
     /// Highlight nodes the grazing cut-off left out of the lines on show, over all arrays.
     pub fn grazing_left_out(&self) -> u64 {
-        self.highlight_counts.2
+        self.highlight_stats.grazing_left_out
     }
 
     /// The light controls (tests and the panel change them).
@@ -1001,6 +1094,11 @@ impl SheenApp {
             Change::Region { before, after, .. } => {
                 self.region = if forward { after.clone() } else { before.clone() };
             }
+            Change::Mesh { before, after, .. } => {
+                let Some(doc) = &mut self.doc else { return };
+                self.region = doc.set_mesh_state(if forward { after } else { before });
+                self.topology_changed();
+            }
         }
         self.request_preview();
     }
@@ -1108,7 +1206,16 @@ impl SheenApp {
 
     /// Whether the highlight polylines for the current light are drawn (not an older result).
     pub fn highlights_ready(&self) -> bool {
-        self.highlight_lines.generation == self.highlight_generation && self.highlight_generation != 0
+        // A change that asks for new lines (a fix, an undo, a light move) clears `last_light` until the next
+        // frame sends the request: until then the lines on show are not the current ones either.
+        let requested = self.last_light == Some(self.light_key());
+        requested && self.highlight_lines.generation == self.highlight_generation && self.highlight_generation != 0
+    }
+
+    /// What the lines on show depend on besides the mesh: the light controls, the crossed array and the
+    /// finder's threshold (when it is on).
+    fn light_key(&self) -> (LightControls, bool, Option<u64>) {
+        (self.light, self.crossed, self.find_irregularities.then(|| self.irregularity_threshold.to_bits()))
     }
 
     /// The display mode.
@@ -1190,7 +1297,7 @@ impl SheenApp {
         if let Some(r) = self.highlight_worker.latest() {
             if r.generation == self.highlight_generation || r.generation == 0 {
                 self.highlight_seconds = r.seconds;
-                self.highlight_counts = (r.nodes, r.polylines, r.grazing_left_out);
+                self.highlight_stats = r.stats;
                 self.highlight_error = r.error;
                 self.highlight_lines = r.lines;
                 if r.irregularities.is_some() || !self.find_irregularities {
@@ -1213,8 +1320,7 @@ impl SheenApp {
         if self.doc.is_none() {
             return;
         }
-        let threshold_key = self.find_irregularities.then(|| self.irregularity_threshold.to_bits());
-        let light_key = (self.light, self.crossed, threshold_key);
+        let light_key = self.light_key();
         if self.last_light != Some(light_key) {
             self.last_light = Some(light_key);
             let lights = self.lights();
@@ -1325,4 +1431,22 @@ impl eframe::App for SheenApp {
             ui.ctx().request_repaint_after(std::time::Duration::from_millis(50));
         }
     }
+}
+
+/// What a mesh-health fix produces: the file mapping, the geometry, the positions to compare with, and
+/// the notice to show.
+type MeshFix = (Arc<crate::core::io::LoadedMesh>, crate::core::Surface, Arc<Vec<DVec3>>, String);
+
+/// The document's file with its triangles replaced by `mesh`'s, for a fix that changes them
+/// ([`crate::core::io::LoadedMesh::with_mesh_rewritten`]); `message` is what the notice says.
+fn rewritten(doc: &Document, mesh: &crate::core::Mesh, message: String) -> Result<MeshFix, String> {
+    let loaded = doc.loaded.with_mesh_rewritten(mesh).map_err(|e| e.to_string())?;
+    let surface = crate::core::Surface::new(loaded.mesh.clone());
+    // The positions to compare with keep their meaning where the vertices kept their numbering.
+    let original = if loaded.mesh.vertex_count() == doc.original_positions.len() {
+        Arc::clone(&doc.original_positions)
+    } else {
+        Arc::new(loaded.mesh.positions().to_vec())
+    };
+    Ok((Arc::new(loaded), surface, original, message))
 }

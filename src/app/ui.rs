@@ -154,7 +154,11 @@ impl SheenApp {
         egui::Panel::top("menu").show(ui, |ui| self.menu_bar(ui));
         egui::Panel::bottom("status").show(ui, |ui| self.status_bar(ui));
         egui::Panel::left("view").resizable(true).default_size(250.0).show(ui, |ui| {
-            egui::ScrollArea::vertical().show(ui, |ui| self.view_panel(ui));
+            egui::ScrollArea::vertical().show(ui, |ui| {
+                self.view_panel(ui);
+                ui.separator();
+                super::panels::mesh_panel::mesh_ui(self, ui);
+            });
         });
         egui::Panel::right("edit").resizable(true).default_size(280.0).show(ui, |ui| {
             egui::ScrollArea::vertical().show(ui, |ui| self.edit_panel(ui));
@@ -283,13 +287,14 @@ impl SheenApp {
             ui.label(format!(
                 "highlights {:.1} ms ({} lines)",
                 self.highlight_seconds * 1000.0,
-                self.highlight_counts.1
+                self.highlight_stats.polylines
             ));
-            if self.highlight_counts.2 > 0 {
-                ui.label(format!("{} nodes left out near silhouettes", self.highlight_counts.2)).on_hover_text(
-                    "The grazing cut-off (Light array panel) leaves out the lines where the surface lies \
+            if self.highlight_stats.grazing_left_out > 0 {
+                ui.label(format!("{} nodes left out near silhouettes", self.highlight_stats.grazing_left_out))
+                    .on_hover_text(
+                        "The grazing cut-off (Light array panel) leaves out the lines where the surface lies \
                      almost in the light plane: there they pack into bands that would read as defects.",
-                );
+                    );
             }
             ui.separator();
             let worker = if let Some(f) = &self.fair {

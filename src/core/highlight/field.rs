@@ -110,4 +110,42 @@ impl HighlightField {
         let sa = self.side[a];
         sa != 0 && sa == self.side[b]
     }
+
+    /// How many highlight lines cross one edge length, as the median over the triangles whose three
+    /// distances are defined on one side: the triangle's mean edge length times the gradient of the
+    /// interpolated u (lines per length). Above about 0.5 the triangles are too coarse against the spacing
+    /// for the lines to be judged (a line every two edges is drawn as straight pieces that bend at every
+    /// vertex); the Mesh panel warns with this ratio. `None` without such a triangle.
+    pub fn lines_per_edge(&self, positions: &[DVec3], triangles: &[[u32; 3]]) -> Option<f64> {
+        let mut ratios: Vec<f64> = triangles
+            .par_iter()
+            .filter_map(|t| {
+                let [a, b, c] = t.map(|i| i as usize);
+                let side = *self.side.get(a)?;
+                if side == 0 || self.side.get(b) != Some(&side) || self.side.get(c) != Some(&side) {
+                    return None;
+                }
+                let (pa, pb, pc) = (positions[a], positions[b], positions[c]);
+                let normal = (pb - pa).cross(pc - pa);
+                let twice_area = normal.length();
+                if !(twice_area > 0.0) {
+                    return None;
+                }
+                let n = normal / twice_area;
+                // ∇u = Σ u_i (n × e_i) / (2A), e_i the edge opposite corner i, run counter-clockwise.
+                let gradient =
+                    (n.cross(pc - pb) * self.u[a] + n.cross(pa - pc) * self.u[b] + n.cross(pb - pa) * self.u[c])
+                        / twice_area;
+                let edge = (pa.distance(pb) + pb.distance(pc) + pc.distance(pa)) / 3.0;
+                let ratio = gradient.length() * edge;
+                ratio.is_finite().then_some(ratio)
+            })
+            .collect();
+        if ratios.is_empty() {
+            return None;
+        }
+        let k = ratios.len() / 2;
+        let (_, median, _) = ratios.select_nth_unstable_by(k, f64::total_cmp);
+        Some(*median)
+    }
 }

@@ -385,6 +385,70 @@ impl LoadedMesh {
         Ok(prepared.warnings)
     }
 
+    /// This file with the vertices of `current` (the mesh as edited, with this file's topology) that lie
+    /// within `eps` of each other merged: the open seams of a CAD export closed, as `--weld` does on load,
+    /// but on the geometry as it is now. The file's own records stay: a save writes every file vertex the
+    /// position of the vertex it merged into, and keeps the file's other bytes as any save does. Returns the
+    /// new file mapping, the merged mesh (positions of `current`) and how many triangles collapsed.
+    pub fn welded(&self, current: &Mesh, eps: f64) -> Result<(LoadedMesh, Mesh, usize), IoError> {
+        let fail = |problem: String| IoError::Refused { path: self.path.clone(), problem };
+        if !(eps.is_finite() && eps >= 0.0) {
+            return Err(fail(format!("weld tolerance {eps} must be a finite non-negative number")));
+        }
+        if current.vertex_count() != self.mesh.vertex_count() || current.triangles() != self.mesh.triangles() {
+            return Err(fail("the mesh to weld does not have the topology of the loaded file".into()));
+        }
+        let identity: Vec<u32> = (0..current.vertex_count() as u32).collect();
+        let mut map = weld::weld_within(current.positions(), &identity, eps);
+        let (merged_current, first_of) = weld::compact(current.positions(), &mut map);
+        let merged_loaded: Vec<DVec3> = first_of.iter().map(|&v| self.mesh.positions()[v as usize]).collect();
+        let mut triangles = Vec::with_capacity(current.triangle_count());
+        for tri in current.triangles() {
+            let t = tri.map(|i| map[i as usize]);
+            if t[0] != t[1] && t[1] != t[2] && t[0] != t[2] {
+                triangles.push(t);
+            }
+        }
+        let collapsed = current.triangle_count() - triangles.len();
+        let mesh_error = |e: crate::core::mesh::MeshError| fail(format!("welding leaves no valid mesh: {e}"));
+        let loaded = LoadedMesh {
+            mesh: Mesh::new(merged_loaded, triangles.clone()).map_err(mesh_error)?,
+            path: self.path.clone(),
+            format: self.format,
+            vertex_of_source: self.vertex_of_source.iter().map(|&v| map[v as usize]).collect(),
+            source_of_vertex: first_of.iter().map(|&v| self.source_of_vertex[v as usize]).collect(),
+            warnings: Vec::new(),
+            backing: self.backing.clone(),
+        };
+        let merged = Mesh::new(merged_current, triangles).map_err(mesh_error)?;
+        Ok((loaded, merged, collapsed))
+    }
+
+    /// This file with its triangles replaced by `mesh`'s (the mesh-health fixes: duplicated faces
+    /// dropped, orientation made consistent): the mesh is written afresh in the file's format, in memory, and
+    /// read back, so that a later save writes that file with the moved positions. What a fresh write does not
+    /// carry (an OBJ's normals, texture coordinates, groups and materials, a PLY's extra properties) is
+    /// lost, which is why the app says so before the fix. glTF, whose save updates the input's buffers, is
+    /// refused.
+    pub fn with_mesh_rewritten(&self, mesh: &Mesh) -> Result<LoadedMesh, IoError> {
+        let refuse = |problem: String| IoError::Refused { path: self.path.clone(), problem };
+        let (positions, triangles) = (mesh.positions(), mesh.triangles());
+        let bytes = match &self.backing {
+            Backing::Obj(_) => obj::write_fresh(positions, triangles),
+            Backing::Stl(b) => stl::write(b.binary, positions, triangles),
+            Backing::Ply(_) => ply::write(None, positions, triangles, None),
+            Backing::Off(_) => off::write(None, positions, triangles, None),
+            Backing::Gltf(_) => {
+                return Err(refuse(
+                    "changing the triangles of a glTF file is not supported (its save updates the file's own \
+                     buffers); export it as OBJ or PLY first"
+                        .into(),
+                ))
+            }
+        };
+        load_from_bytes(&bytes, &self.path, self.format, LoadOptions::default())
+    }
+
     /// Everything [`LoadedMesh::save`] would write, without writing it: the files (the mesh and, for glTF,
     /// any rewritten buffer next to it), checked against this mesh's own input files. A command that writes
     /// more than the mesh adds its files and writes them all at once with [`write_files_atomically`].
