@@ -3,7 +3,10 @@
 # user with xdotool: the demo as it opens, the irregularity finder's heat map, then a lasso around the dent
 # with its blue targets, then the faired result.
 #
-#   scripts/screenshot.sh [OUT_DIR]          (default docs/)
+#   scripts/screenshot.sh [OUT_DIR [MODEL]]  (default docs/)
+#
+# With MODEL (a real mesh, e.g. the motorbike of scripts/fetch_real_meshes.sh) it also opens the app on it
+# and writes OUT_DIR/screenshot-real.png: the lines with the grazing cut-off and the Mesh panel's counts.
 #
 # Writes OUT_DIR/screenshot.png (opened), screenshot-irregularities.png, screenshot-region.png (lasso +
 # targets), screenshot-faired.png.
@@ -37,13 +40,13 @@ xvfb-run -a -s "-screen 0 1280x800x24" bash -c '
   # The Lasso tool, then a freehand loop around the dent (an ellipse on screen: the panel is seen obliquely).
   click 1107 117
   sleep 1
-  cx=680; cy=345
-  xdotool mousemove $((cx + 75)) $cy
+  cx=700; cy=355
+  xdotool mousemove $((cx + 95)) $cy
   sleep 0.3
   xdotool mousedown 1
   for i in $(seq 0 36); do
-    x=$(awk -v c=$cx -v i=$i "BEGIN { printf \"%d\", c + 75 * cos(i / 36 * 6.2832) }")
-    y=$(awk -v c=$cy -v i=$i "BEGIN { printf \"%d\", c + 32 * sin(i / 36 * 6.2832) }")
+    x=$(awk -v c=$cx -v i=$i "BEGIN { printf \"%d\", c + 95 * cos(i / 36 * 6.2832) }")
+    y=$(awk -v c=$cy -v i=$i "BEGIN { printf \"%d\", c + 40 * sin(i / 36 * 6.2832) }")
     xdotool mousemove $x $y
     sleep 0.05
   done
@@ -52,10 +55,22 @@ xvfb-run -a -s "-screen 0 1280x800x24" bash -c '
   sleep 4
   import -window root "$1/screenshot-region.png"
   # The Fair button sits under the parameters once a region exists.
-  click 1027 485
+  click 1027 498
   sleep 6
   import -window root "$1/screenshot-faired.png"
   kill $app 2>/dev/null || true
   wait $app 2>/dev/null || true
 ' "$bin" "$out"
+if [ -n "${2:-}" ]; then
+  xvfb-run -a -s "-screen 0 1280x800x24" bash -c '
+    "$0" view "$2" &
+    app=$!
+    # A large model loads, counts its health and draws its lines in the background.
+    sleep "${SHEEN_REAL_WAIT:-60}"
+    import -window root "$1/screenshot-real.png"
+    kill $app 2>/dev/null || true
+    wait $app 2>/dev/null || true
+  ' "$bin" "$out" "$2"
+  echo "wrote $out/screenshot-real.png"
+fi
 echo "wrote $out/screenshot.png, $out/screenshot-irregularities.png, $out/screenshot-region.png, $out/screenshot-faired.png"

@@ -67,7 +67,7 @@ pub(crate) fn mesh_ui(app: &mut SheenApp, ui: &mut egui::Ui) {
     if health.non_manifold_edges > 0 {
         ui.colored_label(
             warn,
-            format!("{} non-manifold edges (no lines are scored across them)", health.non_manifold_edges),
+            format!("{} non-manifold edges (the lines may branch or stop there)", health.non_manifold_edges),
         );
     }
     if health.degenerate_triangles > 0 {
