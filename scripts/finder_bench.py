@@ -62,20 +62,26 @@ def feature_points(v, f, sharp_degrees):
     return pts, total / max(count, 1)
 
 
-def inspect(sheen, mesh, light, threshold, grazing, tmp, name):
+def inspect(sheen, mesh, light, threshold, grazing, tmp, name, with_suggest=True):
     out = os.path.join(tmp, name + "-spots.json")
     suggest = os.path.join(tmp, name + "-region.json")
-    cmd = [sheen, "inspect", mesh, "--light", light, "--out", out, "--suggest", suggest]
+    cmd = [sheen, "inspect", mesh, "--light", light, "--out", out]
+    if with_suggest:
+        cmd += ["--suggest", suggest]
     if threshold is not None:
         cmd += ["--threshold", str(threshold)]
     if grazing is not None:
         cmd += ["--grazing", str(grazing)]
+    cmd += EXTRA
     r = subprocess.run(cmd, capture_output=True, text=True)
     if r.returncode != 0:
         return None, None, r.stderr.strip().splitlines()[-1] if r.stderr.strip() else "failed"
     spots = json.load(open(out))
     region = json.load(open(suggest))["vertices"] if os.path.exists(suggest) else []
     return spots, region, None
+
+
+EXTRA = []
 
 
 def main():
@@ -86,7 +92,9 @@ def main():
     ap.add_argument("--grazing", type=float)
     ap.add_argument("--sharp", type=float, default=45.0, help="dihedral angle of a sharp edge, degrees")
     ap.add_argument("--json")
+    ap.add_argument("--inspect-arg", action="append", default=[], help="passed on to sheen inspect")
     args = ap.parse_args()
+    EXTRA.extend(args.inspect_arg)
     rows = []
     with tempfile.TemporaryDirectory() as tmp:
         for case in sorted(args.cases):
@@ -97,18 +105,20 @@ def main():
             features, mean_edge = feature_points(v, f, args.sharp)
             row = {"case": name, "split": meta["split"], "rms": meta.get("measured_rms_spacings", 0.0)}
             spots, _, err = inspect(args.sheen, os.path.join(case, "clean.obj"), light, args.threshold,
-                                    args.grazing, tmp, name + "-clean")
+                                    args.grazing, tmp, name + "-clean", with_suggest=False)
             if err:
                 row["error"] = err
                 rows.append(row)
                 print(f"{name}: {err}", file=sys.stderr)
                 continue
             far = 0
+            row["clean_list"] = []
             for s in spots["spots"]:
                 c = np.array(s["center"])
                 d = np.min(np.linalg.norm(features - c, axis=1)) if len(features) else math.inf
                 if d > 8 * mean_edge:
                     far += 1
+                row["clean_list"].append([s["score"], bool(d > 8 * mean_edge)])
             row["clean_spots"] = len(spots["spots"])
             row["false_spots"] = far
             row["clean_max"] = spots["max_score"]
@@ -124,7 +134,8 @@ def main():
             worst = spots["spots"][0] if spots["spots"] else None
             row["dented_spots"] = len(spots["spots"])
             row["dented_max"] = spots["max_score"]
-            row["hit"] = bool(worst) and np.linalg.norm(np.array(worst["center"]) - site) <= 1.5 * radius
+            row["hit"] = bool(worst is not None and np.linalg.norm(np.array(worst["center"]) - site) <= 1.5 * radius)
+            row["worst_score"] = worst["score"] if worst is not None else 0.0
             row["coverage"] = len(region & set(suggested)) / max(len(region), 1)
             rows.append(row)
             print(f"{name:24s} {row['split']:5s} clean {row['clean_spots']:3d} spots ({far} far from features, "
@@ -143,6 +154,18 @@ def main():
         print(f"{split}: {len(half)} cases ({errors} errors): false spots per clean mesh {false:.2f} "
               f"(all spots {spots:.2f}); worst spot on the defect {hits:.2f} of {len(judged)}; "
               f"suggest covers {coverage:.2f}")
+    # The threshold by data: false spots and hits at other thresholds, from the spots found at this one.
+    for split in ("tune", "check"):
+        half = [r for r in rows if r["split"] == split and "error" not in r]
+        judged = [r for r in half if r["rms"] >= 0.05]
+        if not half:
+            continue
+        cells = []
+        for t in (0.1, 0.15, 0.2, 0.3, 0.5, 0.8):
+            false = sum(sum(1 for sc, far in r["clean_list"] if far and sc >= t) for r in half) / len(half)
+            hits = sum(1 for r in judged if r["hit"] and r["worst_score"] >= t) / max(len(judged), 1)
+            cells.append(f"T={t}: false {false:.2f}, hits {hits:.2f}")
+        print(f"{split} by threshold: " + "; ".join(cells))
     if args.json:
         json.dump(rows, open(args.json, "w"), indent=1)
 

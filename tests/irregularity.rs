@@ -5,7 +5,7 @@ use glam::DVec3;
 use sheen::core::fairing::region::movable_vertices;
 use sheen::core::highlight::NodeSite;
 use sheen::core::irregularity::{
-    find_spots, score_lines, suggest_region, touching, widen_with_crossing_arrays, LineScores, Spot, DEFAULT_THRESHOLD,
+    default_features, find_spots, score_lines_with, suggest_region, touching, widen_with_crossing_arrays, LineScores, Spot, DEFAULT_THRESHOLD,
 };
 use sheen::core::testing::builtin_cases;
 use sheen::core::{testing::shapes, LightArray, Mesh, Surface};
@@ -17,8 +17,11 @@ fn score(
 ) -> (Surface, Vec<sheen::core::highlight::HighlightModel>, Vec<LineScores>) {
     let surface = Surface::new(mesh.clone());
     let models: Vec<_> = lights.iter().map(|l| surface.highlight_lines(l).expect("lines")).collect();
-    let scores =
-        models.iter().map(|m| score_lines(mesh.positions(), surface.topology(), surface.normals(), m)).collect();
+    let features = default_features(&surface);
+    let scores = models
+        .iter()
+        .map(|m| score_lines_with(mesh.positions(), surface.topology(), surface.normals(), m, &features))
+        .collect();
     (surface, models, scores)
 }
 
@@ -45,7 +48,8 @@ fn suggested_spots(
     models: &[sheen::core::highlight::HighlightModel],
     scores: &[LineScores],
 ) -> Vec<Spot> {
-    widen_with_crossing_arrays(surface, lights, worst_spots(surface, models, scores), DEFAULT_THRESHOLD)
+    let features = default_features(surface);
+    widen_with_crossing_arrays(surface, lights, worst_spots(surface, models, scores), DEFAULT_THRESHOLD, &features)
 }
 
 /// The light array the app starts with on a model (plane above, 41 sources along x or y).

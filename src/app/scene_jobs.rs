@@ -8,7 +8,7 @@ use std::time::Instant;
 use glam::DVec3;
 
 use crate::core::fairing::{self, region, Region};
-use crate::core::irregularity::{find_spots, score_lines, LineScores, Spot};
+use crate::core::irregularity::{default_features, find_spots, score_lines_with, LineScores, Spot};
 use crate::core::{LightArray, Surface};
 use crate::render::{LineData, LineInstance};
 
@@ -116,7 +116,8 @@ pub fn extract_highlights(job: HighlightJob) -> HighlightResult {
                 instances.reserve(model.segments.len());
                 let scores = job.irregularity_threshold.map(|_| {
                     let mesh = job.surface.mesh();
-                    score_lines(mesh.positions(), job.surface.topology(), job.surface.normals(), &model)
+                    let features = default_features(&job.surface);
+                    score_lines_with(mesh.positions(), job.surface.topology(), job.surface.normals(), &model, &features)
                 });
                 for s in &model.segments {
                     let a = model.nodes[s.nodes[0] as usize].position;

@@ -1176,7 +1176,8 @@ impl SheenApp {
         let mesh = doc.surface.mesh();
         // The crossing arrays see the parts of the defect that run along the lines (module docs of
         // `core::irregularity::crossing`); scoring them here costs about one extraction and scoring pass.
-        let group = widen_with_crossing_arrays(&doc.surface, &lights, group, threshold);
+        let features = crate::core::irregularity::default_features(&doc.surface);
+        let group = widen_with_crossing_arrays(&doc.surface, &lights, group, threshold, &features);
         match crate::core::irregularity::suggest_region(mesh.positions(), doc.surface.topology(), &group) {
             Ok(suggestion) => {
                 if spot.score < threshold {

@@ -9,7 +9,7 @@ use super::{check_outputs, load_light, load_mesh, write_outputs, CliError};
 use crate::core::highlight::HighlightModel;
 use crate::core::io::OutputFile;
 use crate::core::irregularity::{
-    find_spots, score_lines, suggest_region, touching, widen_with_crossing_arrays, LineScores, Spot, DEFAULT_THRESHOLD,
+    default_features, feature_mask, find_spots, score_lines_with, suggest_region, touching, widen_with_crossing_arrays, LineScores, Spot, DEFAULT_THRESHOLD,
 };
 use crate::core::surface::Surface;
 
@@ -40,6 +40,11 @@ pub struct InspectArgs {
     /// `sheen lines --grazing` does, so that the clutter near a silhouette is not scored. Off by default.
     #[arg(long, value_name = "DEG")]
     pub grazing: Option<f64>,
+    /// Treat edges sharper than this dihedral angle, and the mesh boundary, as design features: the lines
+    /// are not scored within a few rings of them, so a line turning at a crease is not a wobble. Off by
+    /// default (on the real-mesh benchmark's tune half it hid more dents than creases).
+    #[arg(long, value_name = "DEG")]
+    pub feature_angle: Option<f64>,
 }
 
 /// One spot in `SPOTS.json`.
@@ -81,12 +86,21 @@ pub fn run(args: InspectArgs) -> Result<(), CliError> {
     let source_of_vertex = std::mem::take(&mut loaded.source_of_vertex);
     let surface = Surface::new(loaded.into_mesh());
     let mesh = surface.mesh();
+    let features = match args.feature_angle {
+        Some(degrees) if degrees.is_finite() && degrees > 0.0 => {
+            feature_mask(mesh, surface.topology(), degrees, crate::core::irregularity::FEATURE_RINGS)
+        }
+        Some(degrees) => {
+            return Err(CliError(format!("--feature-angle must be a positive number of degrees, not {degrees}")))
+        }
+        None => default_features(&surface),
+    };
     let mut scored: Vec<(HighlightModel, LineScores)> = Vec::new();
     for (path, light) in args.light.iter().zip(&lights) {
         let model = surface
             .highlight_lines(light)
             .map_err(|e| CliError(format!("{} with {}: {e}", args.mesh.display(), path.display())))?;
-        let scores = score_lines(mesh.positions(), surface.topology(), surface.normals(), &model);
+        let scores = score_lines_with(mesh.positions(), surface.topology(), surface.normals(), &model, &features);
         scored.push((model, scores));
     }
     let pairs: Vec<(&HighlightModel, &LineScores)> = scored.iter().map(|(m, s)| (m, s)).collect();
@@ -147,7 +161,7 @@ pub fn run(args: InspectArgs) -> Result<(), CliError> {
                 args.mesh.display()
             )));
         }
-        let group = widen_with_crossing_arrays(&surface, &lights, group, args.threshold);
+        let group = widen_with_crossing_arrays(&surface, &lights, group, args.threshold, &features);
         let suggestion = suggest_region(mesh.positions(), surface.topology(), &group)
             .map_err(|e| CliError(format!("{}: {e}", args.mesh.display())))?;
         if suggestion.uncovered > 0 {

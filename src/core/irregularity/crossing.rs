@@ -7,7 +7,7 @@
 //! defect. The crossing arrays do not add spots of their own to the list or the heat map: across a strongly
 //! curved design (a fender's crown) they score what the user's lines, set up for that surface, do not.
 
-use super::score::score_lines;
+use super::score::score_lines_with;
 use super::spot::{find_spots, touching, Spot};
 use crate::core::highlight::HighlightModel;
 use crate::core::light::LightArray;
@@ -38,7 +38,8 @@ pub fn crossing_array(light: &LightArray) -> LightArray {
 }
 
 /// `group` (one spot and those touching it, see [`touching`]) plus the spots that the arrays crossing
-/// `lights` see at `threshold` or above and that touch the group, directly or through each other.
+/// `lights` see at `threshold` or above and that touch the group, directly or through each other. Their
+/// lines are scored away from the features in `near_feature` ([`super::feature_mask`]), as the user's.
 ///
 /// Crossing arrays that give no lines on this surface (parallel to it, or out of reach) add nothing.
 /// Added spots carry, as their `light`, `lights.len()` plus the index of their crossing array among those
@@ -48,6 +49,7 @@ pub fn widen_with_crossing_arrays(
     lights: &[LightArray],
     group: Vec<Spot>,
     threshold: f64,
+    near_feature: &[bool],
 ) -> Vec<Spot> {
     if group.is_empty() {
         return group;
@@ -56,7 +58,7 @@ pub fn widen_with_crossing_arrays(
     let mut crossing: Vec<(HighlightModel, super::LineScores)> = Vec::new();
     for light in lights {
         let Ok(model) = surface.highlight_lines(&crossing_array(light)) else { continue };
-        let scores = score_lines(mesh.positions(), surface.topology(), surface.normals(), &model);
+        let scores = score_lines_with(mesh.positions(), surface.topology(), surface.normals(), &model, near_feature);
         crossing.push((model, scores));
     }
     let pairs: Vec<_> = crossing.iter().map(|(m, s)| (m, s)).collect();

@@ -9,7 +9,10 @@ mod spot;
 mod suggest;
 
 pub use crossing::{crossing_array, widen_with_crossing_arrays};
-pub use score::{score_lines, LineScores, DEFAULT_THRESHOLD, MIN_NODES, NOISE_SCALE, WINDOWS};
+pub use score::{
+    default_features, feature_mask, score_lines, score_lines_with, LineScores, DEFAULT_THRESHOLD, FEATURE_ANGLE_DEGREES, FEATURE_RINGS,
+    MIN_NODES, NOISE_SCALE, WINDOWS,
+};
 pub use smoothing::{smooth, Ends};
 pub use spot::{find_spots, touching, Spot};
 pub use suggest::{suggest_region, SuggestError, Suggestion};

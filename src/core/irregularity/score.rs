@@ -62,6 +62,56 @@ impl LineScores {
 /// the local spacing `d` of the lines. It has no unit and does not change when the model is scaled or
 /// remeshed finer; a value of 1 means the line bends away from its trend by one radian per line spacing.
 pub fn score_lines(positions: &[DVec3], topology: &Topology, normals: &[DVec3], model: &HighlightModel) -> LineScores {
+    score_lines_with(positions, topology, normals, model, &[])
+}
+
+/// A dihedral angle, degrees, above which an edge may be taken as a design feature by the finder
+/// (`sheen inspect --feature-angle`, off by default, see [`default_features`]).
+pub const FEATURE_ANGLE_DEGREES: f64 = 45.0;
+
+/// Rings around a feature (a sharp edge, the boundary, a non-manifold edge) where lines are not scored:
+/// the smoothing and the windows reach this far from where a line turns or ends.
+pub const FEATURE_RINGS: u32 = 3;
+
+/// For each vertex of `mesh`, whether it lies within `rings` rings of a feature: an edge sharper than
+/// `degrees`, a boundary edge or a non-manifold edge. What [`score_lines_with`] treats as the ends of runs.
+pub fn feature_mask(mesh: &crate::core::Mesh, topology: &Topology, degrees: f64, rings: u32) -> Vec<bool> {
+    let sharp = crate::core::features::sharp_edges(mesh, topology, degrees);
+    let mut near = vec![false; mesh.vertex_count()];
+    for (e, &[a, b]) in topology.edges().iter().enumerate() {
+        if sharp[e] || topology.edge_triangles(e).len() != 2 {
+            near[a as usize] = true;
+            near[b as usize] = true;
+        }
+    }
+    for _ in 0..rings {
+        let grown: Vec<bool> =
+            (0..near.len()).map(|v| near[v] || topology.neighbors(v).iter().any(|&w| near[w as usize])).collect();
+        near = grown;
+    }
+    near
+}
+
+/// The finder's default feature mask of `surface`: none. Cutting the lines near sharp edges and the
+/// boundary ([`feature_mask`]) was measured on the tune half of the real-mesh cases (BENCHMARKS.md,
+/// "Irregularity finder on real meshes") and lost defects there: the real dents lie near creases and
+/// borders or fold their own triangles past any crease angle tried (45°, 75°; the boundary alone lost one
+/// too), so it is an option (`sheen inspect --feature-angle`), not the default.
+pub fn default_features(_surface: &crate::core::Surface) -> Vec<bool> {
+    Vec::new()
+}
+
+/// [`score_lines`] with the lines cut where they come near a feature (`near_feature`, per vertex, from
+/// [`feature_mask`]; empty for none): a node on an edge with a vertex near a feature is not scored, and the
+/// runs on either side are scored as lines of their own. A line turning at a crease or ending at the
+/// boundary is the design, not a wobble.
+pub fn score_lines_with(
+    positions: &[DVec3],
+    topology: &Topology,
+    normals: &[DVec3],
+    model: &HighlightModel,
+    near_feature: &[bool],
+) -> LineScores {
     let spacing = node_spacings(positions, topology, model);
     let edges = topology.edges();
     let edge_length = if edges.is_empty() {
@@ -70,10 +120,38 @@ pub fn score_lines(positions: &[DVec3], topology: &Topology, normals: &[DVec3], 
         edges.iter().map(|&[a, b]| positions[a as usize].distance(positions[b as usize])).sum::<f64>()
             / edges.len() as f64
     };
+    let excluded = |k: u32| -> bool {
+        if near_feature.is_empty() {
+            return false;
+        }
+        let near = |v: u32| near_feature.get(v as usize).copied().unwrap_or(false);
+        match model.nodes[k as usize].site {
+            NodeSite::Vertex(v) => near(v),
+            NodeSite::Edge(e) => topology.edges().get(e as usize).is_some_and(|&[a, b]| near(a) || near(b)),
+        }
+    };
     let per_line: Vec<Vec<(u32, f32, f32)>> = model
         .polylines
         .par_iter()
-        .map(|line| score_polyline(positions, topology, normals, model, &spacing, edge_length, line))
+        .map(|line| {
+            if near_feature.is_empty() || !line.nodes.iter().any(|&k| excluded(k)) {
+                return score_polyline(positions, topology, normals, model, &spacing, edge_length, line);
+            }
+            // The runs between features, each an open line; a loop is opened at a feature.
+            let n = line.nodes.len();
+            let start = (0..n).find(|&j| excluded(line.nodes[j])).unwrap_or(0);
+            let order: Vec<u32> = if line.closed {
+                (0..n).map(|j| line.nodes[(start + j) % n]).collect()
+            } else {
+                line.nodes.clone()
+            };
+            let mut scores = Vec::new();
+            for run in order.split(|&k| excluded(k)).filter(|r| r.len() >= MIN_NODES) {
+                let piece = Polyline { m: line.m, closed: false, nodes: run.to_vec() };
+                scores.extend(score_polyline(positions, topology, normals, model, &spacing, edge_length, &piece));
+            }
+            scores
+        })
         .collect();
     let mut node_score = vec![0.0f32; model.nodes.len()];
     let mut node_window = vec![0.0f32; model.nodes.len()];

@@ -153,7 +153,8 @@ fn exercise_irregularity(surface: &Surface, light: &LightArray) {
         assert!(spot.vertices.iter().all(|&v| (v as usize) < mesh.vertex_count()));
         let group = touching(&spots, i, mesh.positions());
         let own = group.len();
-        let group = widen_with_crossing_arrays(surface, std::slice::from_ref(light), group, 0.1);
+        let features = crate::core::irregularity::default_features(surface);
+        let group = widen_with_crossing_arrays(surface, std::slice::from_ref(light), group, 0.1, &features);
         assert!(group.len() >= own && group[0] == spots[i], "widening keeps the chosen spot first");
         if let Ok(s) = suggest_region(mesh.positions(), surface.topology(), &group) {
             assert!(s.movable > 0 && s.region.len() >= s.movable);
