@@ -5,7 +5,8 @@ use glam::DVec3;
 use sheen::core::fairing::region::movable_vertices;
 use sheen::core::highlight::NodeSite;
 use sheen::core::irregularity::{
-    default_features, find_spots, score_lines_with, suggest_region, touching, widen_with_crossing_arrays, LineScores, Spot, DEFAULT_THRESHOLD,
+    default_features, find_spots, score_lines_with, suggest_region, touching, widen_with_crossing_arrays, LineScores,
+    Spot, DEFAULT_THRESHOLD,
 };
 use sheen::core::testing::builtin_cases;
 use sheen::core::{testing::shapes, LightArray, Mesh, Surface};
@@ -263,4 +264,39 @@ fn scores_do_not_depend_on_the_mesh_resolution_once_it_resolves_the_defect() {
     for s in &dented_scores {
         assert!(*s > DEFAULT_THRESHOLD && (s / reference - 1.0).abs() < 0.15, "{dented_scores:?}");
     }
+}
+
+/// `sheen inspect --feature-angle`: on a part with a design crease (two faces meeting at 62°) and a dent
+/// on one face, the lines near the crease and the boundary are not scored, the runs on either side of the
+/// crease are scored apart, and the dent is still the worst spot.
+#[test]
+fn with_the_crease_as_a_feature_the_runs_beside_it_are_scored_apart_and_the_dent_is_found() {
+    let dent = |x: f64, y: f64| -0.03 * (-((x - 0.55).powi(2) + y * y) / (2.0 * 0.12 * 0.12)).exp();
+    let mesh = shapes::height_field(61, 61, (-1.0, 1.0), (-1.0, 1.0), 0.0, 0, move |x, y| 0.6 * x.abs() + dent(x, y))
+        .expect("mesh");
+    let surface = Surface::new(mesh.clone());
+    let light =
+        LightArray::new(DVec3::new(0.0, 0.0, 3.0), DVec3::new(0.2, 0.1, 1.0), DVec3::new(0.6, 1.0, 0.0), 0.05, None)
+            .expect("light");
+    let model = surface.highlight_lines(&light).expect("lines");
+    let features = sheen::core::irregularity::feature_mask(&mesh, surface.topology(), 45.0, 3);
+    // The crease (x = 0) and the boundary with three rings around them, nothing else.
+    let h = 2.0 / 60.0;
+    for (v, p) in mesh.positions().iter().enumerate() {
+        let from_edge = (1.0 - p.x.abs()).min(1.0 - p.y.abs());
+        let expect = p.x.abs() < 3.5 * h || from_edge < 3.5 * h;
+        assert_eq!(features[v], expect, "vertex at {p}");
+    }
+    let scores = score_lines_with(mesh.positions(), surface.topology(), surface.normals(), &model, &features);
+    let mut worst = (0.0f32, DVec3::ZERO);
+    for (k, node) in model.nodes.iter().enumerate() {
+        if node.position.x.abs() < 2.0 * h {
+            assert_eq!(scores.node_score[k], 0.0, "a node on the crease is scored");
+        }
+        if scores.node_score[k] > worst.0 {
+            worst = (scores.node_score[k], node.position);
+        }
+    }
+    assert!(f64::from(worst.0) > DEFAULT_THRESHOLD, "the dent scores {}", worst.0);
+    assert!((worst.1 - DVec3::new(0.55, 0.0, worst.1.z)).length() < 0.3, "the worst spot is at {}", worst.1);
 }

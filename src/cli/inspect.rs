@@ -9,7 +9,8 @@ use super::{check_outputs, load_light, load_mesh, write_outputs, CliError};
 use crate::core::highlight::HighlightModel;
 use crate::core::io::OutputFile;
 use crate::core::irregularity::{
-    default_features, feature_mask, find_spots, score_lines_with, suggest_region, touching, widen_with_crossing_arrays, LineScores, Spot, DEFAULT_THRESHOLD,
+    default_features, feature_mask, find_spots, score_lines_with, suggest_region, touching, widen_with_crossing_arrays,
+    LineScores, Spot, DEFAULT_THRESHOLD,
 };
 use crate::core::surface::Surface;
 

@@ -140,11 +140,8 @@ pub fn score_lines_with(
             // The runs between features, each an open line; a loop is opened at a feature.
             let n = line.nodes.len();
             let start = (0..n).find(|&j| excluded(line.nodes[j])).unwrap_or(0);
-            let order: Vec<u32> = if line.closed {
-                (0..n).map(|j| line.nodes[(start + j) % n]).collect()
-            } else {
-                line.nodes.clone()
-            };
+            let order: Vec<u32> =
+                if line.closed { (0..n).map(|j| line.nodes[(start + j) % n]).collect() } else { line.nodes.clone() };
             let mut scores = Vec::new();
             for run in order.split(|&k| excluded(k)).filter(|r| r.len() >= MIN_NODES) {
                 let piece = Polyline { m: line.m, closed: false, nodes: run.to_vec() };
