@@ -769,3 +769,33 @@ fn weld_and_orient_a_split_misoriented_panel_join_its_lines_across_the_seam() {
     let back_health = sheen::core::health::mesh_health(back_surface.mesh(), back_surface.topology());
     assert!(back_health.is_clean(), "{back_health:?}");
 }
+
+/// Issue 15 ("the dense blue target curves and orange movable marks cover the faired lines"): the targets
+/// can be drawn faint, or only until the region is faired.
+#[test]
+fn targets_can_be_drawn_faint_or_only_before_fair() {
+    use sheen::app::TargetsDisplay;
+    let mut h = harness();
+    ready(&mut h);
+    let rect = h.state().viewport_rect();
+    h.state_mut().set_view_mode(ViewMode::Polylines);
+    lasso_around_dent(&mut h, 0.3, Modifiers::NONE);
+    wait_for_preview(&mut h);
+    let blue = |h: &mut Harness<'static, SheenApp>| {
+        h.step();
+        h.step();
+        let image = h.render().expect("render");
+        count_pixels(&image, rect, |p| p[2] > 180 && p[0] < 120 && p[1] < 170)
+    };
+    let full = blue(&mut h);
+    h.state_mut().set_targets_display(TargetsDisplay::Faint);
+    let faint = blue(&mut h);
+    assert!(full > 300, "the targets are drawn: {full} blue pixels");
+    assert!(faint * 10 < full, "faint targets: {faint} saturated blue pixels against {full}");
+    h.state_mut().set_targets_display(TargetsDisplay::BeforeFair);
+    assert!(blue(&mut h) * 2 > full, "before Fair they are drawn in full");
+    h.get_by_label("Fair").click();
+    wait_for(&mut h, "the fairing", |a| !a.is_fairing());
+    wait_for(&mut h, "the new lines and preview", |a| a.highlights_ready() && a.preview().is_some());
+    assert_eq!(blue(&mut h), 0, "after Fair they are hidden");
+}

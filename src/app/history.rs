@@ -102,6 +102,11 @@ impl History {
         self.done.last()
     }
 
+    /// The last change done (the one an undo would take back).
+    pub fn last(&self) -> Option<&Change> {
+        self.done.last()
+    }
+
     /// Whether there is anything to undo.
     pub fn can_undo(&self) -> bool {
         !self.done.is_empty()

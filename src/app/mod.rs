@@ -14,6 +14,7 @@ mod quality_summary;
 mod recovery;
 mod scene_jobs;
 mod sheen_app;
+mod targets_display;
 mod tools;
 mod ui;
 mod viewport_callback;
@@ -31,6 +32,7 @@ pub use scene_jobs::{
     extract_highlights, heat_color, HighlightJob, HighlightResult, Irregularities, PreviewResult, SampledTarget,
 };
 pub use sheen_app::{DisplayState, Notice, PendingAction, Prompt, SheenApp, ViewMode};
+pub use targets_display::TargetsDisplay;
 pub use tools::{LassoStroke, SelectMode, Tool};
 
 /// The window's options: size, title, and the wgpu renderer.

@@ -123,7 +123,7 @@ pub struct SheenApp {
     pub(crate) view_mode: ViewMode,
     pub(crate) display: DisplaySettings,
     pub(crate) show_light_array: bool,
-    pub(crate) show_targets: bool,
+    pub(crate) targets_display: super::targets_display::TargetsDisplay,
     pub(crate) show_colormap: bool,
     /// The Mesh panel's weld tolerance; `None` until the panel proposes one for the open mesh.
     pub(crate) weld_tolerance: Option<f64>,
@@ -150,6 +150,8 @@ pub struct SheenApp {
     pub(crate) mesh_stale: bool,
     pub(crate) highlight_lines: Arc<LineData>,
     pub(crate) preview_lines: Arc<LineData>,
+    /// `preview_lines` drawn faint ([`super::targets_display::faint`]).
+    pub(crate) preview_lines_faint: Arc<LineData>,
     pub(crate) light_lines: Arc<LineData>,
     pub(crate) preview_positions: Option<Vec<DVec3>>,
     pub(crate) generation: u64,
@@ -384,7 +386,7 @@ impl SheenApp {
             view_mode: ViewMode::Polylines,
             display: DisplaySettings::default(),
             show_light_array: true,
-            show_targets: true,
+            targets_display: Default::default(),
             show_colormap: false,
             weld_tolerance: None,
             curvature: Default::default(),
@@ -409,6 +411,7 @@ impl SheenApp {
             mesh_stale: true,
             highlight_lines: Arc::new(LineData::default()),
             preview_lines: Arc::new(LineData::default()),
+            preview_lines_faint: Arc::new(LineData::default()),
             light_lines: Arc::new(LineData::default()),
             preview_positions: None,
             generation: 1,
@@ -729,6 +732,11 @@ impl SheenApp {
     /// The curvature map's colour range and the value under the pointer, where shown.
     pub fn curvature_readout(&self) -> Option<((f64, f64), Option<f64>)> {
         self.curvature.kind.map(|_| (self.curvature.range, self.curvature.hover))
+    }
+
+    /// How the targets and movable marks are drawn.
+    pub fn set_targets_display(&mut self, display: super::targets_display::TargetsDisplay) {
+        self.targets_display = display;
     }
 
     /// The light controls as set.
@@ -1313,6 +1321,8 @@ impl SheenApp {
         }
         if let Some(p) = self.preview_worker.latest() {
             if p.generation == self.preview_generation {
+                let generation = self.next_generation();
+                self.preview_lines_faint = Arc::new(super::targets_display::faint(&p.lines, generation));
                 self.preview_lines = Arc::clone(&p.lines);
                 self.preview = Some(p);
                 self.mesh_stale = true;

@@ -332,7 +332,16 @@ impl SheenApp {
             ui.selectable_value(&mut self.display.shading, Shading::Flat, "Flat");
         });
         ui.checkbox(&mut self.show_light_array, "Show light array");
-        ui.checkbox(&mut self.show_targets, "Show targets and movable vertices");
+        {
+            use super::targets_display::TargetsDisplay;
+            let mut targets = self.targets_display;
+            egui::ComboBox::from_label("targets and movable marks").selected_text(targets.name()).show_ui(ui, |ui| {
+                for t in TargetsDisplay::ALL {
+                    ui.selectable_value(&mut targets, t, t.name());
+                }
+            });
+            self.targets_display = targets;
+        }
         if ui.checkbox(&mut self.show_colormap, "Displacement colour map").changed() {
             self.mesh_stale = true;
         }
@@ -811,12 +820,21 @@ impl SheenApp {
 
     /// What the viewport draws now, for a viewport of `aspect` = width / height.
     pub(crate) fn scene_frame(&self, aspect: f64) -> SceneFrame {
+        use super::targets_display::TargetsDisplay;
         let mut layers = Vec::new();
+        // The targets first, so that the lines they are compared with are drawn over them.
+        let faired_here = matches!(self.history.last(), Some(super::history::Change::Geometry { .. }));
+        let targets = match self.targets_display {
+            TargetsDisplay::Full => Some(&self.preview_lines),
+            TargetsDisplay::Faint => Some(&self.preview_lines_faint),
+            TargetsDisplay::BeforeFair if !faired_here => Some(&self.preview_lines),
+            TargetsDisplay::BeforeFair | TargetsDisplay::Hidden => None,
+        };
+        if let (Some(targets), true) = (targets, self.fair.is_none()) {
+            layers.push(Arc::clone(targets));
+        }
         if self.view_mode == ViewMode::Polylines && !self.show_before {
             layers.push(Arc::clone(&self.highlight_lines));
-        }
-        if self.show_targets && self.fair.is_none() {
-            layers.push(Arc::clone(&self.preview_lines));
         }
         if self.show_light_array {
             layers.push(Arc::clone(&self.light_lines));
