@@ -18,6 +18,7 @@ out="${1:-docs}"
 bin="${SHEEN_BIN:-target/release/sheen}"
 [ -x "$bin" ] || cargo build --release
 export XDG_RUNTIME_DIR="$(mktemp -d)"
+export SHEEN_RECOVERY_DIR="$(mktemp -d)"
 chmod 700 "$XDG_RUNTIME_DIR"
 mkdir -p "$out"
 xvfb-run -a -s "-screen 0 1280x800x24" bash -c '
@@ -62,6 +63,9 @@ xvfb-run -a -s "-screen 0 1280x800x24" bash -c '
   wait $app 2>/dev/null || true
 ' "$bin" "$out"
 if [ -n "${2:-}" ]; then
+  # A recovery folder of its own: the demo run above was killed with unsaved work, which the app would
+  # offer back on this start.
+  export SHEEN_RECOVERY_DIR="$(mktemp -d)"
   xvfb-run -a -s "-screen 0 1280x800x24" bash -c '
     "$0" view "$2" &
     app=$!

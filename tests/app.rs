@@ -798,4 +798,23 @@ fn targets_can_be_drawn_faint_or_only_before_fair() {
     wait_for(&mut h, "the fairing", |a| !a.is_fairing());
     wait_for(&mut h, "the new lines and preview", |a| a.highlights_ready() && a.preview().is_some());
     assert_eq!(blue(&mut h), 0, "after Fair they are hidden");
+    // Show before: the lines before the fairing in their own colour, the faired ones (black) over them.
+    let orange = |h: &mut Harness<'static, SheenApp>| {
+        h.step();
+        h.step();
+        let image = h.render().expect("render");
+        count_pixels(&image, rect, |p| p[0] > 170 && p[1] > 70 && p[1] < 150 && p[2] < 80)
+    };
+    assert!(orange(&mut h) < 50, "the lines before are not drawn without Show before");
+    h.get_by_label("Show before").click();
+    let before = orange(&mut h);
+    // Outside the region the two sets coincide and the faired lines cover the others.
+    assert!(before > 200, "Show before draws the lines before the fairing: {before} orange pixels");
+    let image = h.render().expect("render");
+    let status = egui::Rect::from_min_max(Pos2::new(0.0, WINDOW[1] - 26.0), Pos2::new(WINDOW[0], WINDOW[1]));
+    h.mask(status);
+    let timing = h.get_by_label_contains("faired in").rect();
+    h.mask(timing);
+    h.snapshot_options("viewport_show_before", &SnapshotOptions::new().threshold(1.0).max_failed_pixels(50));
+    assert!(dark_pixels(&image, rect, 40) > 3000, "and the faired lines over them");
 }

@@ -152,6 +152,9 @@ pub struct SheenApp {
     pub(crate) preview_lines: Arc<LineData>,
     /// `preview_lines` drawn faint ([`super::targets_display::faint`]).
     pub(crate) preview_lines_faint: Arc<LineData>,
+    /// The highlight lines as they were before the last fairing, in [`super::targets_display::BEFORE_COLOR`]
+    /// (drawn under the faired ones when *Show before* is on); empty when unknown.
+    pub(crate) before_lines: Arc<LineData>,
     pub(crate) light_lines: Arc<LineData>,
     pub(crate) preview_positions: Option<Vec<DVec3>>,
     pub(crate) generation: u64,
@@ -412,6 +415,7 @@ impl SheenApp {
             highlight_lines: Arc::new(LineData::default()),
             preview_lines: Arc::new(LineData::default()),
             preview_lines_faint: Arc::new(LineData::default()),
+            before_lines: Arc::new(LineData::default()),
             light_lines: Arc::new(LineData::default()),
             preview_positions: None,
             generation: 1,
@@ -496,6 +500,7 @@ impl SheenApp {
         self.last_figures.clear();
         self.preview = None;
         self.preview_lines = Arc::new(LineData::default());
+        self.before_lines = Arc::new(LineData::default());
         self.preview_positions = None;
         self.show_before = false;
         for w in &doc.loaded.warnings {
@@ -531,6 +536,7 @@ impl SheenApp {
         self.last_figures.clear();
         self.preview = None;
         self.preview_lines = Arc::new(LineData::default());
+        self.before_lines = Arc::new(LineData::default());
         self.preview_positions = None;
         self.show_before = false;
         self.mesh_stale = true;
@@ -1009,6 +1015,17 @@ impl SheenApp {
         self.last_figures = fair.figures;
         match end {
             FairingEvent::Finished(done) => {
+                // The lines on show are the surface's before this fairing (if they are current).
+                self.before_lines = if self.highlights_ready() {
+                    let generation = self.next_generation();
+                    Arc::new(super::targets_display::recolored(
+                        &self.highlight_lines,
+                        super::targets_display::BEFORE_COLOR,
+                        generation,
+                    ))
+                } else {
+                    Arc::new(LineData::default())
+                };
                 let Some(doc) = &mut self.doc else { return };
                 let old = doc.surface.mesh().positions();
                 let new = &done.outcome.positions;
@@ -1091,6 +1108,7 @@ impl SheenApp {
     fn apply(&mut self, change: &Change, forward: bool) {
         match change {
             Change::Geometry { vertices, before, after, .. } => {
+                self.before_lines = Arc::new(LineData::default());
                 let Some(doc) = &mut self.doc else { return };
                 let target = if forward { after } else { before };
                 if let Err(e) = doc.set_vertices(vertices, target) {

@@ -39,6 +39,18 @@ const FAINT_MIX: f32 = 0.65;
 /// Width scale of a faint target.
 const FAINT_WIDTH: f32 = 0.6;
 
+/// Colour of the lines before the last fairing when *Show before* is on: distinct from the black of the
+/// faired lines drawn over them.
+pub const BEFORE_COLOR: [f32; 4] = [0.85, 0.45, 0.1, 1.0];
+
+/// `lines` in `color`, thinner and without the pull towards the camera (so that lines drawn with one come
+/// out on top), as a new set with `generation`.
+pub fn recolored(lines: &LineData, color: [f32; 4], generation: u64) -> LineData {
+    let instances =
+        lines.instances.iter().map(|i| LineInstance { color, style: [i.style[0] * FAINT_WIDTH, 0.0], ..*i }).collect();
+    LineData { generation, instances }
+}
+
 /// `lines` drawn faint, as a new set with `generation` (the renderer keeps one upload per generation).
 pub fn faint(lines: &LineData, generation: u64) -> LineData {
     let grey = [0.72f32, 0.74, 0.78];

@@ -833,7 +833,12 @@ impl SheenApp {
         if let (Some(targets), true) = (targets, self.fair.is_none()) {
             layers.push(Arc::clone(targets));
         }
-        if self.view_mode == ViewMode::Polylines && !self.show_before {
+        if self.view_mode == ViewMode::Polylines {
+            // With *Show before*, the lines before the last fairing in their own colour, the faired ones
+            // (black) over them.
+            if self.show_before {
+                layers.push(Arc::clone(&self.before_lines));
+            }
             layers.push(Arc::clone(&self.highlight_lines));
         }
         if self.show_light_array {
