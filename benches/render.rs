@@ -43,7 +43,7 @@ fn scene(name: &'static str, resolution: usize) -> Scene {
         irregularity_threshold: None,
     })
     .lines;
-    Scene { name, mesh, lines, camera: Camera::fitted(min, max, UpAxis::Z), light }
+    Scene { name, mesh, lines, camera: Camera::fitted(min, max, UpAxis::Z, 1280.0 / 800.0), light }
 }
 
 fn frame(s: &Scene, polylines: bool, stripes: bool) -> SceneFrame {
