@@ -497,7 +497,14 @@ impl SheenApp {
                     }
                     if let Some(choice) = p.choice.clone() {
                         validation_ui(ui, &choice);
-                        if choice.do_no_harm {
+                        let just_faired = matches!(self.history.last(), Some(super::history::Change::Geometry { .. }));
+                        if choice.do_no_harm && just_faired {
+                            // After a Fair the same verdict means the region now fits its surroundings.
+                            ui.label(
+                                "Faired: the region's lines now fit their surroundings as well as any target \
+                                 source predicts them; another Fair would leave it as it is.",
+                            );
+                        } else if choice.do_no_harm {
                             ui.colored_label(
                                 Color32::YELLOW,
                                 "No target source predicts the surroundings better than the region already fits \
