@@ -1,5 +1,9 @@
 //! The window's panels, one file each, every one a `*_ui` function over the part of the app it edits
-//! (egui's `backend_panel.rs` style). The rest of the panels still live in `ui.rs` (issue 16 moves them
-//! here one by one).
+//! (egui's `backend_panel.rs` style) or an `impl SheenApp` block holding that panel's methods. `ui.rs`
+//! keeps the window layout, the viewport and the prompts.
 
+mod edit_panel;
+mod irregularity_panel;
+mod menu_bar;
 pub(crate) mod mesh_panel;
+mod view_panel;
