@@ -581,15 +581,8 @@ fn find_irregularities_heat_map_suggest_region_and_fair_the_worst_spot() {
 fn grazing_cut_off_clears_the_black_bands_along_a_sphere_silhouette() {
     let dir = tempfile::tempdir().expect("tempdir");
     let sphere = shapes::uv_sphere(DVec3::ZERO, 1.0, 60, 120).expect("mesh");
-    let mut text = String::new();
-    for p in sphere.positions() {
-        text.push_str(&format!("v {:?} {:?} {:?}\n", p.x, p.y, p.z));
-    }
-    for t in sphere.triangles() {
-        text.push_str(&format!("f {} {} {}\n", t[0] + 1, t[1] + 1, t[2] + 1));
-    }
     let path = dir.path().join("sphere.obj");
-    std::fs::write(&path, text).expect("write");
+    std::fs::write(&path, shapes::obj_text(sphere.positions(), sphere.triangles())).expect("write");
     let mut h = harness();
     ready(&mut h);
     h.state_mut().open(path);
@@ -703,23 +696,9 @@ fn weld_and_orient_a_split_misoriented_panel_join_its_lines_across_the_seam() {
     }
     let dir = tempfile::tempdir().expect("tempdir");
     let path = dir.path().join("split.obj");
-    let mut text = String::new();
-    for q in &positions {
-        text.push_str(&format!("v {:?} {:?} {:?}\n", q.x, q.y, q.z));
-    }
-    for t in &triangles {
-        text.push_str(&format!("f {} {} {}\n", t[0] + 1, t[1] + 1, t[2] + 1));
-    }
-    std::fs::write(&path, text).expect("write");
+    std::fs::write(&path, shapes::obj_text(&positions, &triangles)).expect("write");
     let clean_path = dir.path().join("clean.obj");
-    let mut text = String::new();
-    for q in p {
-        text.push_str(&format!("v {:?} {:?} {:?}\n", q.x, q.y, q.z));
-    }
-    for t in clean.triangles() {
-        text.push_str(&format!("f {} {} {}\n", t[0] + 1, t[1] + 1, t[2] + 1));
-    }
-    std::fs::write(&clean_path, text).expect("write");
+    std::fs::write(&clean_path, shapes::obj_text(p, clean.triangles())).expect("write");
 
     let mut h = harness();
     ready(&mut h);

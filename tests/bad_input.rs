@@ -181,12 +181,5 @@ fn awkward_meshes_load_with_warnings_and_fair_or_refuse_clearly() {
 }
 
 fn mesh_to_obj(mesh: &Mesh) -> String {
-    let mut text = String::new();
-    for p in mesh.positions() {
-        text.push_str(&format!("v {:?} {:?} {:?}\n", p.x, p.y, p.z));
-    }
-    for t in mesh.triangles() {
-        text.push_str(&format!("f {} {} {}\n", t[0] + 1, t[1] + 1, t[2] + 1));
-    }
-    text
+    sheen::core::testing::shapes::obj_text(mesh.positions(), mesh.triangles())
 }

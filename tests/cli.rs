@@ -20,15 +20,8 @@ fn fair(mesh: &Path, region: &Path, light: &Path, out: &Path, extra: &[&str]) ->
 
 fn write_panel(dir: &Path) -> (PathBuf, PathBuf) {
     let mesh = shapes::height_field(25, 25, (-1.0, 1.0), (-1.0, 1.0), 0.3, 9, shapes::panel_height).expect("mesh");
-    let mut text = String::new();
-    for p in mesh.positions() {
-        text.push_str(&format!("v {:?} {:?} {:?}\n", p.x, p.y, p.z));
-    }
-    for t in mesh.triangles() {
-        text.push_str(&format!("f {} {} {}\n", t[0] + 1, t[1] + 1, t[2] + 1));
-    }
     let obj = dir.join("panel.obj");
-    std::fs::write(&obj, text).expect("write");
+    std::fs::write(&obj, shapes::obj_text(mesh.positions(), mesh.triangles())).expect("write");
     let light = dir.join("light.json");
     std::fs::write(
         &light,
@@ -475,15 +468,8 @@ fn lines_grazing_leaves_out_nodes_near_the_silhouette_and_refuses_a_bad_angle() 
     // the equator, and the stderr says how many were left out; without it, nodes reach the equator.
     let dir = tempfile::tempdir().expect("tempdir");
     let mesh = shapes::uv_sphere(glam::DVec3::ZERO, 1.0, 40, 80).expect("mesh");
-    let mut text = String::new();
-    for p in mesh.positions() {
-        text.push_str(&format!("v {:?} {:?} {:?}\n", p.x, p.y, p.z));
-    }
-    for t in mesh.triangles() {
-        text.push_str(&format!("f {} {} {}\n", t[0] + 1, t[1] + 1, t[2] + 1));
-    }
     let obj = dir.path().join("sphere.obj");
-    std::fs::write(&obj, text).expect("write");
+    write_obj(&obj, mesh.positions(), mesh.triangles());
     let light = dir.path().join("light.json");
     std::fs::write(&light, r#"{"origin":[0,0,3],"plane_normal":[0,0,1],"direction":[1,0,0],"spacing":0.2}"#)
         .expect("write");
@@ -527,14 +513,7 @@ fn lines_grazing_leaves_out_nodes_near_the_silhouette_and_refuses_a_bad_angle() 
 
 /// Writes `positions` and `triangles` as an OBJ.
 fn write_obj(path: &Path, positions: &[glam::DVec3], triangles: &[[u32; 3]]) {
-    let mut text = String::new();
-    for p in positions {
-        text.push_str(&format!("v {:?} {:?} {:?}\n", p.x, p.y, p.z));
-    }
-    for t in triangles {
-        text.push_str(&format!("f {} {} {}\n", t[0] + 1, t[1] + 1, t[2] + 1));
-    }
-    std::fs::write(path, text).expect("write");
+    std::fs::write(path, shapes::obj_text(positions, triangles)).expect("write");
 }
 
 #[test]

@@ -43,14 +43,7 @@ fn dented_panel(n: usize) -> sheen::core::Mesh {
 
 /// A mesh as OBJ text (shortest round-trip coordinates).
 fn obj_text(mesh: &sheen::core::Mesh) -> String {
-    let mut text = String::new();
-    for p in mesh.positions() {
-        text.push_str(&format!("v {:?} {:?} {:?}\n", p.x, p.y, p.z));
-    }
-    for t in mesh.triangles() {
-        text.push_str(&format!("f {} {} {}\n", t[0] + 1, t[1] + 1, t[2] + 1));
-    }
-    text
+    sheen::core::testing::shapes::obj_text(mesh.positions(), mesh.triangles())
 }
 
 /// The dented panel as OBJ text.

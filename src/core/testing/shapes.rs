@@ -213,3 +213,16 @@ pub fn demo_panel_height(x: f64, y: f64) -> f64 {
     let sweep = -0.04 * (x / 1.5).powi(2) + 0.015 * x * y;
     barrel + crown + sweep
 }
+
+/// `positions` and `triangles` as OBJ text (`v` with shortest round-trip coordinates, then `f`, 1-based):
+/// how the tests write the meshes they hand to the CLI and the app.
+pub fn obj_text(positions: &[DVec3], triangles: &[[u32; 3]]) -> String {
+    let mut text = String::with_capacity(48 * positions.len() + 24 * triangles.len());
+    for p in positions {
+        text.push_str(&format!("v {:?} {:?} {:?}\n", p.x, p.y, p.z));
+    }
+    for t in triangles {
+        text.push_str(&format!("f {} {} {}\n", t[0] + 1, t[1] + 1, t[2] + 1));
+    }
+    text
+}
