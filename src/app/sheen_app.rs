@@ -496,33 +496,23 @@ impl SheenApp {
         self.region = Region::empty(doc.surface.mesh().vertex_count());
         self.weld_tolerance = None;
         self.history.clear();
-        self.summary = None;
-        self.last_figures.clear();
-        self.preview = None;
-        self.preview_lines = Arc::new(LineData::default());
-        self.before_lines = Arc::new(LineData::default());
-        self.preview_positions = None;
-        self.show_before = false;
         for w in &doc.loaded.warnings {
             self.notices.push(Notice { text: format!("{}: {w}", doc.name), is_error: false });
         }
-        let topology_generation = self.next_generation();
-        self.mesh_data = Arc::new(MeshData {
-            generation: topology_generation,
-            topology_generation,
-            origin_world: doc.center,
-            vertices: Vec::new(),
-            indices: MeshData::indices_of(doc.surface.mesh().triangles()),
-        });
         self.doc = Some(doc);
-        self.mesh_stale = true;
-        self.last_light = None;
-        self.request_preview();
+        self.reset_derived();
     }
 
     /// The GPU index buffer, the lines, the preview and the fairing summary follow a change of the mesh's
-    /// triangles.
+    /// triangles (a mesh-health fix or its undo); the recovery copy too.
     fn topology_changed(&mut self) {
+        self.reset_derived();
+        self.write_recovery();
+    }
+
+    /// Drops everything derived from the document's mesh (GPU buffers, lines, preview, fairing summary) and
+    /// asks for it again: after a new document or a change of its triangles.
+    fn reset_derived(&mut self) {
         let topology_generation = self.next_generation();
         let Some(doc) = &self.doc else { return };
         self.mesh_data = Arc::new(MeshData {
@@ -536,12 +526,12 @@ impl SheenApp {
         self.last_figures.clear();
         self.preview = None;
         self.preview_lines = Arc::new(LineData::default());
+        self.preview_lines_faint = Arc::new(LineData::default());
         self.before_lines = Arc::new(LineData::default());
         self.preview_positions = None;
         self.show_before = false;
         self.mesh_stale = true;
         self.last_light = None;
-        self.write_recovery();
         self.request_preview();
     }
 
