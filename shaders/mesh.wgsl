@@ -30,12 +30,8 @@ fn vs_main(v: VertexIn) -> VertexOut {
     return out;
 }
 
-// The displacement map: the neutral surface colour where nothing moved, through yellow to red at the
-// largest displacement.
-fn ramp(t: f32) -> vec3<f32> {
-    let c0 = vec3<f32>(0.72, 0.74, 0.78);
-    let c1 = vec3<f32>(0.98, 0.80, 0.25);
-    let c2 = vec3<f32>(0.80, 0.08, 0.08);
+// A colour ramp through three stops: c0 at t = 0, c1 at 0.5, c2 at 1 (clamped).
+fn three_stops(c0: vec3<f32>, c1: vec3<f32>, c2: vec3<f32>, t: f32) -> vec3<f32> {
     let x = clamp(t, 0.0, 1.0);
     if x < 0.5 {
         return mix(c0, c1, x * 2.0);
@@ -43,16 +39,15 @@ fn ramp(t: f32) -> vec3<f32> {
     return mix(c1, c2, (x - 0.5) * 2.0);
 }
 
+// The displacement map: the neutral surface colour where nothing moved, through yellow to red at the
+// largest displacement.
+fn ramp(t: f32) -> vec3<f32> {
+    return three_stops(vec3<f32>(0.72, 0.74, 0.78), vec3<f32>(0.98, 0.80, 0.25), vec3<f32>(0.80, 0.08, 0.08), t);
+}
+
 // Blue (0) through white (0.5) to red (1): the curvature map of signed values, 0 in the middle.
 fn diverging(t: f32) -> vec3<f32> {
-    let c0 = vec3<f32>(0.15, 0.35, 0.85);
-    let c1 = vec3<f32>(0.92, 0.92, 0.92);
-    let c2 = vec3<f32>(0.85, 0.15, 0.12);
-    let x = clamp(t, 0.0, 1.0);
-    if x < 0.5 {
-        return mix(c0, c1, x * 2.0);
-    }
-    return mix(c1, c2, (x - 0.5) * 2.0);
+    return three_stops(vec3<f32>(0.15, 0.35, 0.85), vec3<f32>(0.92, 0.92, 0.92), vec3<f32>(0.85, 0.15, 0.12), t);
 }
 
 // Coverage in 0..1 of an anti-aliased stripe centred on every integer of `u`, `width_px` pixels wide.
