@@ -561,6 +561,8 @@ impl SheenApp {
             health,
         });
         self.region = doc.set_mesh_state(&after);
+        // The panel proposes a tolerance for the mesh as it now is.
+        self.weld_tolerance = None;
         self.history.push(Change::Mesh { label: label.into(), before, after });
         self.notify(message, false);
         self.topology_changed();
