@@ -18,6 +18,15 @@ fn fair(mesh: &Path, region: &Path, light: &Path, out: &Path, extra: &[&str]) ->
     sheen(&args)
 }
 
+/// `sheen lines MESH --light LIGHT --out OUT` followed by `extra`.
+fn lines(mesh: &Path, light: &Path, out: &Path, extra: &[&str]) -> std::process::Output {
+    let path = |p: &Path| p.to_str().unwrap_or_default().to_string();
+    let (mesh, light, out) = (path(mesh), path(light), path(out));
+    let mut args = vec!["lines", &mesh, "--light", &light, "--out", &out];
+    args.extend_from_slice(extra);
+    sheen(&args)
+}
+
 fn write_panel(dir: &Path) -> (PathBuf, PathBuf) {
     let mesh = shapes::height_field(25, 25, (-1.0, 1.0), (-1.0, 1.0), 0.3, 9, shapes::panel_height).expect("mesh");
     let obj = dir.join("panel.obj");
@@ -36,14 +45,7 @@ fn lines_json_follows_the_contract() {
     let dir = tempfile::tempdir().expect("tempdir");
     let (obj, light) = write_panel(dir.path());
     let out = dir.path().join("lines.json");
-    let o = sheen(&[
-        "lines",
-        obj.to_str().unwrap_or_default(),
-        "--light",
-        light.to_str().unwrap_or_default(),
-        "--out",
-        out.to_str().unwrap_or_default(),
-    ]);
+    let o = lines(&obj, &light, &out, &[]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let doc: serde_json::Value = serde_json::from_slice(&std::fs::read(&out).expect("read")).expect("json");
     let nodes = doc["nodes"].as_array().expect("nodes");
@@ -85,14 +87,7 @@ fn lines_obj_and_svg() {
     let (obj, light) = write_panel(dir.path());
     for ext in ["obj", "svg"] {
         let out = dir.path().join(format!("lines.{ext}"));
-        let o = sheen(&[
-            "lines",
-            obj.to_str().unwrap_or_default(),
-            "--light",
-            light.to_str().unwrap_or_default(),
-            "--out",
-            out.to_str().unwrap_or_default(),
-        ]);
+        let o = lines(&obj, &light, &out, &[]);
         assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
         let text = std::fs::read_to_string(&out).expect("read");
         if ext == "obj" {
@@ -120,14 +115,7 @@ fn errors_exit_1_with_one_line_and_write_nothing() {
     for (i, text) in bad_lights.iter().enumerate() {
         let l = dir.path().join(format!("bad{i}.json"));
         std::fs::write(&l, text).expect("write");
-        let o = sheen(&[
-            "lines",
-            obj.to_str().unwrap_or_default(),
-            "--light",
-            l.to_str().unwrap_or_default(),
-            "--out",
-            out.to_str().unwrap_or_default(),
-        ]);
+        let o = lines(&obj, &l, &out, &[]);
         assert_eq!(o.status.code(), Some(1), "light {i}");
         let err = String::from_utf8_lossy(&o.stderr);
         assert_eq!(err.trim_end().lines().count(), 1, "{err}");
@@ -161,23 +149,9 @@ fn errors_exit_1_with_one_line_and_write_nothing() {
             assert!(!out.exists());
         }
     }
-    let o = sheen(&[
-        "lines",
-        obj.to_str().unwrap_or_default(),
-        "--light",
-        light.to_str().unwrap_or_default(),
-        "--out",
-        dir.path().join("x.txt").to_str().unwrap_or_default(),
-    ]);
+    let o = lines(&obj, &light, &dir.path().join("x.txt"), &[]);
     assert_eq!(o.status.code(), Some(1));
-    let o = sheen(&[
-        "lines",
-        obj.to_str().unwrap_or_default(),
-        "--light",
-        light.to_str().unwrap_or_default(),
-        "--out",
-        obj.to_str().unwrap_or_default(),
-    ]);
+    let o = lines(&obj, &light, &obj, &[]);
     assert_eq!(o.status.code(), Some(1), "must not overwrite the input");
 }
 
@@ -476,10 +450,7 @@ fn lines_grazing_leaves_out_nodes_near_the_silhouette_and_refuses_a_bad_angle() 
     let lowest_node = |extra: &[&str]| {
         let out = dir.path().join("lines.json");
         let _ = std::fs::remove_file(&out);
-        let mut args = vec!["lines", obj.to_str().unwrap_or_default(), "--light", light.to_str().unwrap_or_default()];
-        args.extend_from_slice(&["--out", out.to_str().unwrap_or_default()]);
-        args.extend_from_slice(extra);
-        let o = sheen(&args);
+        let o = lines(&obj, &light, &out, extra);
         assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
         let doc: serde_json::Value = serde_json::from_slice(&std::fs::read(&out).expect("read")).expect("json");
         let lowest = doc["nodes"]
@@ -496,16 +467,7 @@ fn lines_grazing_leaves_out_nodes_near_the_silhouette_and_refuses_a_bad_angle() 
     assert!(cut > 20f64.to_radians().sin() - 0.02, "a node at height {cut}");
     assert!(stderr.contains("grazing cut-off (20°) left out"), "{stderr}");
     let out = dir.path().join("bad.json");
-    let o = sheen(&[
-        "lines",
-        obj.to_str().unwrap_or_default(),
-        "--light",
-        light.to_str().unwrap_or_default(),
-        "--out",
-        out.to_str().unwrap_or_default(),
-        "--grazing",
-        "95",
-    ]);
+    let o = lines(&obj, &light, &out, &["--grazing", "95"]);
     assert!(!o.status.success());
     assert!(String::from_utf8_lossy(&o.stderr).contains("between 0 and 90"));
     assert!(!out.exists(), "no output on a refused angle");
