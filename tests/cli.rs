@@ -544,3 +544,36 @@ fn info_curvature_writes_a_ply_with_mean_gaussian_k1_k2() {
     let o = sheen(&["info", obj.to_str().unwrap_or_default(), "--curvature", bad.to_str().unwrap_or_default()]);
     assert!(!o.status.success() && !bad.exists());
 }
+
+/// `sheen bench score` scores any tool's result as `sheen bench quality` scores its own: the input is 1 of
+/// itself, the ground truth 0, a fairing in between; a mesh that is not the case's is refused.
+#[test]
+fn bench_score_rates_a_faired_mesh_against_the_case_truth() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let (dented, light, region) = write_dent(dir.path());
+    let clean = shapes::height_field(40, 40, (-1.0, 1.0), (-1.0, 1.0), 0.3, 9, shapes::panel_height).expect("mesh");
+    std::fs::write(dir.path().join("clean.obj"), shapes::obj_text(clean.positions(), clean.triangles()))
+        .expect("write");
+    let faired = dir.path().join("faired.obj");
+    let o = fair(&dented, &region, &light, &faired, &[]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let s = |p: &Path| p.to_str().unwrap_or_default().to_string();
+    let ratio = |mesh: &Path| {
+        let o = sheen(&["bench", "score", "--case-dir", &s(dir.path()), &s(mesh)]);
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        let text = String::from_utf8_lossy(&o.stdout).to_string();
+        text.trim().rsplit("ratio ").next().and_then(|r| r.parse::<f64>().ok()).unwrap_or(f64::NAN)
+    };
+    assert_eq!(ratio(&dented), 1.0);
+    assert_eq!(ratio(&dir.path().join("clean.obj")), 0.0);
+    let r = ratio(&faired);
+    assert!(r > 0.0 && r < 0.5, "{r}");
+    let (other, _) = write_panel(dir.path());
+    let o = sheen(&["bench", "score", "--case-dir", &s(dir.path()), &s(&other)]);
+    assert_eq!(o.status.code(), Some(1));
+    assert!(
+        String::from_utf8_lossy(&o.stderr).contains("not the case's mesh"),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+}

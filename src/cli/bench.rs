@@ -31,6 +31,19 @@ pub struct BenchArgs {
 pub enum BenchKind {
     /// Fair generated defects and score the highlight lines against the clean surface's.
     Quality(QualityArgs),
+    /// Score a mesh faired by any tool against a case's ground truth, as `quality` scores its own results.
+    Score(ScoreArgs),
+}
+
+/// Arguments of `sheen bench score`.
+#[derive(Debug, Args)]
+pub struct ScoreArgs {
+    /// The case: a directory with clean.obj, dented.obj, region.json and light.json.
+    #[arg(long = "case-dir", value_name = "DIR")]
+    pub case_dir: PathBuf,
+    /// The faired mesh (the dented mesh's vertices and faces, in the same order).
+    #[arg(value_name = "FAIRED")]
+    pub faired: PathBuf,
 }
 
 /// Arguments of `sheen bench quality`.
@@ -86,6 +99,11 @@ pub struct QualityArgs {
     /// CGAL's fair driver (built by ../shared/anchors/build_cgal.sh): run it on every case too.
     #[arg(long, value_name = "PATH")]
     pub cgal: Option<PathBuf>,
+    /// Also score, on every case, each candidate fill's own prediction of the region against the ground
+    /// truth, beside its validation error on the hidden band: whether the validation ranks the candidates
+    /// as the truth does. Prints that study instead of the table.
+    #[arg(long)]
+    pub study_candidates: bool,
 }
 
 /// The scores of one case.
@@ -137,7 +155,7 @@ pub struct QualityRow {
 /// pooled over the arrays.
 ///
 /// With `movable` given, only nodes whose vertex, or an end of whose edge, is in it count.
-fn deviation(
+pub(super) fn deviation(
     surface: &Surface,
     clean: &Surface,
     region: &Region,
@@ -429,7 +447,10 @@ fn mode_name(mode: crate::core::fairing::TargetSource) -> &'static str {
 
 /// Runs the quality benchmark and prints a Markdown table.
 pub fn run(args: BenchArgs) -> Result<(), CliError> {
-    let BenchKind::Quality(q) = args.which;
+    let q = match args.which {
+        BenchKind::Quality(q) => q,
+        BenchKind::Score(s) => return super::bench_study::score(&s),
+    };
     let defaults = FairingParams::default();
     let params = FairingParams {
         w_fair: q.w_fair.unwrap_or(defaults.w_fair),
@@ -476,6 +497,14 @@ pub fn run(args: BenchArgs) -> Result<(), CliError> {
     println!();
     let extras = Extras { free_border: q.free_border, cgal: q.cgal.clone() };
     let mut rows = Vec::with_capacity(cases.len());
+    if q.study_candidates {
+        for case in &cases {
+            if let Err(e) = super::bench_study::study_candidates(case, &params) {
+                eprintln!("sheen: warning: {}: {e}", case.name);
+            }
+        }
+        return Ok(());
+    }
     for case in &cases {
         // A case that cannot be faired is a row of the table (a missed goal), not the end of the benchmark.
         let row = run_case_with(case, &params, &extras).map_err(|e| (case.name.clone(), e.0));

@@ -1,6 +1,7 @@
 //! The headless `sheen` subcommands: argument parsing and thin wrappers over [`crate::core`].
 
 mod bench;
+mod bench_study;
 pub use bench::{case_from_dir, run_case};
 mod fair;
 mod info;

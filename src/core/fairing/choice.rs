@@ -240,7 +240,14 @@ pub fn validate(
     for (&(g, aniso), error) in fills.iter().zip(filled) {
         scores.push(score(Candidate::Fill { margin: g, anisotropic: aniso }, error?, band_nodes));
     }
-    scores.push(score(Candidate::Field, field?, band_nodes));
+    // A field that cannot be filled (its lines too dense for the node budget on the patch, say) is a
+    // candidate less, not the end of the run.
+    let field = match field {
+        Err(FairingError::Cancelled) => return Err(FairingError::Cancelled),
+        Err(_) => None,
+        Ok(error) => error,
+    };
+    scores.push(score(Candidate::Field, field, band_nodes));
     scores.push(score(Candidate::Ogh, ogh, band_nodes));
     if cancel.load(std::sync::atomic::Ordering::Relaxed) {
         return Err(FairingError::Cancelled);
