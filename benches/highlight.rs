@@ -7,7 +7,7 @@ use glam::DVec3;
 use sheen::core::highlight::extract;
 use sheen::core::irregularity::{find_spots, score_lines, DEFAULT_THRESHOLD};
 use sheen::core::light::LightArray;
-use sheen::core::normals::vertex_normals;
+use sheen::core::mesh::normals::vertex_normals;
 use sheen::core::testing::shapes;
 use sheen::core::Topology;
 

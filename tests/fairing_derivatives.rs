@@ -1,11 +1,11 @@
 //! Finite-difference checks of every analytic derivative of the fairing energies.
 
 use glam::DVec3;
-use sheen::core::areas::{barycentric_areas, cotan_weights};
 use sheen::core::fairing::derivatives::Linearization;
 use sheen::core::highlight::{extract, NodeSite};
 use sheen::core::light::LightArray;
-use sheen::core::normals::vertex_normals_of;
+use sheen::core::mesh::areas::{barycentric_areas, cotan_weights};
+use sheen::core::mesh::normals::vertex_normals_of;
 use sheen::core::testing::shapes;
 use sheen::core::Topology;
 

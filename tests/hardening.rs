@@ -452,7 +452,7 @@ fn light_arrays_numbering_sources_beyond_i32_are_refused() {
 fn info_is_exact_at_extreme_scales_and_fair_refuses_them() {
     let dir = tempfile::tempdir().expect("tempdir");
     let mesh = dented_panel(9);
-    let surface = sheen::core::surface::Surface::new(mesh.clone());
+    let surface = sheen::core::mesh::surface::Surface::new(mesh.clone());
     let unit = surface.mean_edge_length();
     for scale in [1e160, 1e-200] {
         let scaled: Vec<DVec3> = mesh.positions().iter().map(|p| *p * scale).collect();

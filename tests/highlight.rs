@@ -6,8 +6,8 @@ use glam::DVec3;
 use proptest::prelude::*;
 use sheen::core::highlight::{extract, HighlightModel, NodeSite};
 use sheen::core::light::LightArray;
-use sheen::core::normals::vertex_normals;
-use sheen::core::surface::Surface;
+use sheen::core::mesh::normals::vertex_normals;
+use sheen::core::mesh::surface::Surface;
 use sheen::core::testing::shapes::{self, SplitMix};
 use sheen::core::{Mesh, Topology};
 

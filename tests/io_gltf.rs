@@ -10,7 +10,7 @@ use std::path::Path;
 use base64::Engine as _;
 use glam::DVec3;
 use sheen::core::io::{load, load_from_bytes, FileFormat, LoadOptions, LoadedMesh, SaveOptions};
-use sheen::core::normals::vertex_normals;
+use sheen::core::mesh::normals::vertex_normals;
 use sheen::core::Mesh;
 
 /// Bytes per interleaved cube vertex: position, normal (12 each), uv (8), tangent (16).

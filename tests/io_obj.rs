@@ -156,7 +156,7 @@ fn degenerate_triangles_and_isolated_vertices_warn_without_nan() {
     assert!(all.contains("zero area"), "{all}");
     assert!(all.contains("belong to no triangle"), "{all}");
     assert!(all.contains("repeated vertex"), "{all}");
-    let normals = sheen::core::normals::vertex_normals(&loaded.mesh);
+    let normals = sheen::core::mesh::normals::vertex_normals(&loaded.mesh);
     assert!(normals.iter().all(|n| n.is_finite()));
 }
 

@@ -3,7 +3,7 @@
 
 use glam::DVec3;
 use proptest::prelude::*;
-use sheen::core::ogh::{Ogh, OghError, MIN_TANGENT_FRACTION};
+use sheen::core::fairing::ogh::{Ogh, OghError, MIN_TANGENT_FRACTION};
 
 fn v(x: f64, y: f64, z: f64) -> DVec3 {
     DVec3::new(x, y, z)

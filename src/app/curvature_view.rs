@@ -6,7 +6,7 @@ use std::sync::Arc;
 use glam::DVec3;
 
 use crate::core::curvature::{robust_range, vertex_curvatures, CurvatureKind};
-use crate::core::topology::Topology;
+use crate::core::mesh::topology::Topology;
 use crate::render::ValueMap;
 
 /// Percentiles the colour range spans: a few wild values at creases and slivers do not wash out the map.

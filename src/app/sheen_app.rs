@@ -23,7 +23,7 @@ use super::scene_jobs::{
 use super::tools::{LassoStroke, SelectMode, Tool};
 use crate::core::fairing::{FairingParams, IterationFigures, Region};
 use crate::core::irregularity::{touching, widen_with_crossing_arrays, Spot};
-use crate::core::normals::vertex_normals_of;
+use crate::core::mesh::normals::vertex_normals_of;
 use crate::core::session::{Session, SessionFairing, SESSION_VERSION};
 use crate::core::LightArray;
 
@@ -102,7 +102,7 @@ pub enum PendingAction {
 /// the view it is painted in.
 pub(crate) struct BrushStroke {
     pub(crate) before: Region,
-    pub(crate) depth: crate::core::visibility::DepthBuffer,
+    pub(crate) depth: crate::core::mesh::visibility::DepthBuffer,
     pub(crate) erase: bool,
 }
 
@@ -803,12 +803,12 @@ impl SheenApp {
     }
 
     /// The software depth buffer of the current view (what the lasso and the brush test visibility with).
-    pub(crate) fn depth_buffer(&self) -> Option<crate::core::visibility::DepthBuffer> {
+    pub(crate) fn depth_buffer(&self) -> Option<crate::core::mesh::visibility::DepthBuffer> {
         let doc = self.doc.as_ref()?;
         let [w, h] = self.viewport_size_px;
         let aspect = f64::from(w.max(1)) / f64::from(h.max(1));
         let mesh = doc.surface.mesh();
-        Some(crate::core::visibility::DepthBuffer::render(
+        Some(crate::core::mesh::visibility::DepthBuffer::render(
             mesh.positions(),
             mesh.triangles(),
             self.camera.clip_from_world(aspect),
@@ -821,7 +821,7 @@ impl SheenApp {
     pub(crate) fn pick(
         &self,
         polygon_px: &[egui::Pos2],
-        depth: &crate::core::visibility::DepthBuffer,
+        depth: &crate::core::mesh::visibility::DepthBuffer,
     ) -> Result<Region, String> {
         let doc = self.doc.as_ref().ok_or("no mesh")?;
         let [w, h] = self.viewport_size_px;

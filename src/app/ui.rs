@@ -79,7 +79,7 @@ impl SheenApp {
         let far_world = world_from_clip.project_point3(ndc.extend(1.0));
         let mesh = doc.surface.mesh();
         let positions = self.preview_positions.as_deref().unwrap_or(mesh.positions());
-        let (t, weights) = crate::core::visibility::pick_triangle(
+        let (t, weights) = crate::core::mesh::visibility::pick_triangle(
             positions,
             mesh.triangles(),
             near_world,

@@ -13,8 +13,8 @@ use crate::core::fairing::{fair, Border, FairingParams, Method, Region};
 use crate::core::highlight::NodeSite;
 use crate::core::io::{write_files_atomically, OutputFile};
 use crate::core::light::LightArray;
+use crate::core::mesh::surface::Surface;
 use crate::core::mesh::Mesh;
-use crate::core::surface::Surface;
 use crate::core::testing::quality_cases::builtin_cases;
 use crate::core::testing::quality_cases::QualityCase;
 

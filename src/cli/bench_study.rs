@@ -15,8 +15,8 @@ use crate::core::fairing::patch::{Patch, PATCH_RINGS};
 use crate::core::fairing::predict::{band_anisotropy, predicted_positions};
 use crate::core::fairing::region::{distance_to_outside, movable_off_features};
 use crate::core::fairing::{fair, prepare, FairingError, FairingParams, Region};
+use crate::core::mesh::surface::Surface;
 use crate::core::mesh::Mesh;
-use crate::core::surface::Surface;
 use crate::core::testing::quality_cases::QualityCase;
 
 /// Scores one faired mesh against its case: prints the defective and faired RMS deviations inside the

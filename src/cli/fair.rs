@@ -9,8 +9,8 @@ use clap::{Args, ValueEnum};
 use super::{check_outputs, load_light, load_mesh, write_outputs, CliError};
 use crate::core::fairing::{fair, Border, FairingParams, Method, Progress, Region, TargetSource};
 use crate::core::io::{LoadedMesh, OutputFile, SaveOptions};
+use crate::core::mesh::surface::Surface;
 use crate::core::session::Session;
-use crate::core::surface::Surface;
 
 /// The fairing methods, as named on the command line.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]

@@ -8,7 +8,7 @@ use super::{check_outputs, load_mesh, write_outputs, CliError};
 use crate::core::curvature::{curvature_to_ply, vertex_curvatures};
 use crate::core::health::mesh_health;
 use crate::core::io::OutputFile;
-use crate::core::surface::Surface;
+use crate::core::mesh::surface::Surface;
 
 /// Arguments of `sheen info`.
 #[derive(Debug, Args)]

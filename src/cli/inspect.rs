@@ -12,7 +12,7 @@ use crate::core::irregularity::{
     default_features, feature_mask, find_spots, score_lines_with, suggest_region, touching, widen_with_crossing_arrays,
     LineScores, Spot, DEFAULT_THRESHOLD,
 };
-use crate::core::surface::Surface;
+use crate::core::mesh::surface::Surface;
 
 /// Most spots reported.
 const MAX_SPOTS: usize = 50;

@@ -5,9 +5,9 @@ use std::path::PathBuf;
 use clap::Args;
 
 use super::{check_outputs, load_light, load_mesh, write_outputs, CliError};
-use crate::core::export;
+use crate::core::highlight::export;
 use crate::core::io::OutputFile;
-use crate::core::surface::Surface;
+use crate::core::mesh::surface::Surface;
 
 /// Arguments of `sheen lines`.
 #[derive(Debug, Args)]

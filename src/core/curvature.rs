@@ -10,8 +10,8 @@
 
 use glam::DVec3;
 
-use super::areas::{cotan_weights, mixed_areas};
-use super::topology::Topology;
+use super::mesh::areas::{cotan_weights, mixed_areas};
+use super::mesh::topology::Topology;
 
 /// Per-vertex curvatures, in 1/length.
 ///
@@ -182,7 +182,7 @@ pub fn curvature_to_ply(positions: &[DVec3], triangles: &[[u32; 3]], curvature: 
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::core::normals::vertex_normals;
+    use crate::core::mesh::normals::vertex_normals;
     use crate::core::testing::shapes;
     use crate::core::Mesh;
 

@@ -5,10 +5,10 @@
 //! the surface worse than one that stopped there. So vertices on a sharp edge are never moved, fills do
 //! not grow through them, and their one-sided Laplacians are no curvature to minimize.
 
+use crate::core::mesh::normals::triangle_cross;
+use crate::core::mesh::surface::Surface;
+use crate::core::mesh::topology::Topology;
 use crate::core::mesh::Mesh;
-use crate::core::normals::triangle_cross;
-use crate::core::surface::Surface;
-use crate::core::topology::Topology;
 
 /// Dihedral angle (between the two triangles' normals) above which an edge is a design crease. A defect
 /// seldom folds a surface this much (the deepest dents of the benchmarks bend their triangles by 30° or

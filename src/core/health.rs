@@ -10,9 +10,9 @@ use std::collections::HashMap;
 use glam::DVec3;
 use serde::Serialize;
 
+use super::io::weld::weld_within;
+use super::mesh::topology::Topology;
 use super::mesh::{Mesh, MeshError};
-use super::topology::Topology;
-use super::weld::weld_within;
 
 /// A triangle counts as degenerate where its area is below this fraction of its longest edge squared (a
 /// needle or a sliver of no width: its normal is noise).

@@ -13,9 +13,9 @@
 
 use glam::DVec3;
 
-use crate::core::areas::{cotan_weights, MAX_COT};
 use crate::core::dense::solve_dense;
-use crate::core::topology::Topology;
+use crate::core::mesh::areas::{cotan_weights, MAX_COT};
+use crate::core::mesh::topology::Topology;
 
 /// The smallest stiffness ratio across the curved direction: with a smaller one the rows of the fill along
 /// the ridge hardly see each other and the mesh's irregularity shows across them. With a fixed direction

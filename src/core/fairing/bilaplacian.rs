@@ -9,7 +9,7 @@ use glam::DVec3;
 use super::anisotropy::Anisotropy;
 use super::patch::Patch;
 use super::FairingError;
-use crate::core::areas::mixed_areas;
+use crate::core::mesh::areas::mixed_areas;
 use crate::core::qp::{solve_positive_definite, BoxQp, BoxQpSolver, QpError, QpOptions, SparseSymmetric};
 
 /// Solves for the movable vertices' positions; returns all patch positions.

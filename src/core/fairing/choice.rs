@@ -36,8 +36,8 @@ use super::targets::{build_targets, match_run, node_places, RunTarget};
 use super::FairingError;
 use crate::core::highlight::{extract, extract_field, HighlightField, HighlightModel, NodeSite};
 use crate::core::light::LightArray;
-use crate::core::normals::vertex_normals_of;
-use crate::core::surface::Surface;
+use crate::core::mesh::normals::vertex_normals_of;
+use crate::core::mesh::surface::Surface;
 
 /// Width, in rings, of the known band just outside the region on which the candidates are validated.
 pub const HIDDEN_RINGS: u32 = 2;

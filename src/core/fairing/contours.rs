@@ -74,7 +74,7 @@ mod tests {
     use super::*;
     use crate::core::fairing::patch::PATCH_RINGS;
     use crate::core::fairing::region::{movable_vertices, Region};
-    use crate::core::surface::Surface;
+    use crate::core::mesh::surface::Surface;
     use crate::core::testing::shapes;
 
     /// With the target set to the current u plus one, listed in reverse vertex order (so that a mix-up of

@@ -5,8 +5,8 @@
 use glam::DVec3;
 
 use crate::core::light::LightArray;
-use crate::core::normals::triangle_cross;
-use crate::core::topology::Topology;
+use crate::core::mesh::normals::triangle_cross;
+use crate::core::mesh::topology::Topology;
 
 /// A vector quantity's linearization: value at `x = 0` plus `Σ_k x_k · jac[k]`, over few variables.
 #[derive(Debug, Clone, Default, PartialEq)]

@@ -7,10 +7,10 @@ use rayon::prelude::*;
 use super::derivatives::{LinearVec, Linearization};
 use super::patch::Patch;
 use super::targets::{match_run, node_places, RunTarget};
-use crate::core::areas::{barycentric_areas, cotan_weights};
 use crate::core::highlight::{extract, HighlightError, HighlightModel, NodeSite};
 use crate::core::light::LightArray;
-use crate::core::normals::vertex_normals_of;
+use crate::core::mesh::areas::{barycentric_areas, cotan_weights};
+use crate::core::mesh::normals::vertex_normals_of;
 
 /// One least-squares term `weight · |value + Σ x_k jac_k|²` of the quadratic model.
 #[derive(Debug, Clone)]

@@ -20,9 +20,9 @@ use super::resolve::resolve_targets;
 use super::{bilaplacian, choice, FairingError};
 use crate::core::highlight::{HighlightError, HighlightModel};
 use crate::core::light::LightArray;
-use crate::core::normals::triangle_cross;
+use crate::core::mesh::normals::triangle_cross;
+use crate::core::mesh::surface::Surface;
 use crate::core::qp::{BoxQp, BoxQpSolver, QpError, QpOptions, SparseSymmetric};
-use crate::core::surface::Surface;
 
 /// Each fairing QP stops once an active-set iteration gains less than this fraction of the model decrease
 /// reached so far ([`QpOptions::stall_fraction`]). The early Gauss–Newton steps are far from the solution

@@ -98,7 +98,7 @@ pub fn add_distances(
 mod tests {
     use super::*;
     use crate::core::light::LightArray;
-    use crate::core::surface::Surface;
+    use crate::core::mesh::surface::Surface;
     use crate::core::testing::shapes;
 
     /// The same lines are at distance zero; a surface tilted a little moves every line, and the distance

@@ -20,6 +20,7 @@ pub mod energy;
 mod error;
 pub mod iteration;
 pub mod line_distance;
+pub mod ogh;
 pub mod params;
 pub mod patch;
 pub mod predict;

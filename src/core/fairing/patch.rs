@@ -6,9 +6,9 @@ use glam::DVec3;
 #[cfg(doc)]
 use super::region::movable_vertices;
 use super::region::{rings_from, Region, RegionError};
+use crate::core::mesh::surface::Surface;
+use crate::core::mesh::topology::Topology;
 use crate::core::mesh::Mesh;
-use crate::core::surface::Surface;
-use crate::core::topology::Topology;
 
 /// Rings of vertices kept around the region for the iterations: every node a fairing iteration uses lies
 /// within two rings of the region, and the normals there need complete stars.

@@ -27,11 +27,11 @@ use super::energy::TargetSource;
 use super::patch::{Patch, PATCH_RINGS};
 use super::region::{distance_to_outside, movable_off_features, rings_from, rings_from_blocked, Region};
 use super::{region_side, FairingError};
-use crate::core::areas::barycentric_areas;
 use crate::core::highlight::HighlightField;
 use crate::core::light::LightArray;
-use crate::core::normals::vertex_normals_of;
-use crate::core::surface::Surface;
+use crate::core::mesh::areas::barycentric_areas;
+use crate::core::mesh::normals::vertex_normals_of;
+use crate::core::mesh::surface::Surface;
 
 /// Fewest rings the region is grown by for the prediction: the fill needs a few rings to leave the
 /// defect's tail behind.

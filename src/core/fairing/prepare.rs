@@ -15,8 +15,8 @@ use super::targets::{build_targets, translate_site, RunTarget, UntargetedRun};
 use super::{anisotropy, bilaplacian, choice, targets};
 use super::{FairingError, FAIRING_LENGTHS};
 use crate::core::light::LightArray;
-use crate::core::normals::triangle_cross;
-use crate::core::surface::Surface;
+use crate::core::mesh::normals::triangle_cross;
+use crate::core::mesh::surface::Surface;
 
 /// Everything prepared before the first iteration: the patch, the targets and the objective's fixed data.
 pub struct Prepared {

@@ -4,7 +4,7 @@
 use glam::DVec3;
 
 use crate::core::highlight::{HighlightModel, NodeSite};
-use crate::core::topology::Topology;
+use crate::core::mesh::topology::Topology;
 
 /// RMS and maximum of a set of distances.
 #[derive(Debug, Clone, Copy, Default, PartialEq, serde::Serialize)]
@@ -100,7 +100,7 @@ pub fn boundary_kink_degrees(
 ) -> f64 {
     let normal = |t: u32| {
         let [a, b, c] = mesh.corners(t as usize);
-        crate::core::normals::triangle_cross(a, b, c).normalize_or_zero()
+        crate::core::mesh::normals::triangle_cross(a, b, c).normalize_or_zero()
     };
     let in_region = |t: u32| mesh.triangles()[t as usize].iter().all(|&v| region.contains(v));
     let mut worst: f64 = 0.0;
@@ -123,8 +123,8 @@ pub fn boundary_kink_degrees(
 /// there, the fairness a bi-Laplacian fairing minimizes. Dimensionless (invariant under scaling).
 pub fn willmore_energy(mesh: &crate::core::Mesh, topology: &Topology, region: &crate::core::fairing::Region) -> f64 {
     let p = mesh.positions();
-    let areas = crate::core::areas::mixed_areas(p, mesh.triangles());
-    let weights = crate::core::areas::cotan_weights(p, mesh.triangles(), topology);
+    let areas = crate::core::mesh::areas::mixed_areas(p, mesh.triangles());
+    let weights = crate::core::mesh::areas::cotan_weights(p, mesh.triangles(), topology);
     let mut laplacian = vec![DVec3::ZERO; p.len()];
     for (e, &[a, b]) in topology.edges().iter().enumerate() {
         let (a, b) = (a as usize, b as usize);

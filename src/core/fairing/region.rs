@@ -2,7 +2,7 @@
 
 use glam::{DMat4, DVec2, DVec3};
 
-use crate::core::topology::Topology;
+use crate::core::mesh::topology::Topology;
 
 /// Why a region cannot be faired.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]

@@ -12,7 +12,7 @@ use super::report::PredictionReport;
 use super::targets::RunTarget;
 use super::{anisotropy, choice, predict, region, FairingError};
 use crate::core::light::LightArray;
-use crate::core::surface::Surface;
+use crate::core::mesh::surface::Surface;
 
 /// Field targets take over from the OGH curves (where [`TargetSource::Predicted`] was asked for but no
 /// prediction can be made) where the runs through the region,

@@ -5,8 +5,8 @@ use glam::DVec3;
 
 use super::patch::Patch;
 use crate::core::dense::solve_dense;
+use crate::core::fairing::ogh::Ogh;
 use crate::core::highlight::{HighlightModel, NodeSite};
-use crate::core::ogh::Ogh;
 
 /// A run of a highlight line through the region, with the curve its inside nodes should follow.
 #[derive(Debug, Clone)]

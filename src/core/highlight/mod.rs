@@ -4,6 +4,7 @@
 //! Extraction takes the topology and the vertex normals as inputs instead of computing them, so sweeping the
 //! light array re-runs only the per-light work.
 
+pub mod export;
 mod field;
 mod model;
 mod node;

@@ -7,7 +7,7 @@ use super::field::HighlightField;
 use super::node::{Node, NodeSite};
 use super::polyline::{chain, Polyline};
 use crate::core::light::LightArray;
-use crate::core::topology::Topology;
+use crate::core::mesh::topology::Topology;
 
 /// Most nodes one extraction may produce (about 2 GB of model). Near a silhouette the highlight distance
 /// grows without bound and an edge can cross millions of sources; past this budget the light array is

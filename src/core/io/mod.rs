@@ -14,14 +14,14 @@ mod off;
 mod outputs;
 mod ply;
 mod stl;
+pub mod weld;
 
 use std::path::{Path, PathBuf};
 
 use glam::DVec3;
 
+use super::mesh::normals::vertex_normals;
 use super::mesh::{Mesh, MeshError};
-use super::normals::vertex_normals;
-use super::weld;
 
 pub use file_identity::{same_file, FileIdentity};
 pub use outputs::{check_output_paths, write_files_atomically};

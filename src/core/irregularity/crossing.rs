@@ -11,7 +11,7 @@ use super::score::score_lines_with;
 use super::spot::{find_spots, touching, Spot};
 use crate::core::highlight::HighlightModel;
 use crate::core::light::LightArray;
-use crate::core::surface::Surface;
+use crate::core::mesh::surface::Surface;
 
 /// Most crossing spots looked at, per crossing array that gives lines (one budget for all, worst first).
 const MAX_CROSSING_SPOTS: usize = 64;

@@ -7,7 +7,7 @@ use rayon::prelude::*;
 use super::smoothing::{smooth, Ends};
 use crate::core::dense::solve_dense;
 use crate::core::highlight::{HighlightModel, NodeSite, Polyline};
-use crate::core::topology::Topology;
+use crate::core::mesh::topology::Topology;
 
 /// The score above which a spot is reported as irregular, calibrated on the quality benchmark (every defect
 /// scores above it, every clean surface below; `tests/irregularity.rs` pins both).

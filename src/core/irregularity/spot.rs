@@ -6,7 +6,7 @@ use glam::DVec3;
 
 use super::score::LineScores;
 use crate::core::highlight::{HighlightModel, NodeSite};
-use crate::core::topology::Topology;
+use crate::core::mesh::topology::Topology;
 
 /// Fraction of the threshold (or of the worst score, if lower) a node needs to belong to a spot: low, so a
 /// spot spans the whole disturbance, not only its peak.

@@ -6,7 +6,7 @@ use glam::DVec3;
 use super::spot::touching;
 use super::spot::Spot;
 use crate::core::fairing::region::{movable_vertices, rings_from, Region, RegionError};
-use crate::core::topology::Topology;
+use crate::core::mesh::topology::Topology;
 
 /// How far the region reaches past the spot's nodes, in line spacings: the surface is disturbed a little
 /// beyond where the lines visibly are.

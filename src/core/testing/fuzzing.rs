@@ -11,8 +11,8 @@ use glam::DVec3;
 use crate::core::fairing::{self, FairingParams, Region};
 use crate::core::io::{self, FileFormat, LoadOptions};
 use crate::core::light::LightArray;
+use crate::core::mesh::surface::Surface;
 use crate::core::mesh::Mesh;
-use crate::core::surface::Surface;
 
 /// Loads `data` as a `format` file named `name`; a loaded mesh must be finite and consistent, and must
 /// survive topology, normals and the highlight model.

@@ -4,9 +4,9 @@ use std::fmt::Write as _;
 
 use serde::Serialize;
 
-use super::highlight::{HighlightModel, NodeSite};
-use super::light::LightArray;
-use super::topology::Topology;
+use super::{HighlightModel, NodeSite};
+use crate::core::light::LightArray;
+use crate::core::mesh::Topology;
 
 #[derive(Serialize)]
 struct NodeJson {

@@ -2,11 +2,11 @@
 
 use glam::DVec3;
 
-use super::highlight::{self, HighlightError, HighlightModel};
-use super::light::LightArray;
-use super::mesh::{robust_distance, Mesh, MeshError};
 use super::normals::vertex_normals;
 use super::topology::Topology;
+use super::{robust_distance, Mesh, MeshError};
+use crate::core::highlight::{self, HighlightError, HighlightModel};
+use crate::core::light::LightArray;
 
 /// A mesh with its topology (built once) and vertex normals (rebuilt only when vertices move).
 ///
@@ -67,7 +67,7 @@ impl Surface {
     /// ([`crate::core::features::sharp_edges`] at [`crate::core::features::SHARP_ANGLE_DEGREES`]).
     pub fn sharp_edges(&self) -> &[bool] {
         self.sharp_edges.get_or_init(|| {
-            super::features::sharp_edges(&self.mesh, &self.topology, super::features::SHARP_ANGLE_DEGREES)
+            crate::core::features::sharp_edges(&self.mesh, &self.topology, crate::core::features::SHARP_ANGLE_DEGREES)
         })
     }
 

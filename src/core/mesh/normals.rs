@@ -2,7 +2,7 @@
 
 use glam::DVec3;
 
-use super::mesh::Mesh;
+use super::Mesh;
 
 /// Un-normalized triangle normal `(b - a) × (c - a)`: its length is twice the area, so summing these weights
 /// each triangle by its area.

@@ -1,6 +1,6 @@
 //! Mesh connectivity, built once per mesh and shared by normals, highlight lines and fairing.
 
-use super::mesh::Mesh;
+use super::Mesh;
 
 /// Connectivity of a triangle mesh: unique edges, triangle→edge and edge→triangle incidence, vertex one-rings
 /// and vertex→triangle incidence (all in compressed sparse row form), and the boundary and non-manifold
