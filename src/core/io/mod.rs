@@ -14,6 +14,7 @@ mod off;
 mod outputs;
 mod ply;
 mod stl;
+mod tokens;
 pub mod weld;
 
 use std::path::{Path, PathBuf};

@@ -12,7 +12,7 @@
 
 use glam::DVec3;
 
-use super::stl::shown;
+use super::tokens::shown;
 use super::{Backing, RawMesh};
 
 /// Least bytes one vertex line takes (`0 0 0` and a line end).

@@ -14,7 +14,7 @@
 
 use glam::DVec3;
 
-use super::stl::shown;
+use super::tokens::{shown, Token, Tokens};
 use super::{Backing, RawMesh};
 
 /// How the body of a PLY file is encoded.
@@ -153,7 +153,7 @@ pub(crate) fn parse(bytes: &[u8]) -> Result<RawMesh, String> {
     check_counts(&elements, encoding, body.len())?;
     let mut warnings = Vec::new();
     if encoding == Encoding::Ascii {
-        let mut tokens = Tokens { bytes: body, pos: 0, line: lines + 1 };
+        let mut tokens = Tokens::at_line(body, lines + 1);
         for e in &mut elements {
             read_ascii(e, &mut tokens)?;
         }
@@ -541,32 +541,6 @@ fn check_counts(elements: &[Element], encoding: Encoding, body_len: usize) -> Re
     Ok(())
 }
 
-/// Splits the ascii body into whitespace-separated words, counting lines.
-struct Tokens<'a> {
-    bytes: &'a [u8],
-    pos: usize,
-    line: usize,
-}
-
-impl<'a> Tokens<'a> {
-    fn next_token(&mut self) -> Option<(&'a [u8], usize)> {
-        while let Some(&b) = self.bytes.get(self.pos) {
-            if !b.is_ascii_whitespace() {
-                break;
-            }
-            if b == b'\n' {
-                self.line += 1;
-            }
-            self.pos += 1;
-        }
-        let start = self.pos;
-        while self.bytes.get(self.pos).is_some_and(|b| !b.is_ascii_whitespace()) {
-            self.pos += 1;
-        }
-        (self.pos > start).then(|| (&self.bytes[start..self.pos], self.line))
-    }
-}
-
 /// Parses one ascii value of type `t` (integers may be written as integral decimals such as `3.0`).
 fn ascii_value(text: &[u8], t: Scalar) -> Option<f64> {
     let s = std::str::from_utf8(text).ok()?;
@@ -602,7 +576,7 @@ fn read_ascii(e: &mut Element, tokens: &mut Tokens) -> Result<(), String> {
     for r in 0..count {
         for p in &e.properties {
             let mut value = |t: Scalar, what: &str| -> Result<f64, String> {
-                let (text, line) = tokens
+                let Token { text, line } = tokens
                     .next_token()
                     .ok_or_else(|| format!("the file ends inside '{name}' {r} of {count} (truncated?)"))?;
                 ascii_value(text, t).ok_or_else(|| {

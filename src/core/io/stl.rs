@@ -12,6 +12,7 @@
 
 use glam::{DVec3, Vec3};
 
+use super::tokens::{shown, Tokens};
 use super::{Backing, RawMesh};
 
 /// Size of the binary header plus the facet count.
@@ -158,97 +159,9 @@ fn raw(positions: Vec<DVec3>, binary: bool, warnings: Vec<String>) -> RawMesh {
     }
 }
 
-/// A whitespace-separated word of the text with the line it is on.
-struct Token<'a> {
-    text: &'a [u8],
-    line: usize,
-}
-
-/// Splits text into whitespace-separated words, counting lines.
-struct Tokens<'a> {
-    bytes: &'a [u8],
-    pos: usize,
-    line: usize,
-}
-
-impl<'a> Tokens<'a> {
-    fn new(bytes: &'a [u8]) -> Self {
-        let bytes = bytes.strip_prefix(b"\xEF\xBB\xBF").unwrap_or(bytes);
-        Self { bytes, pos: 0, line: 1 }
-    }
-
-    /// Skips whitespace; returns the next word, or `None` at the end.
-    fn next_token(&mut self) -> Option<Token<'a>> {
-        while let Some(&b) = self.bytes.get(self.pos) {
-            if !b.is_ascii_whitespace() {
-                break;
-            }
-            if b == b'\n' {
-                self.line += 1;
-            }
-            self.pos += 1;
-        }
-        if self.pos >= self.bytes.len() {
-            return None;
-        }
-        let start = self.pos;
-        while self.bytes.get(self.pos).is_some_and(|b| !b.is_ascii_whitespace()) {
-            self.pos += 1;
-        }
-        Some(Token { text: &self.bytes[start..self.pos], line: self.line })
-    }
-
-    /// Skips the words left on the current line (the name after `solid` / `endsolid`), stopping early at
-    /// a keyword of `stop` so a file written on one line still parses.
-    fn skip_name(&mut self, stop: &[&[u8]]) {
-        let line = self.line;
-        loop {
-            let before = (self.pos, self.line);
-            match self.next_token() {
-                Some(t) if t.line == line && !stop.iter().any(|k| t.text.eq_ignore_ascii_case(k)) => {}
-                Some(_) => {
-                    (self.pos, self.line) = before;
-                    return;
-                }
-                None => return,
-            }
-        }
-    }
-
-    /// The next word, which must be the keyword `want` (any case).
-    fn expect(&mut self, want: &str, context: &str) -> Result<(), String> {
-        match self.next_token() {
-            Some(t) if t.text.eq_ignore_ascii_case(want.as_bytes()) => Ok(()),
-            Some(t) => Err(format!("line {}: expected '{want}' {context}, found '{}'", t.line, shown(t.text))),
-            None => Err(format!("the file ends {context}, where '{want}' was expected (truncated?)")),
-        }
-    }
-
-    /// The next word as a number.
-    fn number(&mut self, what: &str, context: &str) -> Result<f64, String> {
-        match self.next_token() {
-            Some(t) => std::str::from_utf8(t.text)
-                .ok()
-                .and_then(|s| s.parse::<f64>().ok())
-                .ok_or_else(|| format!("line {}: {what} {context} is not a number: '{}'", t.line, shown(t.text))),
-            None => Err(format!("the file ends inside {context} (truncated?)")),
-        }
-    }
-}
-
-/// A word as it may appear in a one-line message: lossy UTF-8, control characters escaped, at most 40 characters.
-pub(super) fn shown(text: &[u8]) -> String {
-    let s: String = String::from_utf8_lossy(text).chars().flat_map(char::escape_default).collect();
-    if s.chars().count() > 40 {
-        format!("{}...", s.chars().take(40).collect::<String>())
-    } else {
-        s
-    }
-}
-
 /// Reads an ascii STL: any number of `solid ... endsolid` blocks of triangular facets.
 fn parse_ascii(bytes: &[u8]) -> Result<RawMesh, String> {
-    let mut tokens = Tokens::new(bytes);
+    let mut tokens = Tokens::new(bytes.strip_prefix(b"\xEF\xBB\xBF").unwrap_or(bytes));
     let mut positions: Vec<DVec3> = Vec::new();
     let mut warnings = Vec::new();
     let mut facet = 0usize;
