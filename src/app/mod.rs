@@ -4,36 +4,32 @@
 mod camera;
 mod curvature_view;
 mod document;
-mod fairing_worker;
 mod history;
-mod latest_worker;
 mod light_controls;
-mod loader;
 mod panels;
 mod quality_summary;
-mod recovery;
-mod scene_jobs;
 mod sheen_app;
 mod targets_display;
 mod tools;
 mod ui;
 mod viewport_callback;
+mod workers;
 
 use std::path::PathBuf;
 
 pub use camera::{Camera, StandardView, UpAxis};
 pub use document::Document;
 pub use history::{Change, History};
-pub use latest_worker::{LatestWorker, Waker};
 pub use light_controls::{Axis, LightControls, DEFAULT_GRAZING_DEG};
 pub use quality_summary::QualitySummary;
-pub use recovery::{Recovery, RecoveryRecord};
-pub use scene_jobs::{
-    extract_highlights, heat_color, HighlightJob, HighlightResult, Irregularities, PreviewResult, SampledTarget,
-};
 pub use sheen_app::{DisplayState, Notice, PendingAction, Prompt, SheenApp, ViewMode};
 pub use targets_display::TargetsDisplay;
 pub use tools::{LassoStroke, SelectMode, Tool};
+pub use workers::latest_worker::{LatestWorker, Waker};
+pub use workers::recovery::{Recovery, RecoveryRecord};
+pub use workers::scene_jobs::{
+    extract_highlights, heat_color, HighlightJob, HighlightResult, Irregularities, PreviewResult, SampledTarget,
+};
 
 /// The window's options: size, title, and the wgpu renderer.
 pub fn native_options() -> eframe::NativeOptions {

@@ -9,18 +9,18 @@ use glam::DVec3;
 
 use super::camera::{Camera, UpAxis};
 use super::document::Document;
-use super::fairing_worker::{FairingEvent, FairingJob};
 use super::history::{Change, History};
-use super::latest_worker::{LatestWorker, Waker};
 use super::light_controls::{light_segments, Axis, LightControls};
-use super::loader::LoadJob;
 use super::quality_summary::QualitySummary;
-use super::recovery::{Recovery, RecoveryRecord};
-use super::scene_jobs::{
+use super::tools::{LassoStroke, SelectMode, Tool};
+use super::workers::fairing_worker::{FairingEvent, FairingJob};
+use super::workers::latest_worker::{LatestWorker, Waker};
+use super::workers::loader::LoadJob;
+use super::workers::recovery::{Recovery, RecoveryRecord};
+use super::workers::scene_jobs::{
     extract_highlights, preview_region, HighlightJob, HighlightResult, Irregularities, PreviewJob, PreviewResult,
     SampledTarget,
 };
-use super::tools::{LassoStroke, SelectMode, Tool};
 use crate::core::fairing::{FairingParams, IterationFigures, Region};
 use crate::core::irregularity::{touching, widen_with_crossing_arrays, Spot};
 use crate::core::mesh::normals::vertex_normals_of;
@@ -160,7 +160,7 @@ pub struct SheenApp {
     pub(crate) generation: u64,
     pub(crate) highlight_generation: u64,
     pub(crate) highlight_seconds: f64,
-    pub(crate) highlight_stats: super::scene_jobs::HighlightStats,
+    pub(crate) highlight_stats: super::workers::scene_jobs::HighlightStats,
     pub(crate) highlight_error: Option<String>,
     pub(crate) preview_generation: u64,
     pub(crate) preview: Option<PreviewResult>,

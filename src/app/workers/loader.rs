@@ -6,7 +6,7 @@ use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::mpsc::{channel, Receiver};
 use std::sync::Arc;
 
-use super::document::Document;
+use crate::app::document::Document;
 use super::latest_worker::{panic_message, Waker};
 use crate::core::io::{self, FileFormat, LoadOptions};
 use crate::core::Surface;

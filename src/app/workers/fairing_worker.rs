@@ -7,8 +7,8 @@ use std::sync::Arc;
 
 use glam::DVec3;
 
+use crate::app::quality_summary::QualitySummary;
 use super::latest_worker::{panic_message, Waker};
-use super::quality_summary::QualitySummary;
 use super::scene_jobs::SampledTarget;
 use crate::core::fairing::{self, FairingOutcome, FairingParams, IterationFigures, Region};
 use crate::core::{LightArray, Surface};

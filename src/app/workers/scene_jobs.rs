@@ -374,7 +374,7 @@ mod tests {
         let mut after = before.clone();
         after.set_positions(out.positions).expect("positions");
         let summary =
-            super::super::QualitySummary::measure(&before, &after, &case.region, &case.lights, &result.targets, 0.0);
+            crate::app::QualitySummary::measure(&before, &after, &case.region, &case.lights, &result.targets, 0.0);
         assert!(
             summary.target_rms_after < 0.25 * summary.target_rms_before,
             "deviation from the targets {:.4} s -> {:.4} s",
