@@ -12,11 +12,11 @@
 //! known lines (RMS distance across the lines, in spacings) gives the targets; when it is the baseline's
 //! fill, the run is the baseline.
 //!
-//! The same candidate, applied to the region, moves the region's lines by some amount. When that change is
-//! no larger than the candidate's own validation error, the defect is within what any prediction can tell
-//! from its surroundings, and fairing towards it is as likely to make the region worse as better: the run
-//! says so ([`TargetChoice::do_no_harm`]) and leaves the region as it is, and the app proposes the baseline
-//! or a larger region.
+//! The same candidate, applied to the region, moves the region's lines by some amount (its change c). Where
+//! c does not exceed √2 times the candidate's own validation error e ([`improves`]: the deviations add in
+//! squares), the defect is within what any prediction can tell from its surroundings, and fairing towards it
+//! is as likely to make the region worse as better: the run says so ([`TargetChoice::do_no_harm`]) and
+//! leaves the region as it is, and the app proposes the baseline or a larger region.
 
 use std::sync::atomic::AtomicBool;
 
@@ -273,7 +273,8 @@ pub fn validate(
 /// What [`validate`] found, with what is needed to build the chosen targets.
 #[derive(Debug, Clone)]
 pub struct Validation {
-    /// The scores and the choice (its `change` is filled in by [`measure_change`]).
+    /// The scores and the choice (its `change` is filled in by the caller, `resolve`, once the chosen
+    /// source's lines in the region are drawn).
     pub choice: TargetChoice,
     /// The anisotropic Laplacian the anisotropic fills used.
     pub anisotropy: Anisotropy,

@@ -135,7 +135,7 @@ pub enum Residual {
     /// Only the part across the target curve, `|(I − T Tᵀ)(G − G̃)|` with T the curve's tangent: a
     /// first-order distance to the curve. A node cannot slide along the line independently (it is tied to
     /// its edge), so the along-line part of the point residual only fights the fairness term and bends the
-    /// line; dropping it is Sheen's improvement (see docs/decisions.md).
+    /// line; dropping it is Sheen's improvement (docs/decisions.md, "Residual across the target curve only").
     #[default]
     Normal,
 }

@@ -52,7 +52,7 @@ pub const BORDER_RINGS: u32 = 3;
 /// The predictions from the margin and from twice the margin were trusted where they agree to this RMS, in
 /// spacings: the default's rule before [`TargetSource::Auto`] chose by validation, now only reported (with
 /// [`Prediction::trusted`]) for an explicit [`TargetSource::Predicted`]. Calibrated on the quality
-/// benchmark and on dents in cylinders and spheres (docs/decisions.md, "Trust").
+/// benchmark and on dents in cylinders and spheres (docs/experiments.md, "Trust").
 pub const SPREAD_LIMIT: f64 = 0.05;
 
 /// The predicted target field of each light array, with how far it can be trusted.

@@ -138,8 +138,7 @@ pub fn resolve_targets(
 /// [`TargetSource::Auto`] by validation ([`choice`]): scores every candidate on the hidden band, builds the
 /// winner's targets into `prepared` and returns the mode they need ([`TargetSource::Baseline`] for the
 /// baseline's fill, or where no candidate tells the defect from its surroundings); `Ok(None)` where the
-/// band cannot be hidden or the winner's targets cannot be built (the caller falls back to the prediction's
-/// spread).
+/// band cannot be hidden or the winner's targets cannot be built (the caller then runs the baseline).
 fn choose_by_validation(
     surface: &Surface,
     prepared: &mut Prepared,

@@ -9,8 +9,10 @@ use crate::core::dense::solve_dense;
 use crate::core::highlight::{HighlightModel, NodeSite, Polyline};
 use crate::core::mesh::topology::Topology;
 
-/// The score above which a spot is reported as irregular, calibrated on the quality benchmark (every defect
-/// scores above it, every clean surface below; `tests/irregularity.rs` pins both).
+/// The score above which a spot is reported as irregular, calibrated on the quality benchmark: every clean
+/// surface scores below it, and every defect above it but the two broad dents (on the fender and on the
+/// coarse mesh), which `tests/irregularity.rs` allows below it and which Suggest region still finds from the
+/// worst spot.
 pub const DEFAULT_THRESHOLD: f64 = 0.1;
 
 /// Smoothing of the line before it is judged, in mean edge lengths of the mesh: removes the kinks and the
@@ -57,10 +59,11 @@ impl LineScores {
 
 /// Scores every polyline of `model` (extracted on a mesh with these positions, topology and vertex normals).
 ///
-/// At each node the score is `|κ_g − κ̄_g| · d`: the line's geodesic curvature `κ_g` (the bending within the
-/// surface, after smoothing away the mesh's kinks) minus its trend `κ̄_g` over about one line spacing, times
-/// the local spacing `d` of the lines. It has no unit and does not change when the model is scaled or
-/// remeshed finer; a value of 1 means the line bends away from its trend by one radian per line spacing.
+/// At each node the score is how far the line strays sideways (across itself, within the surface) from a
+/// local cubic fit over windows of [`WINDOWS`] line spacings, in local spacings `d` of the lines, less what
+/// the doubled window predicts for a fair line (a cubic's miss grows with the fourth power of the window, a
+/// defect's stops growing once the window spans it); the largest excess over the windows counts. It has no
+/// unit and does not change when the model is scaled or remeshed finer.
 pub fn score_lines(positions: &[DVec3], topology: &Topology, normals: &[DVec3], model: &HighlightModel) -> LineScores {
     score_lines_with(positions, topology, normals, model, &[])
 }
