@@ -6,8 +6,8 @@ use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::mpsc::{channel, Receiver};
 use std::sync::Arc;
 
-use crate::app::document::Document;
 use super::latest_worker::{panic_message, Waker};
+use crate::app::document::Document;
 use crate::core::io::{self, FileFormat, LoadOptions};
 use crate::core::Surface;
 
