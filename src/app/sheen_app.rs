@@ -368,18 +368,8 @@ impl SheenApp {
                 irregularities: None,
             });
         let preview_worker =
-            LatestWorker::spawn_cancellable("sheen preview", Arc::clone(&waker), preview_region, |msg| PreviewResult {
-                generation: 0,
-                region_vertices: 0,
-                movable: Err(format!("region preview failed: {msg}")),
-                crossing_runs: 0,
-                untargeted: Vec::new(),
-                targets: Vec::new(),
-                target_source: None,
-                prediction: None,
-                choice: None,
-                lines: Arc::new(LineData::default()),
-                error: None,
+            LatestWorker::spawn_cancellable("sheen preview", Arc::clone(&waker), preview_region, |msg| {
+                PreviewResult::empty(0, 0, Err(format!("region preview failed: {msg}")))
             });
         Self {
             doc: None,

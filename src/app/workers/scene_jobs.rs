@@ -217,21 +217,29 @@ pub struct PreviewResult {
 /// Points per drawn target curve.
 const TARGET_SAMPLES: usize = 48;
 
+impl PreviewResult {
+    /// A preview with no lines, targets or choice yet: what a region without vertices shows, where a run
+    /// starts filling in, and what a failed preview reports (its `movable` says why).
+    pub fn empty(generation: u64, region_vertices: usize, movable: Result<Arc<Vec<u32>>, String>) -> Self {
+        Self {
+            generation,
+            region_vertices,
+            movable,
+            crossing_runs: 0,
+            untargeted: Vec::new(),
+            targets: Vec::new(),
+            target_source: None,
+            prediction: None,
+            choice: None,
+            lines: Arc::new(LineData { generation, instances: Vec::new() }),
+            error: None,
+        }
+    }
+}
+
 /// Runs a [`PreviewJob`]; `cancel` (a newer preview was asked for) stops its surface prediction early.
 pub fn preview_region(job: PreviewJob, cancel: &AtomicBool) -> PreviewResult {
-    let mut result = PreviewResult {
-        generation: job.generation,
-        region_vertices: job.region.len(),
-        movable: Err(String::new()),
-        crossing_runs: 0,
-        untargeted: Vec::new(),
-        targets: Vec::new(),
-        target_source: None,
-        prediction: None,
-        choice: None,
-        lines: Arc::new(LineData { generation: job.generation, instances: Vec::new() }),
-        error: None,
-    };
+    let mut result = PreviewResult::empty(job.generation, job.region.len(), Err(String::new()));
     if job.region.is_empty() {
         return result;
     }
