@@ -43,7 +43,7 @@
 //! # Layout
 //!
 //! This file holds the types both directions share (the backing a save needs, buffers, accessor layouts,
-//! instances); `load` reads, `save` writes, and `uri` decodes `data:` URIs and percent-coding and reads an
+//! instances); `load` reads (the placed primitives through `loader::Loader`), `save` writes, and `uri` decodes `data:` URIs and percent-coding and reads an
 //! external buffer confined to the file's folder.
 
 use std::collections::HashMap;
@@ -52,6 +52,7 @@ use std::path::PathBuf;
 use glam::DMat4;
 
 mod load;
+mod loader;
 mod save;
 mod uri;
 
