@@ -43,8 +43,8 @@
 //! # Layout
 //!
 //! This file holds the types both directions share (the backing a save needs, buffers, accessor layouts,
-//! instances); `load` reads (the placed primitives through `loader::Loader`), `save` writes, and `uri` decodes `data:` URIs and percent-coding and reads an
-//! external buffer confined to the file's folder.
+//! instances); `load` reads (the placed primitives through `loader::Loader`), `save` writes, and `uri`
+//! decodes `data:` URIs and percent-coding and reads an external buffer confined to the file's folder.
 
 use std::collections::HashMap;
 use std::path::PathBuf;
