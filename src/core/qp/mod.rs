@@ -83,6 +83,7 @@
 mod direct;
 mod factor;
 mod matrix;
+mod run;
 mod solver;
 mod update;
 
