@@ -12,35 +12,22 @@ use super::document::Document;
 use super::history::{Change, History};
 use super::light_controls::{light_segments, Axis, LightControls};
 use super::quality_summary::QualitySummary;
-use super::tools::{LassoStroke, SelectMode, Tool};
+use super::state::scene::LightKey;
+use super::state::{BrushStroke, Derived, Fairing, Inspection, RegionEdit, RunningFair, Scene, View};
+pub use super::state::{DisplayState, ViewMode};
+use super::tools::SelectMode;
 use super::workers::fairing_worker::{FairingEvent, FairingJob};
-use super::workers::latest_worker::{LatestWorker, Waker};
+use super::workers::latest_worker::Waker;
 use super::workers::loader::LoadJob;
 use super::workers::recovery::{Recovery, RecoveryRecord};
-use super::workers::scene_jobs::{
-    extract_highlights, preview_region, HighlightJob, HighlightResult, Irregularities, PreviewJob, PreviewResult,
-    SampledTarget,
-};
-use crate::core::fairing::{FairingParams, IterationFigures, Region};
+use super::workers::scene_jobs::{HighlightJob, Irregularities, PreviewJob, PreviewResult, SampledTarget};
+use crate::core::fairing::{FairingParams, Region};
 use crate::core::irregularity::{touching, widen_with_crossing_arrays, Spot};
 use crate::core::mesh::normals::vertex_normals_of;
 use crate::core::session::{Session, SessionFairing, SESSION_VERSION};
 use crate::core::LightArray;
 
-use crate::render::{DisplaySettings, LineData, LineInstance, MeshData, RegionMark};
-
-/// What the viewport shows on the surface.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
-pub enum ViewMode {
-    /// Shading only.
-    Shaded,
-    /// The exact highlight polylines of the core over the shading.
-    Polylines,
-    /// Per-pixel highlight stripes (eq. 1 in the fragment shader).
-    PerPixel,
-    /// Per-pixel reflection lines of the light array, seen from the camera.
-    Reflection,
-}
+use crate::render::{LineData, LineInstance, MeshData, RegionMark};
 
 /// A message shown in the window.
 #[derive(Debug, Clone, PartialEq)]
@@ -70,21 +57,6 @@ pub enum Prompt {
     OpenSessionPath(String),
 }
 
-/// The app's part of a project file: how the review looked.
-#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
-pub struct DisplayState {
-    /// The camera.
-    pub camera: Camera,
-    /// The light array controls.
-    pub light: LightControls,
-    /// The crossed second array.
-    pub crossed: bool,
-    /// Display mode.
-    pub view_mode: ViewMode,
-    /// Smooth or flat.
-    pub shading: crate::render::Shading,
-}
-
 /// What waits for the unsaved-changes prompt.
 #[derive(Debug, Clone, PartialEq)]
 pub enum PendingAction {
@@ -98,89 +70,34 @@ pub enum PendingAction {
     Demo,
 }
 
-/// A brush stroke in progress: the region before it (the stroke is one undo step) and the depth buffer of
-/// the view it is painted in.
-pub(crate) struct BrushStroke {
-    pub(crate) before: Region,
-    pub(crate) depth: crate::core::mesh::visibility::DepthBuffer,
-    pub(crate) erase: bool,
-}
-
-/// A fairing in progress.
-pub(crate) struct RunningFair {
-    pub(crate) job: FairingJob,
-    pub(crate) figures: Vec<IterationFigures>,
-    pub(crate) region: Region,
-    pub(crate) started: Instant,
-}
-
 /// The Sheen window.
 pub struct SheenApp {
     pub(crate) doc: Option<Document>,
-    pub(crate) camera: Camera,
-    pub(crate) light: LightControls,
-    pub(crate) crossed: bool,
-    pub(crate) view_mode: ViewMode,
-    pub(crate) display: DisplaySettings,
-    pub(crate) show_light_array: bool,
-    pub(crate) targets_display: super::targets_display::TargetsDisplay,
-    pub(crate) show_colormap: bool,
-    /// The Mesh panel's weld tolerance; `None` until the panel proposes one for the open mesh.
+    /// Camera, light arrays and display options.
+    pub(crate) view: View,
+    /// The region, its tools and the undo history.
+    pub(crate) region_edit: RegionEdit,
+    /// Fairing parameters, the run in progress and the region preview.
+    pub(crate) fairing: Fairing,
+    /// The irregularity finder.
+    pub(crate) inspection: Inspection,
+    /// What the viewport draws, derived from the rest.
+    pub(crate) scene: Scene,
+    /// The tolerance of the last seam weld (the Mesh panel's field).
     pub(crate) weld_tolerance: Option<f64>,
-    pub(crate) curvature: super::curvature_view::CurvatureView,
-    pub(crate) show_before: bool,
-    pub(crate) tool: Tool,
-    pub(crate) lasso: Option<LassoStroke>,
-    pub(crate) dragging_handle: bool,
-    pub(crate) region: Region,
-    pub(crate) history: History,
-    pub(crate) params: FairingParams,
-    pub(crate) fair: Option<RunningFair>,
-    pub(crate) last_figures: Vec<IterationFigures>,
-    pub(crate) summary: Option<QualitySummary>,
-    pub(crate) highlight_worker: LatestWorker<HighlightJob, HighlightResult>,
-    pub(crate) preview_worker: LatestWorker<PreviewJob, PreviewResult>,
     pub(crate) loader: Option<LoadJob>,
     pub(crate) notices: Vec<Notice>,
     pub(crate) prompt: Option<Prompt>,
     pub(crate) allow_close: bool,
     pub(crate) waker: Waker,
-    // What the viewport draws.
-    pub(crate) mesh_data: Arc<MeshData>,
-    pub(crate) mesh_stale: bool,
-    pub(crate) highlight_lines: Arc<LineData>,
-    pub(crate) preview_lines: Arc<LineData>,
-    /// `preview_lines` drawn faint ([`super::targets_display::faint`]).
-    pub(crate) preview_lines_faint: Arc<LineData>,
-    /// The highlight lines as they were before the last fairing, in [`super::targets_display::BEFORE_COLOR`]
-    /// (drawn under the faired ones when *Show before* is on); empty when unknown.
-    pub(crate) before_lines: Arc<LineData>,
-    pub(crate) light_lines: Arc<LineData>,
-    pub(crate) preview_positions: Option<Vec<DVec3>>,
-    pub(crate) generation: u64,
-    pub(crate) highlight_generation: u64,
-    pub(crate) highlight_seconds: f64,
-    pub(crate) highlight_stats: super::workers::scene_jobs::HighlightStats,
-    pub(crate) highlight_error: Option<String>,
-    pub(crate) preview_generation: u64,
-    pub(crate) preview: Option<PreviewResult>,
-    pub(crate) last_light: Option<(LightControls, bool, Option<u64>)>,
-    pub(crate) find_irregularities: bool,
-    pub(crate) irregularity_threshold: f64,
-    pub(crate) irregularities: Option<Irregularities>,
-    pub(crate) irregularities_generation: u64,
-    pub(crate) selected_spot: Option<usize>,
     pub(crate) frame_ms: f32,
     pub(crate) last_frame: Option<Instant>,
     pub(crate) viewport_size_px: [u32; 2],
     pub(crate) viewport_rect: egui::Rect,
-    pub(crate) colormap_max: f64,
     pub(crate) title: String,
     pub(crate) recovery: Option<Recovery>,
     pub(crate) recovering: Option<RecoveryRecord>,
     pub(crate) pending_session: Option<Session>,
-    pub(crate) brush_stroke: Option<BrushStroke>,
-    pub(crate) brush_radius_px: f32,
     pub(crate) has_gpu: bool,
     pub(crate) render_state: Option<egui_wgpu::RenderState>,
     pub(crate) pixels_per_point: f32,
@@ -222,18 +139,19 @@ impl SheenApp {
     pub fn session(&self) -> Option<Session> {
         let doc = self.doc.as_ref()?;
         let display = DisplayState {
-            camera: self.camera,
-            light: self.light,
-            crossed: self.crossed,
-            view_mode: self.view_mode,
-            shading: self.display.shading,
+            camera: self.view.camera,
+            light: self.view.light,
+            crossed: self.view.crossed,
+            view_mode: self.view.view_mode,
+            shading: self.view.display.shading,
         };
         Some(Session {
             version: SESSION_VERSION,
             mesh: doc.source_path.clone(),
             lights: self.lights().iter().map(LightArray::to_json).collect(),
-            region: (!self.region.is_empty()).then(|| self.region.to_description(&doc.loaded.source_of_vertex)),
-            fairing: SessionFairing::from(&self.params),
+            region: (!self.region_edit.region.is_empty())
+                .then(|| self.region_edit.region.to_description(&doc.loaded.source_of_vertex)),
+            fairing: SessionFairing::from(&self.fairing.params),
             display: serde_json::to_value(display).unwrap_or(serde_json::Value::Null),
         })
     }
@@ -264,13 +182,13 @@ impl SheenApp {
     fn apply_pending_session(&mut self) {
         let Some(session) = self.pending_session.take() else { return };
         let Some(doc) = &self.doc else { return };
-        self.params = session.fairing.params();
+        self.fairing.params = session.fairing.params();
         if let Ok(display) = serde_json::from_value::<DisplayState>(session.display.clone()) {
-            self.camera = display.camera;
-            self.light = display.light;
-            self.crossed = display.crossed;
-            self.view_mode = display.view_mode;
-            self.display.shading = display.shading;
+            self.view.camera = display.camera;
+            self.view.light = display.light;
+            self.view.crossed = display.crossed;
+            self.view.view_mode = display.view_mode;
+            self.view.display.shading = display.shading;
         }
         if let Some(r) = &session.region {
             match Region::from_description(r, doc.surface.mesh().positions(), &doc.loaded.vertex_of_source) {
@@ -278,14 +196,14 @@ impl SheenApp {
                 Err(e) => self.notify(format!("the session's region does not fit this mesh: {e}"), true),
             }
         }
-        self.last_light = None;
+        self.scene.invalidate(Derived::Lines);
         self.request_preview();
     }
 
     /// Writes the last fairing's quality report into `dir`: `NAME-report.json` (the summary, the parameters
     /// and every iteration's figures) and `NAME-report.csv` (the summary), for a design review.
     pub fn export_report(&mut self, dir: &Path) -> Result<Vec<PathBuf>, String> {
-        let summary = self.summary.ok_or("fair a region first: the report describes a fairing")?;
+        let summary = self.fairing.summary.ok_or("fair a region first: the report describes a fairing")?;
         let stem = self
             .doc
             .as_ref()
@@ -294,8 +212,8 @@ impl SheenApp {
         let json = serde_json::json!({
             "mesh": self.doc.as_ref().map(|d| d.source_path.display().to_string()),
             "summary": summary,
-            "parameters": SessionFairing::from(&self.params),
-            "iterations": self.last_figures,
+            "parameters": SessionFairing::from(&self.fairing.params),
+            "iterations": self.fairing.last_figures,
         });
         let json_path = dir.join(format!("{stem}-report.json"));
         let csv_path = dir.join(format!("{stem}-report.csv"));
@@ -358,80 +276,27 @@ impl SheenApp {
 
     /// The app without a window (tests of its logic use it directly).
     pub fn with_waker(waker: Waker) -> Self {
-        let highlight_worker =
-            LatestWorker::spawn("sheen highlights", Arc::clone(&waker), extract_highlights, |msg| HighlightResult {
-                generation: 0,
-                lines: Arc::new(LineData::default()),
-                stats: Default::default(),
-                seconds: 0.0,
-                error: Some(format!("highlight extraction failed: {msg}")),
-                irregularities: None,
-            });
-        let preview_worker =
-            LatestWorker::spawn_cancellable("sheen preview", Arc::clone(&waker), preview_region, |msg| {
-                PreviewResult::empty(0, 0, Err(format!("region preview failed: {msg}")))
-            });
         Self {
             doc: None,
-            camera: Camera::fitted(DVec3::splat(-1.0), DVec3::splat(1.0), UpAxis::Z, 1.0),
-            light: LightControls::preset(Axis::Z, Axis::X),
-            crossed: false,
-            view_mode: ViewMode::Polylines,
-            display: DisplaySettings::default(),
-            show_light_array: true,
-            targets_display: Default::default(),
-            show_colormap: false,
+            view: View::default(),
+            region_edit: RegionEdit::default(),
+            fairing: Fairing::new(&waker),
+            inspection: Inspection::default(),
+            scene: Scene::new(&waker),
             weld_tolerance: None,
-            curvature: Default::default(),
-            show_before: false,
-            tool: Tool::Navigate,
-            lasso: None,
-            dragging_handle: false,
-            region: Region::empty(0),
-            history: History::default(),
-            params: FairingParams::default(),
-            fair: None,
-            last_figures: Vec::new(),
-            summary: None,
-            highlight_worker,
-            preview_worker,
             loader: None,
             notices: Vec::new(),
             prompt: None,
             allow_close: false,
             waker,
-            mesh_data: Arc::new(MeshData::default()),
-            mesh_stale: true,
-            highlight_lines: Arc::new(LineData::default()),
-            preview_lines: Arc::new(LineData::default()),
-            preview_lines_faint: Arc::new(LineData::default()),
-            before_lines: Arc::new(LineData::default()),
-            light_lines: Arc::new(LineData::default()),
-            preview_positions: None,
-            generation: 1,
-            highlight_generation: 0,
-            highlight_seconds: 0.0,
-            highlight_stats: Default::default(),
-            highlight_error: None,
-            preview_generation: 0,
-            preview: None,
-            last_light: None,
-            find_irregularities: false,
-            irregularity_threshold: crate::core::irregularity::DEFAULT_THRESHOLD,
-            irregularities: None,
-            irregularities_generation: 0,
-            selected_spot: None,
             frame_ms: 0.0,
             last_frame: None,
             viewport_size_px: [1, 1],
             viewport_rect: egui::Rect::from_min_size(egui::Pos2::ZERO, egui::vec2(1.0, 1.0)),
-            colormap_max: 0.0,
             title: String::new(),
             recovery: None,
             recovering: None,
             pending_session: None,
-            brush_stroke: None,
-            brush_radius_px: 20.0,
             has_gpu: false,
             render_state: None,
             pixels_per_point: 1.0,
@@ -439,8 +304,7 @@ impl SheenApp {
     }
 
     fn next_generation(&mut self) -> u64 {
-        self.generation += 1;
-        self.generation
+        self.scene.next_generation()
     }
 
     /// Shows a message in the window.
@@ -472,20 +336,20 @@ impl SheenApp {
     }
 
     fn set_document(&mut self, doc: Document) {
-        if let Some(f) = &self.fair {
+        if let Some(f) = &self.fairing.fair {
             f.job.cancel();
         }
-        self.fair = None;
+        self.fairing.fair = None;
         let (min, max) = doc.surface.mesh().bounding_box();
-        self.camera = Camera::fitted(min, max, doc.up, self.viewport_aspect());
+        self.view.camera = Camera::fitted(min, max, doc.up, self.viewport_aspect());
         let up_axis = match doc.up {
             UpAxis::Y => Axis::Y,
             UpAxis::Z => Axis::Z,
         };
-        self.light = LightControls::preset(up_axis, Axis::X);
-        self.region = Region::empty(doc.surface.mesh().vertex_count());
+        self.view.light = LightControls::preset(up_axis, Axis::X);
+        self.region_edit.region = Region::empty(doc.surface.mesh().vertex_count());
         self.weld_tolerance = None;
-        self.history.clear();
+        self.region_edit.history.clear();
         for w in &doc.loaded.warnings {
             self.notices.push(Notice { text: format!("{}: {w}", doc.name), is_error: false });
         }
@@ -505,23 +369,23 @@ impl SheenApp {
     fn reset_derived(&mut self) {
         let topology_generation = self.next_generation();
         let Some(doc) = &self.doc else { return };
-        self.mesh_data = Arc::new(MeshData {
+        self.scene.mesh_data = Arc::new(MeshData {
             generation: topology_generation,
             topology_generation,
             origin_world: doc.center,
             vertices: Vec::new(),
             indices: MeshData::indices_of(doc.surface.mesh().triangles()),
         });
-        self.summary = None;
-        self.last_figures.clear();
-        self.preview = None;
-        self.preview_lines = Arc::new(LineData::default());
-        self.preview_lines_faint = Arc::new(LineData::default());
-        self.before_lines = Arc::new(LineData::default());
-        self.preview_positions = None;
-        self.show_before = false;
-        self.mesh_stale = true;
-        self.last_light = None;
+        self.fairing.summary = None;
+        self.fairing.last_figures.clear();
+        self.fairing.preview = None;
+        self.scene.preview_lines = Arc::new(LineData::default());
+        self.scene.preview_lines_faint = Arc::new(LineData::default());
+        self.scene.before_lines = Arc::new(LineData::default());
+        self.scene.preview_positions = None;
+        self.view.show_before = false;
+        self.scene.invalidate(Derived::MeshData);
+        self.scene.invalidate(Derived::Lines);
         self.request_preview();
     }
 
@@ -529,7 +393,7 @@ impl SheenApp {
     /// the change is one undo step labelled `label`, and the region is cleared (its vertices are numbered
     /// by the old mesh).
     fn apply_mesh_fix(&mut self, label: &str, fix: impl FnOnce(&Document) -> Result<MeshFix, String>) {
-        if self.fair.is_some() {
+        if self.fairing.fair.is_some() {
             self.notify("wait for the fairing to finish (or cancel it) before fixing the mesh", true);
             return;
         }
@@ -541,7 +405,7 @@ impl SheenApp {
                 return;
             }
         };
-        let before = Box::new(doc.mesh_state(&self.region));
+        let before = Box::new(doc.mesh_state(&self.region_edit.region));
         let health = Arc::new(crate::core::health::mesh_health(surface.mesh(), surface.topology()));
         let after = Box::new(super::history::MeshState {
             loaded,
@@ -550,10 +414,10 @@ impl SheenApp {
             original_positions,
             health,
         });
-        self.region = doc.set_mesh_state(&after);
+        self.region_edit.region = doc.set_mesh_state(&after);
         // The panel proposes a tolerance for the mesh as it now is.
         self.weld_tolerance = None;
-        self.history.push(Change::Mesh { label: label.into(), before, after });
+        self.region_edit.history.push(Change::Mesh { label: label.into(), before, after });
         self.notify(message, false);
         self.topology_changed();
     }
@@ -597,7 +461,7 @@ impl SheenApp {
     /// Saves to `path`. Replacing the loaded file needs `overwrite_input` (the window asks first).
     pub fn save_to(&mut self, path: &Path, overwrite_input: bool) -> Result<(), String> {
         let Some(doc) = &mut self.doc else { return Err("nothing to save".into()) };
-        if self.fair.is_some() {
+        if self.fairing.fair.is_some() {
             return Err("wait for the fairing to finish (or cancel it) before saving".into());
         }
         let warnings = doc.save(path, overwrite_input)?;
@@ -685,12 +549,12 @@ impl SheenApp {
     pub fn lights(&self) -> Vec<LightArray> {
         let Some(doc) = &self.doc else { return Vec::new() };
         let mut lights = Vec::new();
-        match self.light.to_light(doc.center, doc.radius) {
+        match self.view.light.to_light(doc.center, doc.radius) {
             Ok(l) => lights.push(l),
             Err(_) => return lights,
         }
-        if self.crossed {
-            if let Ok(l) = self.light.crossed().to_light(doc.center, doc.radius) {
+        if self.view.crossed {
+            if let Ok(l) = self.view.light.crossed().to_light(doc.center, doc.radius) {
                 lights.push(l);
             }
         }
@@ -705,62 +569,66 @@ impl SheenApp {
 
     /// The curvature shown by the colour map, or `None` when it is off.
     pub fn curvature_map(&self) -> Option<crate::core::curvature::CurvatureKind> {
-        self.curvature.kind
+        self.view.curvature.kind
     }
 
     /// Shows the curvature colour map of `kind` (or turns it off).
     pub fn set_curvature_map(&mut self, kind: Option<crate::core::curvature::CurvatureKind>) {
-        if self.curvature.kind != kind {
-            self.curvature.kind = kind;
-            self.curvature.hover = None;
-            self.mesh_stale = true;
+        if self.view.curvature.kind != kind {
+            self.view.curvature.kind = kind;
+            self.view.curvature.hover = None;
+            self.scene.invalidate(Derived::MeshData);
         }
     }
 
     /// The curvature map's colour range and the value under the pointer, where shown.
     pub fn curvature_readout(&self) -> Option<((f64, f64), Option<f64>)> {
-        self.curvature.kind.map(|_| (self.curvature.range, self.curvature.hover))
+        self.view.curvature.kind.map(|_| (self.view.curvature.range, self.view.curvature.hover))
     }
 
     /// How the targets and movable marks are drawn.
     pub fn set_targets_display(&mut self, display: super::targets_display::TargetsDisplay) {
-        self.targets_display = display;
+        self.view.targets_display = display;
     }
 
     /// The light controls as set.
     pub fn light_controls(&self) -> &LightControls {
-        &self.light
+        &self.view.light
     }
 
     /// Polylines of the lines on show, over all arrays.
     pub fn polyline_count(&self) -> usize {
-        self.highlight_stats.polylines
+        self.scene.highlight_stats.polylines
     }
 
     /// Highlight nodes the grazing cut-off left out of the lines on show, over all arrays.
     pub fn grazing_left_out(&self) -> u64 {
-        self.highlight_stats.grazing_left_out
+        self.scene.highlight_stats.grazing_left_out
     }
 
     /// The light controls (tests and the panel change them).
     pub fn light_controls_mut(&mut self) -> &mut LightControls {
-        &mut self.light
+        &mut self.view.light
     }
 
     // ----- region -----
 
     /// The current region.
     pub fn region(&self) -> &Region {
-        &self.region
+        &self.region_edit.region
     }
 
     /// Replaces the region as one undo step.
     pub(crate) fn set_region(&mut self, region: Region, label: &str) {
-        if region == self.region {
+        if region == self.region_edit.region {
             return;
         }
-        let before = std::mem::replace(&mut self.region, region);
-        self.history.push(Change::Region { label: label.into(), before, after: self.region.clone() });
+        let before = std::mem::replace(&mut self.region_edit.region, region);
+        self.region_edit.history.push(Change::Region {
+            label: label.into(),
+            before,
+            after: self.region_edit.region.clone(),
+        });
         self.request_preview();
     }
 
@@ -774,7 +642,7 @@ impl SheenApp {
                 return;
             }
         };
-        let mut region = self.region.clone();
+        let mut region = self.region_edit.region.clone();
         let label = match mode {
             SelectMode::Replace => {
                 region = picked;
@@ -801,7 +669,7 @@ impl SheenApp {
         Some(crate::core::mesh::visibility::DepthBuffer::render(
             mesh.positions(),
             mesh.triangles(),
-            self.camera.clip_from_world(aspect),
+            self.view.camera.clip_from_world(aspect),
             w as usize,
             h as usize,
         ))
@@ -821,7 +689,7 @@ impl SheenApp {
             .map(|p| glam::DVec2::new(f64::from(p.x) / wf * 2.0 - 1.0, 1.0 - f64::from(p.y) / hf * 2.0))
             .collect();
         let positions = doc.surface.mesh().positions();
-        Region::from_lasso(positions, self.camera.clip_from_world(wf / hf), &polygon_ndc, |v| {
+        Region::from_lasso(positions, self.view.camera.clip_from_world(wf / hf), &polygon_ndc, |v| {
             depth.is_visible(positions[v as usize], 2e-4)
         })
         .map_err(|e| e.to_string())
@@ -830,14 +698,14 @@ impl SheenApp {
     /// Starts a brush stroke (painting, or erasing with `erase`) at `center_px` (viewport points).
     pub fn brush_start(&mut self, center_px: egui::Pos2, erase: bool) {
         let Some(depth) = self.depth_buffer() else { return };
-        self.brush_stroke = Some(BrushStroke { before: self.region.clone(), depth, erase });
+        self.region_edit.brush_stroke = Some(BrushStroke { before: self.region_edit.region.clone(), depth, erase });
         self.brush_dab(center_px);
     }
 
     /// Paints (or erases) the visible vertices under the brush at `center_px`.
     pub fn brush_dab(&mut self, center_px: egui::Pos2) {
-        let Some(stroke) = self.brush_stroke.take() else { return };
-        let r = self.brush_radius_px;
+        let Some(stroke) = self.region_edit.brush_stroke.take() else { return };
+        let r = self.region_edit.brush_radius_px;
         let circle: Vec<egui::Pos2> = (0..24)
             .map(|i| {
                 let a = i as f32 / 24.0 * std::f32::consts::TAU;
@@ -845,21 +713,21 @@ impl SheenApp {
             })
             .collect();
         if let Ok(dab) = self.pick(&circle, &stroke.depth) {
-            self.region.combine(&dab, !stroke.erase);
-            self.mesh_stale = true;
+            self.region_edit.region.combine(&dab, !stroke.erase);
+            self.scene.invalidate(Derived::MeshData);
         }
-        self.brush_stroke = Some(stroke);
+        self.region_edit.brush_stroke = Some(stroke);
     }
 
     /// Ends the stroke: one undo step for the whole stroke.
     pub fn brush_end(&mut self) {
-        let Some(stroke) = self.brush_stroke.take() else { return };
-        if stroke.before != self.region {
+        let Some(stroke) = self.region_edit.brush_stroke.take() else { return };
+        if stroke.before != self.region_edit.region {
             let label = if stroke.erase { "brush erase" } else { "brush" };
-            self.history.push(Change::Region {
+            self.region_edit.history.push(Change::Region {
                 label: label.into(),
                 before: stroke.before,
-                after: self.region.clone(),
+                after: self.region_edit.region.clone(),
             });
             self.request_preview();
         }
@@ -867,13 +735,13 @@ impl SheenApp {
 
     /// The brush radius in points.
     pub fn brush_radius_mut(&mut self) -> &mut f32 {
-        &mut self.brush_radius_px
+        &mut self.region_edit.brush_radius_px
     }
 
     /// Grows the region by one ring.
     pub fn grow_region(&mut self) {
         if let Some(doc) = &self.doc {
-            let mut r = self.region.clone();
+            let mut r = self.region_edit.region.clone();
             r.grow(doc.surface.topology());
             self.set_region(r, "grow");
         }
@@ -882,7 +750,7 @@ impl SheenApp {
     /// Shrinks the region by one ring.
     pub fn shrink_region(&mut self) {
         if let Some(doc) = &self.doc {
-            let mut r = self.region.clone();
+            let mut r = self.region_edit.region.clone();
             r.shrink(doc.surface.topology());
             self.set_region(r, "shrink");
         }
@@ -898,7 +766,7 @@ impl SheenApp {
 
     /// The latest region preview, if it matches the current region.
     pub fn preview(&self) -> Option<&PreviewResult> {
-        self.preview.as_ref().filter(|p| p.generation == self.preview_generation)
+        self.fairing.preview.as_ref().filter(|p| p.generation == self.scene.preview_generation)
     }
 
     pub(crate) fn request_preview(&mut self) {
@@ -908,68 +776,72 @@ impl SheenApp {
         let generation = self.next_generation();
         let lights = self.fairing_lights();
         let Some(doc) = &self.doc else { return };
-        self.preview_generation = generation;
-        self.preview_worker.request(PreviewJob {
+        self.scene.preview_generation = generation;
+        self.fairing.preview_worker.request(PreviewJob {
             surface: Arc::clone(&doc.surface),
-            region: self.region.clone(),
+            region: self.region_edit.region.clone(),
             lights,
             // The baseline follows no targets: the preview shows the OGH curves then, without predicting.
-            target_source: match self.params.method {
+            target_source: match self.fairing.params.method {
                 crate::core::fairing::Method::Bilaplacian => crate::core::fairing::TargetSource::Ogh,
-                crate::core::fairing::Method::Highlight => self.params.target_source,
+                crate::core::fairing::Method::Highlight => self.fairing.params.target_source,
             },
-            border: self.params.border,
+            border: self.fairing.params.border,
             origin_world: doc.center,
             generation,
         });
-        self.mesh_stale = true;
+        self.scene.invalidate(Derived::MeshData);
     }
 
     // ----- fairing -----
 
     /// Starts fairing the region on the worker thread.
     pub fn start_fair(&mut self) {
-        if self.fair.is_some() {
+        if self.fairing.fair.is_some() {
             return;
         }
         let Some(doc) = &self.doc else { return };
-        if self.region.is_empty() {
+        if self.region_edit.region.is_empty() {
             self.notify("select a region first (lasso tool)", true);
             return;
         }
         let targets: Vec<SampledTarget> = self.preview().map(|p| p.targets.clone()).unwrap_or_default();
         let job = FairingJob::start(
             Arc::clone(&doc.surface),
-            self.region.clone(),
+            self.region_edit.region.clone(),
             self.fairing_lights(),
-            self.params,
+            self.fairing.params,
             targets,
             Arc::clone(&self.waker),
         );
-        self.show_before = false;
-        self.fair =
-            Some(RunningFair { job, figures: Vec::new(), region: self.region.clone(), started: Instant::now() });
+        self.view.show_before = false;
+        self.fairing.fair = Some(RunningFair {
+            job,
+            figures: Vec::new(),
+            region: self.region_edit.region.clone(),
+            started: Instant::now(),
+        });
     }
 
     /// Asks the running fairing to stop.
     pub fn cancel_fair(&mut self) {
-        if let Some(f) = &self.fair {
+        if let Some(f) = &self.fairing.fair {
             f.job.cancel();
         }
     }
 
     /// Whether a fairing is running.
     pub fn is_fairing(&self) -> bool {
-        self.fair.is_some()
+        self.fairing.fair.is_some()
     }
 
     /// The figures of the last finished fairing.
     pub fn summary(&self) -> Option<&QualitySummary> {
-        self.summary.as_ref()
+        self.fairing.summary.as_ref()
     }
 
     fn poll_fair(&mut self) {
-        let Some(fair) = &mut self.fair else { return };
+        let Some(fair) = &mut self.fairing.fair else { return };
         let events = fair.job.poll();
         let mut finished = None;
         for event in events {
@@ -983,25 +855,25 @@ impl SheenApp {
                                 *slot = p;
                             }
                         }
-                        self.preview_positions = Some(all);
-                        self.mesh_stale = true;
+                        self.scene.preview_positions = Some(all);
+                        self.scene.invalidate(Derived::MeshData);
                     }
                 }
                 other => finished = Some(other),
             }
         }
         let Some(end) = finished else { return };
-        let Some(fair) = self.fair.take() else { return };
-        self.preview_positions = None;
-        self.mesh_stale = true;
-        self.last_figures = fair.figures;
+        let Some(fair) = self.fairing.fair.take() else { return };
+        self.scene.preview_positions = None;
+        self.scene.invalidate(Derived::MeshData);
+        self.fairing.last_figures = fair.figures;
         match end {
             FairingEvent::Finished(done) => {
                 // The lines on show are the surface's before this fairing (if they are current).
-                self.before_lines = if self.highlights_ready() {
+                self.scene.before_lines = if self.highlights_ready() {
                     let generation = self.next_generation();
                     Arc::new(super::targets_display::recolored(
-                        &self.highlight_lines,
+                        &self.scene.highlight_lines,
                         super::targets_display::BEFORE_COLOR,
                         generation,
                     ))
@@ -1026,8 +898,8 @@ impl SheenApp {
                     report.iterations.len(),
                     if report.converged { "" } else { ", not converged" }
                 );
-                self.history.push(Change::Geometry { label, vertices, before, after });
-                self.summary = Some(done.summary);
+                self.region_edit.history.push(Change::Geometry { label, vertices, before, after });
+                self.fairing.summary = Some(done.summary);
                 self.write_recovery();
                 if !report.converged {
                     self.notify(
@@ -1048,7 +920,7 @@ impl SheenApp {
                     );
                 }
                 self.notify(format!("faired in {:.2} s", fair.started.elapsed().as_secs_f64()), false);
-                self.last_light = None;
+                self.scene.invalidate(Derived::Lines);
                 self.request_preview();
             }
             FairingEvent::Cancelled => self.notify("fairing cancelled; the mesh is as it was", false),
@@ -1061,28 +933,28 @@ impl SheenApp {
 
     /// Undoes the last change.
     pub fn undo(&mut self) {
-        if self.fair.is_some() {
+        if self.fairing.fair.is_some() {
             return;
         }
-        let Some(change) = self.history.undo().cloned() else { return };
+        let Some(change) = self.region_edit.history.undo().cloned() else { return };
         self.apply(&change, false);
     }
 
     /// Redoes the last undone change.
     pub fn redo(&mut self) {
-        if self.fair.is_some() {
+        if self.fairing.fair.is_some() {
             return;
         }
-        let Some(change) = self.history.redo().cloned() else { return };
+        let Some(change) = self.region_edit.history.redo().cloned() else { return };
         self.apply(&change, true);
     }
 
     /// Undoes or redoes until `done` changes are applied (the history list).
     pub(crate) fn go_to_history(&mut self, done: usize) {
-        while self.history.done_len() > done && self.history.can_undo() {
+        while self.region_edit.history.done_len() > done && self.region_edit.history.can_undo() {
             self.undo();
         }
-        while self.history.done_len() < done && self.history.can_redo() {
+        while self.region_edit.history.done_len() < done && self.region_edit.history.can_redo() {
             self.redo();
         }
     }
@@ -1090,21 +962,21 @@ impl SheenApp {
     fn apply(&mut self, change: &Change, forward: bool) {
         match change {
             Change::Geometry { vertices, before, after, .. } => {
-                self.before_lines = Arc::new(LineData::default());
+                self.scene.before_lines = Arc::new(LineData::default());
                 let Some(doc) = &mut self.doc else { return };
                 let target = if forward { after } else { before };
                 if let Err(e) = doc.set_vertices(vertices, target) {
                     self.notify(e, true);
                 }
-                self.last_light = None;
+                self.scene.invalidate(Derived::Lines);
                 self.write_recovery();
             }
             Change::Region { before, after, .. } => {
-                self.region = if forward { after.clone() } else { before.clone() };
+                self.region_edit.region = if forward { after.clone() } else { before.clone() };
             }
             Change::Mesh { before, after, .. } => {
                 let Some(doc) = &mut self.doc else { return };
-                self.region = doc.set_mesh_state(if forward { after } else { before });
+                self.region_edit.region = doc.set_mesh_state(if forward { after } else { before });
                 self.topology_changed();
             }
         }
@@ -1130,7 +1002,7 @@ impl SheenApp {
     pub fn screen_point(&self, p_world: DVec3) -> Option<egui::Pos2> {
         let r = self.viewport_rect;
         let size = glam::DVec2::new(f64::from(r.width()), f64::from(r.height()));
-        let p = self.camera.project(p_world, size)?;
+        let p = self.view.camera.project(p_world, size)?;
         Some(r.min + egui::vec2(p.x as f32, p.y as f32))
     }
 
@@ -1138,25 +1010,26 @@ impl SheenApp {
 
     /// Turns the irregularity finder (line scores, heat map, worst spots) on or off.
     pub fn set_find_irregularities(&mut self, on: bool) {
-        self.find_irregularities = on;
+        self.inspection.find_irregularities = on;
     }
 
     /// The score above which a spot is listed.
     pub fn irregularity_threshold_mut(&mut self) -> &mut f64 {
-        &mut self.irregularity_threshold
+        &mut self.inspection.irregularity_threshold
     }
 
     /// The finder's results for the lines on screen, once they are computed.
     pub fn irregularities(&self) -> Option<&Irregularities> {
-        let current = self.irregularities_generation == self.highlight_generation && self.find_irregularities;
-        self.irregularities.as_ref().filter(|_| current)
+        let current = self.inspection.irregularities_generation == self.scene.highlight_generation
+            && self.inspection.find_irregularities;
+        self.inspection.irregularities.as_ref().filter(|_| current)
     }
 
     /// Selects spot `index` of the list and centres the view on it.
     pub fn focus_spot(&mut self, index: usize) {
         let Some(spot) = self.irregularities().and_then(|i| i.spots.get(index)).cloned() else { return };
-        self.selected_spot = Some(index);
-        self.camera.target_world = spot.center_world;
+        self.inspection.selected_spot = Some(index);
+        self.view.camera.target_world = spot.center_world;
     }
 
     /// Proposes a region around the selected spot (the worst one if none is selected) and the spots touching
@@ -1167,7 +1040,8 @@ impl SheenApp {
             return;
         };
         let threshold = found.threshold;
-        let chosen = self.selected_spot.filter(|&i| i < found.spots.len()).or((!found.spots.is_empty()).then_some(0));
+        let chosen =
+            self.inspection.selected_spot.filter(|&i| i < found.spots.len()).or((!found.spots.is_empty()).then_some(0));
         let group: Vec<Spot> = match chosen {
             Some(i) => {
                 let positions = self.doc.as_ref().map_or(&[][..], |d| d.surface.mesh().positions());
@@ -1217,29 +1091,35 @@ impl SheenApp {
     pub fn highlights_ready(&self) -> bool {
         // A change that asks for new lines (a fix, an undo, a light move) clears `last_light` until the next
         // frame sends the request: until then the lines on show are not the current ones either.
-        let requested = self.last_light == Some(self.light_key());
-        requested && self.highlight_lines.generation == self.highlight_generation && self.highlight_generation != 0
+        let requested = self.scene.lines_requested_for(&self.light_key());
+        requested
+            && self.scene.highlight_lines.generation == self.scene.highlight_generation
+            && self.scene.highlight_generation != 0
     }
 
     /// What the lines on show depend on besides the mesh: the light controls, the crossed array and the
     /// finder's threshold (when it is on).
-    fn light_key(&self) -> (LightControls, bool, Option<u64>) {
-        (self.light, self.crossed, self.find_irregularities.then(|| self.irregularity_threshold.to_bits()))
+    fn light_key(&self) -> LightKey {
+        (
+            self.view.light,
+            self.view.crossed,
+            self.inspection.find_irregularities.then(|| self.inspection.irregularity_threshold.to_bits()),
+        )
     }
 
     /// The display mode.
     pub fn set_view_mode(&mut self, mode: ViewMode) {
-        self.view_mode = mode;
+        self.view.view_mode = mode;
     }
 
     /// The fairing parameters (the panel edits them).
     pub fn params_mut(&mut self) -> &mut FairingParams {
-        &mut self.params
+        &mut self.fairing.params
     }
 
     /// The camera.
     pub fn camera_mut(&mut self) -> &mut Camera {
-        &mut self.camera
+        &mut self.view.camera
     }
 
     /// The waiting prompt, if any.
@@ -1265,12 +1145,12 @@ impl SheenApp {
 
     /// The undo history (its labels are what the History panel lists).
     pub fn history(&self) -> &History {
-        &self.history
+        &self.region_edit.history
     }
 
     /// Whether there is a step to undo.
     pub fn can_undo(&self) -> bool {
-        self.history.can_undo()
+        self.region_edit.history.can_undo()
     }
 
     // ----- per frame -----
@@ -1303,47 +1183,49 @@ impl SheenApp {
             }
         }
         self.poll_fair();
-        if let Some(r) = self.highlight_worker.latest() {
-            if r.generation == self.highlight_generation || r.generation == 0 {
-                self.highlight_seconds = r.seconds;
-                self.highlight_stats = r.stats;
-                self.highlight_error = r.error;
-                self.highlight_lines = r.lines;
-                if r.irregularities.is_some() || !self.find_irregularities {
-                    self.irregularities = r.irregularities;
-                    self.irregularities_generation = r.generation;
-                    self.selected_spot = None;
+        if let Some(r) = self.scene.highlight_worker.latest() {
+            if r.generation == self.scene.highlight_generation || r.generation == 0 {
+                self.scene.highlight_seconds = r.seconds;
+                self.scene.highlight_stats = r.stats;
+                self.scene.highlight_error = r.error;
+                self.scene.highlight_lines = r.lines;
+                if r.irregularities.is_some() || !self.inspection.find_irregularities {
+                    self.inspection.irregularities = r.irregularities;
+                    self.inspection.irregularities_generation = r.generation;
+                    self.inspection.selected_spot = None;
                 }
             } else {
                 // An older result: still better than nothing while the new one computes.
-                self.highlight_lines = r.lines;
+                self.scene.highlight_lines = r.lines;
             }
         }
-        if let Some(p) = self.preview_worker.latest() {
-            if p.generation == self.preview_generation {
+        if let Some(p) = self.fairing.preview_worker.latest() {
+            if p.generation == self.scene.preview_generation {
                 let generation = self.next_generation();
-                self.preview_lines_faint = Arc::new(super::targets_display::faint(&p.lines, generation));
-                self.preview_lines = Arc::clone(&p.lines);
-                self.preview = Some(p);
-                self.mesh_stale = true;
+                self.scene.preview_lines_faint = Arc::new(super::targets_display::faint(&p.lines, generation));
+                self.scene.preview_lines = Arc::clone(&p.lines);
+                self.fairing.preview = Some(p);
+                self.scene.invalidate(Derived::MeshData);
             }
         }
         if self.doc.is_none() {
             return;
         }
         let light_key = self.light_key();
-        if self.last_light != Some(light_key) {
-            self.last_light = Some(light_key);
+        if self.scene.lines_wanted(light_key) {
             let lights = self.lights();
             let generation = self.next_generation();
-            self.highlight_generation = generation;
+            self.scene.highlight_generation = generation;
             let Some(doc) = &self.doc else { return };
-            self.highlight_worker.request(HighlightJob {
+            self.scene.highlight_worker.request(HighlightJob {
                 surface: Arc::clone(&doc.surface),
                 lights: lights.clone(),
                 origin_world: doc.center,
                 generation,
-                irregularity_threshold: self.find_irregularities.then_some(self.irregularity_threshold),
+                irregularity_threshold: self
+                    .inspection
+                    .find_irregularities
+                    .then_some(self.inspection.irregularity_threshold),
             });
             let mut instances = Vec::new();
             for (k, light) in lights.iter().enumerate() {
@@ -1357,29 +1239,29 @@ impl SheenApp {
                 }
             }
             let light_generation = self.next_generation();
-            self.light_lines = Arc::new(LineData { generation: light_generation, instances });
-            if !self.region.is_empty() {
+            self.scene.light_lines = Arc::new(LineData { generation: light_generation, instances });
+            if !self.region_edit.region.is_empty() {
                 self.request_preview();
             }
         }
-        if self.mesh_stale {
+        if self.scene.take_mesh_stale() {
             self.rebuild_mesh_data();
         }
     }
 
     fn rebuild_mesh_data(&mut self) {
-        self.mesh_stale = false;
+        let generation = self.scene.next_generation();
         let Some(doc) = &self.doc else { return };
         let mesh = doc.surface.mesh();
-        let (positions, normals): (&[DVec3], Vec<DVec3>) = if let Some(p) = &self.preview_positions {
+        let (positions, normals): (&[DVec3], Vec<DVec3>) = if let Some(p) = &self.scene.preview_positions {
             (p, vertex_normals_of(p, mesh.triangles()))
-        } else if self.show_before {
+        } else if self.view.show_before {
             (&doc.original_positions, vertex_normals_of(&doc.original_positions, mesh.triangles()))
         } else {
             (mesh.positions(), doc.surface.normals().to_vec())
         };
         let mut marks = vec![RegionMark::Outside; positions.len()];
-        let region = self.fair.as_ref().map_or(&self.region, |f| &f.region);
+        let region = self.fairing.fair.as_ref().map_or(&self.region_edit.region, |f| &f.region);
         for (mark, &inside) in marks.iter_mut().zip(region.flags()) {
             if inside {
                 *mark = RegionMark::Region;
@@ -1392,24 +1274,22 @@ impl SheenApp {
                 }
             }
         }
-        let displacement: Vec<f64> = if self.curvature.kind.is_some() {
+        let displacement: Vec<f64> = if self.view.curvature.kind.is_some() {
             // The curvature map replaces the displacement map in the vertex buffer, already scaled.
-            self.colormap_max = 0.0;
-            self.curvature.update(positions, mesh.triangles(), doc.surface.topology(), &normals)
-        } else if self.show_colormap {
+            self.scene.colormap_max = 0.0;
+            self.view.curvature.update(positions, mesh.triangles(), doc.surface.topology(), &normals)
+        } else if self.view.show_colormap {
             let d: Vec<f64> =
                 positions.iter().zip(doc.original_positions.iter()).map(|(a, b)| a.distance(*b)).collect();
-            self.colormap_max = d.iter().copied().fold(0.0, f64::max);
+            self.scene.colormap_max = d.iter().copied().fold(0.0, f64::max);
             d
         } else {
-            self.colormap_max = 0.0;
+            self.scene.colormap_max = 0.0;
             Vec::new()
         };
-        let generation = self.generation + 1;
-        self.generation = generation;
         let vertices = MeshData::vertices_of(positions, &normals, &marks, &displacement, doc.center);
-        let old = Arc::clone(&self.mesh_data);
-        self.mesh_data = Arc::new(MeshData {
+        let old = Arc::clone(&self.scene.mesh_data);
+        self.scene.mesh_data = Arc::new(MeshData {
             generation,
             topology_generation: old.topology_generation,
             origin_world: doc.center,
@@ -1420,7 +1300,7 @@ impl SheenApp {
 
     /// The largest displacement from the loaded positions of what is drawn (the colour map's scale).
     pub(crate) fn max_displacement(&self) -> f64 {
-        self.colormap_max
+        self.scene.colormap_max
     }
 }
 
@@ -1438,7 +1318,7 @@ impl eframe::App for SheenApp {
         self.update_state();
         self.handle_global_input(ui.ctx());
         self.show_ui(ui);
-        if self.fair.is_some() || self.loader.is_some() || self.highlight_worker.is_busy() {
+        if self.fairing.fair.is_some() || self.loader.is_some() || self.scene.highlight_worker.is_busy() {
             ui.ctx().request_repaint_after(std::time::Duration::from_millis(50));
         }
     }

@@ -40,7 +40,7 @@ impl SheenApp {
                 self.fit_view();
             }
             if esc {
-                self.lasso = None;
+                self.region_edit.lasso = None;
             }
             if enter {
                 self.finish_polygon(SelectMode::from_modifiers(ctx.input(|i| i.modifiers)));
@@ -73,19 +73,19 @@ impl SheenApp {
     fn value_under(&self, local: Pos2, size: DVec2) -> Option<f64> {
         let doc = self.doc.as_ref()?;
         let aspect = size.x / size.y.max(1.0);
-        let world_from_clip = self.camera.clip_from_world(aspect).inverse();
+        let world_from_clip = self.view.camera.clip_from_world(aspect).inverse();
         let ndc = DVec2::new(f64::from(local.x) / size.x * 2.0 - 1.0, 1.0 - f64::from(local.y) / size.y * 2.0);
         let near_world = world_from_clip.project_point3(ndc.extend(-1.0));
         let far_world = world_from_clip.project_point3(ndc.extend(1.0));
         let mesh = doc.surface.mesh();
-        let positions = self.preview_positions.as_deref().unwrap_or(mesh.positions());
+        let positions = self.scene.preview_positions.as_deref().unwrap_or(mesh.positions());
         let (t, weights) = crate::core::mesh::visibility::pick_triangle(
             positions,
             mesh.triangles(),
             near_world,
             (far_world - near_world).normalize_or_zero(),
         )?;
-        self.curvature.value_at(&mesh.triangles()[t], weights)
+        self.view.curvature.value_at(&mesh.triangles()[t], weights)
     }
 
     /// Frames the model.
@@ -93,16 +93,16 @@ impl SheenApp {
         if let Some(doc) = &self.doc {
             let (min, max) = doc.surface.mesh().bounding_box();
             let aspect = self.viewport_aspect();
-            self.camera.fit(min, max, aspect);
+            self.view.camera.fit(min, max, aspect);
         }
     }
 
     fn finish_polygon(&mut self, mode: SelectMode) {
-        if let Some(stroke) = self.lasso.take() {
+        if let Some(stroke) = self.region_edit.lasso.take() {
             if stroke.tool == Tool::PolygonLasso && stroke.is_closed_shape() {
                 self.apply_lasso(&stroke.points, mode);
             } else if stroke.tool == Tool::PolygonLasso {
-                self.lasso = Some(stroke);
+                self.region_edit.lasso = Some(stroke);
             }
         }
     }
@@ -145,26 +145,26 @@ impl SheenApp {
         let handle_px = self.handle_screen_point(size);
         if response.drag_started_by(egui::PointerButton::Primary) {
             let press = pointer.press_origin().map(to_local);
-            self.dragging_handle =
-                self.show_light_array && matches!((press, handle_px), (Some(p), Some(h)) if p.distance(h) < 14.0);
-            if !self.dragging_handle && matches!(self.tool, Tool::Lasso) {
-                self.lasso = Some(LassoStroke { tool: Tool::Lasso, points: press.into_iter().collect() });
+            self.region_edit.dragging_handle =
+                self.view.show_light_array && matches!((press, handle_px), (Some(p), Some(h)) if p.distance(h) < 14.0);
+            if !self.region_edit.dragging_handle && matches!(self.region_edit.tool, Tool::Lasso) {
+                self.region_edit.lasso = Some(LassoStroke { tool: Tool::Lasso, points: press.into_iter().collect() });
             }
-            if !self.dragging_handle && self.tool == Tool::Brush {
+            if !self.region_edit.dragging_handle && self.region_edit.tool == Tool::Brush {
                 if let Some(p) = press {
                     self.brush_start(p, modifiers.shift);
                 }
             }
         }
         if response.dragged_by(egui::PointerButton::Primary) {
-            if self.dragging_handle {
+            if self.region_edit.dragging_handle {
                 self.drag_handle(delta, size);
             } else {
-                match self.tool {
-                    Tool::Navigate if modifiers.shift => self.camera.pan(delta, size.y),
-                    Tool::Navigate => self.camera.orbit(delta),
+                match self.region_edit.tool {
+                    Tool::Navigate if modifiers.shift => self.view.camera.pan(delta, size.y),
+                    Tool::Navigate => self.view.camera.orbit(delta),
                     Tool::Lasso => {
-                        if let (Some(stroke), Some(p)) = (&mut self.lasso, pointer.interact_pos()) {
+                        if let (Some(stroke), Some(p)) = (&mut self.region_edit.lasso, pointer.interact_pos()) {
                             stroke.add_freehand(to_local(p));
                         }
                     }
@@ -178,46 +178,53 @@ impl SheenApp {
             }
         }
         if response.drag_stopped_by(egui::PointerButton::Primary) {
-            if self.tool == Tool::Brush {
+            if self.region_edit.tool == Tool::Brush {
                 self.brush_end();
             }
-            if !self.dragging_handle && self.tool == Tool::Lasso {
-                if let Some(stroke) = self.lasso.take() {
+            if !self.region_edit.dragging_handle && self.region_edit.tool == Tool::Lasso {
+                if let Some(stroke) = self.region_edit.lasso.take() {
                     if stroke.is_closed_shape() {
                         self.apply_lasso(&stroke.points, SelectMode::from_modifiers(modifiers));
                     }
                 }
             }
-            self.dragging_handle = false;
+            self.region_edit.dragging_handle = false;
         }
         if response.dragged_by(egui::PointerButton::Secondary) {
-            self.camera.orbit(delta);
+            self.view.camera.orbit(delta);
         }
-        if self.curvature.kind.is_some() {
+        if self.view.curvature.kind.is_some() {
             let hover = if response.hovered() { pointer.hover_pos().map(to_local) } else { None };
-            self.curvature.hover = hover.and_then(|p| self.value_under(p, size));
+            self.view.curvature.hover = hover.and_then(|p| self.value_under(p, size));
         }
         if response.dragged_by(egui::PointerButton::Middle) {
-            self.camera.pan(delta, size.y);
+            self.view.camera.pan(delta, size.y);
         }
-        if self.tool == Tool::PolygonLasso {
+        if self.region_edit.tool == Tool::PolygonLasso {
             if response.double_clicked() {
                 self.finish_polygon(SelectMode::from_modifiers(modifiers));
             } else if response.clicked() {
                 if let Some(p) = response.interact_pointer_pos() {
-                    let stroke =
-                        self.lasso.get_or_insert_with(|| LassoStroke { tool: Tool::PolygonLasso, points: Vec::new() });
+                    let stroke = self
+                        .region_edit
+                        .lasso
+                        .get_or_insert_with(|| LassoStroke { tool: Tool::PolygonLasso, points: Vec::new() });
                     stroke.points.push(to_local(p));
                 }
             }
         }
-        if response.hovered() && scroll != 0.0 && self.tool == Tool::Brush && (modifiers.ctrl || modifiers.command) {
-            self.brush_radius_px = (self.brush_radius_px * (f64::from(scroll) * 0.003).exp() as f32).clamp(3.0, 200.0);
+        if response.hovered()
+            && scroll != 0.0
+            && self.region_edit.tool == Tool::Brush
+            && (modifiers.ctrl || modifiers.command)
+        {
+            self.region_edit.brush_radius_px =
+                (self.region_edit.brush_radius_px * (f64::from(scroll) * 0.003).exp() as f32).clamp(3.0, 200.0);
         } else if response.hovered() && scroll != 0.0 {
             if let Some(p) = pointer.hover_pos() {
                 let local = to_local(p);
                 let ndc = DVec2::new(f64::from(local.x) / size.x * 2.0 - 1.0, 1.0 - f64::from(local.y) / size.y * 2.0);
-                self.camera.zoom_to((-f64::from(scroll) * 0.002).exp(), ndc, aspect);
+                self.view.camera.zoom_to((-f64::from(scroll) * 0.002).exp(), ndc, aspect);
             }
         }
 
@@ -237,7 +244,7 @@ impl SheenApp {
 
         // Overlays.
         let painter = ui.painter_at(rect);
-        if let Some(stroke) = &self.lasso {
+        if let Some(stroke) = &self.region_edit.lasso {
             let mut points: Vec<Pos2> = stroke.points.iter().map(|p| *p + rect.min.to_vec2()).collect();
             if stroke.tool == Tool::PolygonLasso {
                 if let Some(h) = pointer.hover_pos() {
@@ -248,15 +255,15 @@ impl SheenApp {
                 painter.add(egui::Shape::closed_line(points, Stroke::new(1.5, Color32::from_rgb(255, 220, 80))));
             }
         }
-        if self.tool == Tool::Brush {
+        if self.region_edit.tool == Tool::Brush {
             if let Some(p) = pointer.hover_pos() {
                 let erase = modifiers.shift;
                 let color = if erase { Color32::from_rgb(120, 180, 255) } else { Color32::from_rgb(255, 170, 80) };
-                painter.circle_filled(p, self.brush_radius_px, color.gamma_multiply(0.15));
-                painter.circle_stroke(p, self.brush_radius_px, Stroke::new(1.5, color));
+                painter.circle_filled(p, self.region_edit.brush_radius_px, color.gamma_multiply(0.15));
+                painter.circle_stroke(p, self.region_edit.brush_radius_px, Stroke::new(1.5, color));
             }
         }
-        if let (true, Some(h)) = (self.show_light_array, handle_px) {
+        if let (true, Some(h)) = (self.view.show_light_array, handle_px) {
             let c = h + rect.min.to_vec2();
             painter.circle_stroke(c, 7.0, Stroke::new(2.0, Color32::from_rgb(255, 216, 77)));
         }
@@ -277,41 +284,41 @@ impl SheenApp {
         use super::targets_display::TargetsDisplay;
         let mut layers = Vec::new();
         // The targets first, so that the lines they are compared with are drawn over them.
-        let faired_here = matches!(self.history.last(), Some(super::history::Change::Geometry { .. }));
-        let targets = match self.targets_display {
-            TargetsDisplay::Full => Some(&self.preview_lines),
-            TargetsDisplay::Faint => Some(&self.preview_lines_faint),
-            TargetsDisplay::BeforeFair if !faired_here => Some(&self.preview_lines),
+        let faired_here = matches!(self.region_edit.history.last(), Some(super::history::Change::Geometry { .. }));
+        let targets = match self.view.targets_display {
+            TargetsDisplay::Full => Some(&self.scene.preview_lines),
+            TargetsDisplay::Faint => Some(&self.scene.preview_lines_faint),
+            TargetsDisplay::BeforeFair if !faired_here => Some(&self.scene.preview_lines),
             TargetsDisplay::BeforeFair | TargetsDisplay::Hidden => None,
         };
-        if let (Some(targets), true) = (targets, self.fair.is_none()) {
+        if let (Some(targets), true) = (targets, self.fairing.fair.is_none()) {
             layers.push(Arc::clone(targets));
         }
-        if self.view_mode == ViewMode::Polylines {
+        if self.view.view_mode == ViewMode::Polylines {
             // With *Show before*, the lines before the last fairing in their own colour, the faired ones
             // (black) over them.
-            if self.show_before {
-                layers.push(Arc::clone(&self.before_lines));
+            if self.view.show_before {
+                layers.push(Arc::clone(&self.scene.before_lines));
             }
-            layers.push(Arc::clone(&self.highlight_lines));
+            layers.push(Arc::clone(&self.scene.highlight_lines));
         }
-        if self.show_light_array {
-            layers.push(Arc::clone(&self.light_lines));
+        if self.view.show_light_array {
+            layers.push(Arc::clone(&self.scene.light_lines));
         }
-        let mut display = self.display;
-        display.stripes = match self.view_mode {
+        let mut display = self.view.display;
+        display.stripes = match self.view.view_mode {
             ViewMode::PerPixel => Stripes::Highlight,
             ViewMode::Reflection => Stripes::Reflection,
             ViewMode::Shaded | ViewMode::Polylines => Stripes::Off,
         };
-        display.colormap_max = self.show_colormap.then(|| self.max_displacement().max(1e-12));
-        display.value_map = self.curvature.value_map();
+        display.colormap_max = self.view.show_colormap.then(|| self.max_displacement().max(1e-12));
+        display.value_map = self.view.curvature.value_map();
         SceneFrame {
-            clip_from_world: self.camera.clip_from_world(aspect),
-            eye_world: self.camera.eye_world(),
+            clip_from_world: self.view.camera.clip_from_world(aspect),
+            eye_world: self.view.camera.eye_world(),
             light: self.lights().first().copied(),
             display,
-            mesh: self.doc.as_ref().map(|_| Arc::clone(&self.mesh_data)),
+            mesh: self.doc.as_ref().map(|_| Arc::clone(&self.scene.mesh_data)),
             layers,
         }
     }
@@ -320,7 +327,7 @@ impl SheenApp {
     fn handle_screen_point(&self, size: DVec2) -> Option<Pos2> {
         let doc = self.doc.as_ref()?;
         let light = *self.lights().first()?;
-        let p = self.camera.project(handle_point(&light, doc.center), size)?;
+        let p = self.view.camera.project(handle_point(&light, doc.center), size)?;
         Some(Pos2::new(p.x as f32, p.y as f32))
     }
 
@@ -330,7 +337,7 @@ impl SheenApp {
         let Some(light) = self.lights().first().copied() else { return };
         let h = handle_point(&light, doc.center);
         let (Some(a), Some(b)) =
-            (self.camera.project(h, size), self.camera.project(h + light.across() * doc.radius, size))
+            (self.view.camera.project(h, size), self.view.camera.project(h + light.across() * doc.radius, size))
         else {
             return;
         };
@@ -340,7 +347,7 @@ impl SheenApp {
             return;
         }
         // Pixels along the axis → model radii.
-        self.light.sweep = (self.light.sweep + delta_px.dot(axis) / len2).clamp(-3.0, 3.0);
+        self.view.light.sweep = (self.view.light.sweep + delta_px.dot(axis) / len2).clamp(-3.0, 3.0);
     }
 
     fn prompts(&mut self, ctx: &egui::Context) {

@@ -14,13 +14,17 @@ impl SheenApp {
         ui.separator();
         ui.heading("Region");
         ui.horizontal(|ui| {
-            ui.selectable_value(&mut self.tool, Tool::Navigate, "Navigate");
-            ui.selectable_value(&mut self.tool, Tool::Lasso, "Lasso");
-            ui.selectable_value(&mut self.tool, Tool::PolygonLasso, "Polygon");
-            ui.selectable_value(&mut self.tool, Tool::Brush, "Brush");
+            ui.selectable_value(&mut self.region_edit.tool, Tool::Navigate, "Navigate");
+            ui.selectable_value(&mut self.region_edit.tool, Tool::Lasso, "Lasso");
+            ui.selectable_value(&mut self.region_edit.tool, Tool::PolygonLasso, "Polygon");
+            ui.selectable_value(&mut self.region_edit.tool, Tool::Brush, "Brush");
         });
-        if self.tool == Tool::Brush {
-            ui.add(egui::Slider::new(&mut self.brush_radius_px, 3.0..=200.0).logarithmic(true).text("brush radius"));
+        if self.region_edit.tool == Tool::Brush {
+            ui.add(
+                egui::Slider::new(&mut self.region_edit.brush_radius_px, 3.0..=200.0)
+                    .logarithmic(true)
+                    .text("brush radius"),
+            );
         }
         ui.label("Shift adds, Ctrl subtracts; right drag orbits in lasso tools.");
         ui.horizontal(|ui| {
@@ -35,7 +39,7 @@ impl SheenApp {
             }
         });
         let (mut use_baseline, mut grow) = (false, false);
-        if !self.region.is_empty() {
+        if !self.region_edit.region.is_empty() {
             match self.preview() {
                 Some(p) => {
                     ui.label(format!("{} vertices", p.region_vertices));
@@ -59,8 +63,10 @@ impl SheenApp {
                     }
                     if let Some(choice) = p.choice.clone() {
                         validation_ui(ui, &choice);
-                        let just_faired =
-                            matches!(self.history.last(), Some(crate::app::history::Change::Geometry { .. }));
+                        let just_faired = matches!(
+                            self.region_edit.history.last(),
+                            Some(crate::app::history::Change::Geometry { .. })
+                        );
                         if choice.do_no_harm && just_faired {
                             // After a Fair the same verdict means the region now fits its surroundings.
                             ui.label(
@@ -93,7 +99,7 @@ impl SheenApp {
                 None => {
                     ui.horizontal(|ui| {
                         ui.spinner();
-                        ui.label(format!("{} vertices; computing targets…", self.region.len()));
+                        ui.label(format!("{} vertices; computing targets…", self.region_edit.region.len()));
                     });
                 }
             }
@@ -101,7 +107,7 @@ impl SheenApp {
             ui.label("No region: pick the Lasso and draw around the irregularity.");
         }
         if use_baseline {
-            self.params.method = Method::Bilaplacian;
+            self.fairing.params.method = Method::Bilaplacian;
             self.request_preview();
         }
         if grow {
@@ -110,22 +116,22 @@ impl SheenApp {
 
         ui.separator();
         ui.heading("Fairing");
-        let running = self.fair.is_some();
+        let running = self.fairing.fair.is_some();
         ui.add_enabled_ui(!running, |ui| {
-            let method_before = self.params.method;
+            let method_before = self.fairing.params.method;
             ui.horizontal(|ui| {
-                ui.selectable_value(&mut self.params.method, Method::Highlight, "Highlight lines");
-                ui.selectable_value(&mut self.params.method, Method::Bilaplacian, "Bi-Laplacian");
+                ui.selectable_value(&mut self.fairing.params.method, Method::Highlight, "Highlight lines");
+                ui.selectable_value(&mut self.fairing.params.method, Method::Bilaplacian, "Bi-Laplacian");
             });
-            let (source_before, border_before) = (self.params.target_source, self.params.border);
-            if self.params.method == Method::Highlight {
+            let (source_before, border_before) = (self.fairing.params.target_source, self.fairing.params.border);
+            if self.fairing.params.method == Method::Highlight {
                 egui::ComboBox::from_label("targets")
-                    .selected_text(target_source_name(self.params.target_source))
+                    .selected_text(target_source_name(self.fairing.params.target_source))
                     .show_ui(ui, |ui| {
                         for mode in
                             [TargetSource::Auto, TargetSource::Ogh, TargetSource::Predicted, TargetSource::Field]
                         {
-                            ui.selectable_value(&mut self.params.target_source, mode, target_source_name(mode));
+                            ui.selectable_value(&mut self.fairing.params.target_source, mode, target_source_name(mode));
                         }
                     })
                     .response
@@ -135,23 +141,27 @@ impl SheenApp {
                          Field fill: the highlight distance filled over the region.",
                     );
             }
-            let mut free = self.params.border == Border::Free;
+            let mut free = self.fairing.params.border == Border::Free;
             ui.checkbox(&mut free, "Free border").on_hover_text(
                 "Move every region vertex, as CGAL's fair does; the lines just outside the region change too. \
                  Off: the region's outer two rings stay fixed and every line outside it is untouched.",
             );
-            self.params.border = if free { Border::Free } else { Border::Fixed };
+            self.fairing.params.border = if free { Border::Free } else { Border::Fixed };
             // The preview's targets and movable set depend on these (the baseline follows no targets).
-            let changed = self.params.method != method_before
-                || self.params.target_source != source_before
-                || self.params.border != border_before;
-            if changed && !self.region.is_empty() {
+            let changed = self.fairing.params.method != method_before
+                || self.fairing.params.target_source != source_before
+                || self.fairing.params.border != border_before;
+            if changed && !self.region_edit.region.is_empty() {
                 self.request_preview();
             }
-            ui.add(egui::Slider::new(&mut self.params.w_fair, 0.01..=100.0).logarithmic(true).text("w1 (fair)"));
-            ui.add(egui::Slider::new(&mut self.params.w_diff, 0.01..=1000.0).logarithmic(true).text("w2 (lines)"));
-            ui.add(egui::Slider::new(&mut self.params.max_iterations, 1..=200).text("N max"));
-            ui.add(egui::Slider::new(&mut self.params.epsilon, 1e-6..=1e-1).logarithmic(true).text("ε"));
+            ui.add(
+                egui::Slider::new(&mut self.fairing.params.w_fair, 0.01..=100.0).logarithmic(true).text("w1 (fair)"),
+            );
+            ui.add(
+                egui::Slider::new(&mut self.fairing.params.w_diff, 0.01..=1000.0).logarithmic(true).text("w2 (lines)"),
+            );
+            ui.add(egui::Slider::new(&mut self.fairing.params.max_iterations, 1..=200).text("N max"));
+            ui.add(egui::Slider::new(&mut self.fairing.params.epsilon, 1e-6..=1e-1).logarithmic(true).text("ε"));
         });
         ui.horizontal(|ui| {
             if running {
@@ -164,16 +174,16 @@ impl SheenApp {
                     self.start_fair();
                 }
             }
-            let mut before = self.show_before;
+            let mut before = self.view.show_before;
             if ui.add_enabled(!running, egui::Checkbox::new(&mut before, "Show before")).changed() {
-                self.show_before = before;
-                self.mesh_stale = true;
+                self.view.show_before = before;
+                self.scene.invalidate(crate::app::state::Derived::MeshData);
             }
         });
-        let figures = self.fair.as_ref().map_or(&self.last_figures, |f| &f.figures);
+        let figures = self.fairing.fair.as_ref().map_or(&self.fairing.last_figures, |f| &f.figures);
         if let Some(last) = figures.last() {
             if running {
-                let n = self.params.max_iterations.max(1);
+                let n = self.fairing.params.max_iterations.max(1);
                 ui.add(
                     egui::ProgressBar::new(figures.len() as f32 / n as f32).text(format!(
                         "iteration {}  F {:.3e}  max|x|/ē {:.2e}",
@@ -193,7 +203,7 @@ impl SheenApp {
                 .y_axis_label("log10 F")
                 .show(ui, |plot| plot.line(egui_plot::Line::new("F", egui_plot::PlotPoints::from(points))));
         }
-        if let Some(s) = self.summary {
+        if let Some(s) = self.fairing.summary {
             ui.label(format!(
                 "deviation from targets: {:.4} s RMS (before {:.4} s), max {:.4} s",
                 s.target_rms_after, s.target_rms_before, s.target_max_after
@@ -205,8 +215,8 @@ impl SheenApp {
 
         ui.separator();
         ui.heading("History");
-        let done: Vec<String> = self.history.done_labels().map(str::to_owned).collect();
-        let undone: Vec<String> = self.history.undone_labels().map(str::to_owned).collect();
+        let done: Vec<String> = self.region_edit.history.done_labels().map(str::to_owned).collect();
+        let undone: Vec<String> = self.region_edit.history.undone_labels().map(str::to_owned).collect();
         let mut go_to = None;
         if ui.selectable_label(done.is_empty(), "(opened)").clicked() {
             go_to = Some(0);

@@ -6,7 +6,7 @@ impl SheenApp {
     /// The Irregularities panel.
     pub(crate) fn irregularity_ui(&mut self, ui: &mut egui::Ui) {
         ui.heading("Irregularities");
-        let mut on = self.find_irregularities;
+        let mut on = self.inspection.find_irregularities;
         if ui
             .checkbox(&mut on, "Find irregularities")
             .on_hover_text("Score every highlight line by how its curvature varies along it; heat map on the lines")
@@ -17,7 +17,11 @@ impl SheenApp {
         if !on {
             return;
         }
-        ui.add(egui::Slider::new(&mut self.irregularity_threshold, 0.01..=2.0).logarithmic(true).text("threshold"));
+        ui.add(
+            egui::Slider::new(&mut self.inspection.irregularity_threshold, 0.01..=2.0)
+                .logarithmic(true)
+                .text("threshold"),
+        );
         let Some(found) = self.irregularities() else {
             ui.horizontal(|ui| {
                 ui.spinner();
@@ -45,7 +49,7 @@ impl SheenApp {
         }
         let mut focus = None;
         for (i, row) in rows.iter().enumerate() {
-            if ui.selectable_label(self.selected_spot == Some(i), row).clicked() {
+            if ui.selectable_label(self.inspection.selected_spot == Some(i), row).clicked() {
                 focus = Some(i);
             }
         }

@@ -36,7 +36,8 @@ impl SheenApp {
                         None => self.prompt = Some(Prompt::OpenSessionPath(String::new())),
                     }
                 }
-                if ui.add_enabled(self.summary.is_some(), egui::Button::new("Export quality report…")).clicked() {
+                if ui.add_enabled(self.fairing.summary.is_some(), egui::Button::new("Export quality report…")).clicked()
+                {
                     let dir = rfd::FileDialog::new().pick_folder();
                     match dir {
                         Some(d) => {
@@ -71,10 +72,10 @@ impl SheenApp {
                 }
             });
             ui.menu_button("Edit", |ui| {
-                if ui.add_enabled(self.history.can_undo(), egui::Button::new("Undo")).clicked() {
+                if ui.add_enabled(self.region_edit.history.can_undo(), egui::Button::new("Undo")).clicked() {
                     self.undo();
                 }
-                if ui.add_enabled(self.history.can_redo(), egui::Button::new("Redo")).clicked() {
+                if ui.add_enabled(self.region_edit.history.can_redo(), egui::Button::new("Redo")).clicked() {
                     self.redo();
                 }
             });
@@ -86,19 +87,19 @@ impl SheenApp {
                     ("Iso", StandardView::Iso),
                 ] {
                     if ui.button(label).clicked() {
-                        self.camera.set_view(view);
+                        self.view.camera.set_view(view);
                     }
                 }
                 if ui.button("Fit (F)").clicked() {
                     self.fit_view();
                 }
                 ui.separator();
-                let mut up = self.camera.up;
+                let mut up = self.view.camera.up;
                 ui.radio_value(&mut up, UpAxis::Z, "Z up");
                 ui.radio_value(&mut up, UpAxis::Y, "Y up");
-                if up != self.camera.up {
-                    self.camera.up = up;
-                    self.camera.set_view(StandardView::Iso);
+                if up != self.view.camera.up {
+                    self.view.camera.up = up;
+                    self.view.camera.set_view(StandardView::Iso);
                 }
             });
         });
@@ -127,18 +128,18 @@ impl SheenApp {
             ui.separator();
             ui.label(format!(
                 "highlights {:.1} ms ({} lines)",
-                self.highlight_seconds * 1000.0,
-                self.highlight_stats.polylines
+                self.scene.highlight_seconds * 1000.0,
+                self.scene.highlight_stats.polylines
             ));
-            if self.highlight_stats.grazing_left_out > 0 {
-                ui.label(format!("{} nodes left out near silhouettes", self.highlight_stats.grazing_left_out))
+            if self.scene.highlight_stats.grazing_left_out > 0 {
+                ui.label(format!("{} nodes left out near silhouettes", self.scene.highlight_stats.grazing_left_out))
                     .on_hover_text(
                         "The grazing cut-off (Light array panel) leaves out the lines where the surface lies \
                      almost in the light plane: there they pack into bands that would read as defects.",
                     );
             }
             ui.separator();
-            let worker = if let Some(f) = &self.fair {
+            let worker = if let Some(f) = &self.fairing.fair {
                 if f.job.is_cancelling() {
                     "fairing: cancelling".to_string()
                 } else {
@@ -147,7 +148,7 @@ impl SheenApp {
             } else if let Some(l) = &self.loader {
                 let (fraction, phase) = l.progress();
                 format!("loading: {phase} {:.0}%", fraction * 100.0)
-            } else if self.highlight_worker.is_busy() || self.preview_worker.is_busy() {
+            } else if self.scene.highlight_worker.is_busy() || self.fairing.preview_worker.is_busy() {
                 "updating".into()
             } else {
                 "idle".into()

@@ -18,7 +18,7 @@ pub(crate) fn mesh_ui(app: &mut SheenApp, ui: &mut egui::Ui) {
     };
     let health: MeshHealth = (*doc.health).clone();
     let rewrites_faces = !matches!(doc.loaded.format, FileFormat::Gltf | FileFormat::Glb);
-    let lines_per_edge = app.highlight_stats.lines_per_edge;
+    let lines_per_edge = app.scene.highlight_stats.lines_per_edge;
     let warn = egui::Color32::from_rgb(255, 190, 90);
     if health.is_clean() {
         ui.label("no open seams, duplicated, flipped or degenerate faces");

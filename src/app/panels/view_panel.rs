@@ -12,40 +12,40 @@ impl SheenApp {
     pub(crate) fn view_ui(&mut self, ui: &mut egui::Ui) {
         ui.heading("Display");
         ui.horizontal(|ui| {
-            ui.selectable_value(&mut self.view_mode, ViewMode::Shaded, "Shaded");
-            ui.selectable_value(&mut self.view_mode, ViewMode::Polylines, "Polylines");
-            ui.selectable_value(&mut self.view_mode, ViewMode::PerPixel, "Per-pixel");
-            ui.selectable_value(&mut self.view_mode, ViewMode::Reflection, "Reflection");
+            ui.selectable_value(&mut self.view.view_mode, ViewMode::Shaded, "Shaded");
+            ui.selectable_value(&mut self.view.view_mode, ViewMode::Polylines, "Polylines");
+            ui.selectable_value(&mut self.view.view_mode, ViewMode::PerPixel, "Per-pixel");
+            ui.selectable_value(&mut self.view.view_mode, ViewMode::Reflection, "Reflection");
         });
         ui.horizontal(|ui| {
-            ui.selectable_value(&mut self.display.shading, Shading::Smooth, "Smooth");
-            ui.selectable_value(&mut self.display.shading, Shading::Flat, "Flat");
+            ui.selectable_value(&mut self.view.display.shading, Shading::Smooth, "Smooth");
+            ui.selectable_value(&mut self.view.display.shading, Shading::Flat, "Flat");
         });
-        ui.checkbox(&mut self.show_light_array, "Show light array");
+        ui.checkbox(&mut self.view.show_light_array, "Show light array");
         {
             use crate::app::targets_display::TargetsDisplay;
-            let mut targets = self.targets_display;
+            let mut targets = self.view.targets_display;
             egui::ComboBox::from_label("targets and movable marks").selected_text(targets.name()).show_ui(ui, |ui| {
                 for t in TargetsDisplay::ALL {
                     ui.selectable_value(&mut targets, t, t.name());
                 }
             });
-            self.targets_display = targets;
+            self.view.targets_display = targets;
         }
-        if ui.checkbox(&mut self.show_colormap, "Displacement colour map").changed() {
-            self.mesh_stale = true;
+        if ui.checkbox(&mut self.view.show_colormap, "Displacement colour map").changed() {
+            self.scene.invalidate(crate::app::state::Derived::MeshData);
         }
         self.curvature_ui(ui);
-        if ui.checkbox(&mut self.display.tint_region, "Tint region").changed() {
-            self.mesh_stale = true;
+        if ui.checkbox(&mut self.view.display.tint_region, "Tint region").changed() {
+            self.scene.invalidate(crate::app::state::Derived::MeshData);
         }
-        ui.add(egui::Slider::new(&mut self.display.line_width_px, 1.0..=6.0).text("line width"));
-        ui.add(egui::Slider::new(&mut self.display.stripe_width_px, 1.0..=8.0).text("stripe width"));
+        ui.add(egui::Slider::new(&mut self.view.display.line_width_px, 1.0..=6.0).text("line width"));
+        ui.add(egui::Slider::new(&mut self.view.display.stripe_width_px, 1.0..=8.0).text("stripe width"));
 
         ui.separator();
         ui.heading("Light array");
-        let before = (self.light, self.crossed);
-        let l = &mut self.light;
+        let before = (self.view.light, self.view.crossed);
+        let l = &mut self.view.light;
         ui.add(egui::Slider::new(&mut l.sweep, -1.5..=1.5).text("sweep"));
         ui.add(egui::Slider::new(&mut l.height, 0.05..=5.0).logarithmic(true).text("height"));
         ui.add(egui::Slider::new(&mut l.rotation_deg, -180.0..=180.0).text("rotate °"));
@@ -68,11 +68,11 @@ impl SheenApp {
                 ui.add_enabled_ui(a != l.plane_axis, |ui| ui.selectable_value(&mut l.source_axis, a, a.name()));
             }
         });
-        ui.checkbox(&mut self.crossed, "Crossed second array");
-        if (self.light, self.crossed) != before && !self.region.is_empty() {
+        ui.checkbox(&mut self.view.crossed, "Crossed second array");
+        if (self.view.light, self.view.crossed) != before && !self.region_edit.region.is_empty() {
             self.request_preview();
         }
-        if let Some(e) = &self.highlight_error {
+        if let Some(e) = &self.scene.highlight_error {
             ui.colored_label(Color32::LIGHT_RED, e);
         }
     }
@@ -81,7 +81,7 @@ impl SheenApp {
     /// with the values at its ends) and the value under the pointer.
     pub(crate) fn curvature_ui(&mut self, ui: &mut egui::Ui) {
         use crate::core::curvature::CurvatureKind;
-        let mut kind = self.curvature.kind;
+        let mut kind = self.view.curvature.kind;
         egui::ComboBox::from_label("curvature map").selected_text(kind.map_or("off", CurvatureKind::name)).show_ui(
             ui,
             |ui| {
@@ -93,14 +93,14 @@ impl SheenApp {
         );
         self.set_curvature_map(kind);
         let Some(kind) = kind else { return };
-        let (lo, hi) = self.curvature.range;
+        let (lo, hi) = self.view.curvature.range;
         let (w, h) = (ui.available_width().min(260.0), 12.0);
         let (rect, _) = ui.allocate_exact_size(Vec2::new(w, h), egui::Sense::hover());
         let painter = ui.painter_at(rect);
         let steps = 32;
         for i in 0..steps {
             let t = (i as f32 + 0.5) / steps as f32;
-            let c = legend_color(self.curvature.value_map(), t);
+            let c = legend_color(self.view.curvature.value_map(), t);
             let x0 = rect.left() + rect.width() * i as f32 / steps as f32;
             let x1 = rect.left() + rect.width() * (i + 1) as f32 / steps as f32;
             painter.rect_filled(egui::Rect::from_x_y_ranges(x0..=x1, rect.y_range()), 0.0, c);
@@ -111,7 +111,7 @@ impl SheenApp {
                 ui.label(format!("{hi:.3e} {}", kind.unit()));
             });
         });
-        match self.curvature.hover {
+        match self.view.curvature.hover {
             Some(v) => ui.label(format!("at pointer: {v:.4e} {}", kind.unit())),
             None => ui.label("hover the surface to read the value"),
         };

@@ -1,0 +1,29 @@
+//! The irregularity finder's part of the state: whether it runs, its threshold and what it found.
+
+use super::super::workers::scene_jobs::Irregularities;
+
+/// The irregularity finder's settings and its latest result: the Irregularities panel's part.
+pub struct Inspection {
+    /// Whether the finder runs with every line extraction.
+    pub find_irregularities: bool,
+    /// Spots scoring at least this are listed.
+    pub irregularity_threshold: f64,
+    /// The latest result, if any.
+    pub irregularities: Option<Irregularities>,
+    /// The highlight generation it was computed for (it is current when that is the scene's).
+    pub irregularities_generation: u64,
+    /// The spot picked in the list.
+    pub selected_spot: Option<usize>,
+}
+
+impl Default for Inspection {
+    fn default() -> Self {
+        Self {
+            find_irregularities: false,
+            irregularity_threshold: crate::core::irregularity::DEFAULT_THRESHOLD,
+            irregularities: None,
+            irregularities_generation: 0,
+            selected_spot: None,
+        }
+    }
+}
