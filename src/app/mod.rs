@@ -13,7 +13,7 @@ mod state;
 mod targets_display;
 mod tools;
 mod ui;
-mod viewport_callback;
+mod viewport;
 mod workers;
 
 use std::path::PathBuf;

@@ -108,7 +108,7 @@ impl SheenApp {
     pub fn new(cc: &eframe::CreationContext<'_>, path: Option<PathBuf>) -> Self {
         let has_gpu = match &cc.wgpu_render_state {
             Some(rs) => {
-                super::viewport_callback::install(rs);
+                super::viewport::install(rs);
                 true
             }
             None => false,
@@ -574,9 +574,7 @@ impl SheenApp {
 
     /// Shows the curvature colour map of `kind` (or turns it off).
     pub fn set_curvature_map(&mut self, kind: Option<crate::core::curvature::CurvatureKind>) {
-        if self.view.curvature.kind != kind {
-            self.view.curvature.kind = kind;
-            self.view.curvature.hover = None;
+        if self.view.set_curvature_map(kind) {
             self.scene.invalidate(Derived::MeshData);
         }
     }

@@ -2,8 +2,10 @@
 //! (egui's `backend_panel.rs` style) or an `impl SheenApp` block holding that panel's methods. `ui.rs`
 //! keeps the window layout, the viewport and the prompts.
 
-mod edit_panel;
+mod fairing_panel;
+mod history_panel;
 mod irregularity_panel;
 mod menu_bar;
 pub(crate) mod mesh_panel;
-mod view_panel;
+mod region_panel;
+pub(crate) mod view_panel;

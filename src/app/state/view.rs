@@ -76,3 +76,15 @@ impl Default for View {
         }
     }
 }
+
+impl View {
+    /// Shows the curvature map `kind` (or none); whether that changed what is drawn.
+    pub fn set_curvature_map(&mut self, kind: Option<crate::core::curvature::CurvatureKind>) -> bool {
+        if self.curvature.kind == kind {
+            return false;
+        }
+        self.curvature.kind = kind;
+        self.curvature.hover = None;
+        true
+    }
+}
