@@ -1,20 +1,25 @@
 //! The desktop app: an eframe window with a wgpu viewport, the light array, region tools, and the fairing
 //! on a background worker. A thin client of [`crate::core`]; drawing goes through [`crate::render`].
 
+// The window and its frame loop, and the parts its state is made of.
+mod sheen_app;
+mod state;
+// What the user does: actions over the parts, the panels that trigger them, the viewport, the layout.
+mod actions;
+mod panels;
+mod ui;
+mod viewport;
+// The background workers (lines, preview, fairing, loading, recovery).
+mod workers;
+// Building blocks the parts use.
 mod camera;
 mod curvature_view;
 mod document;
 mod history;
 mod light_controls;
-mod panels;
 mod quality_summary;
-mod sheen_app;
-mod state;
 mod targets_display;
 mod tools;
-mod ui;
-mod viewport;
-mod workers;
 
 use std::path::PathBuf;
 
