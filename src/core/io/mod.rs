@@ -5,8 +5,12 @@
 //! data; STL, PLY and OFF are written whole. Every file vertex is mapped to the mesh vertex it became
 //! (formats that split vertices at seams, STL and glTF, are welded by exact position), so a save writes back
 //! exactly the vertices that were read. Saves are atomic and refuse to replace the input unless asked.
+//!
+//! Every format parser returns a [`FormatError`]: its kind (malformed, unsupported, a bad reference, a
+//! refused path, too large, not finite, empty) and the one-line message; [`IoError`] adds the file's path.
 
 mod file_identity;
+mod format_error;
 mod gltf;
 mod json_span;
 mod obj;
@@ -25,6 +29,7 @@ use super::mesh::normals::vertex_normals;
 use super::mesh::{Mesh, MeshError};
 
 pub use file_identity::{same_file, FileIdentity};
+pub use format_error::FormatError;
 pub use outputs::{check_output_paths, write_files_atomically};
 
 /// The mesh file formats Sheen reads and writes.
@@ -88,7 +93,16 @@ pub enum IoError {
     Format {
         /// The file concerned.
         path: PathBuf,
-        /// What is wrong with it.
+        /// What is wrong with it, and of what kind.
+        problem: FormatError,
+    },
+    /// The mesh cannot be written into the output's format or into the input's layout (an accessor the
+    /// faired positions do not fit, an input that changed on disk since it was loaded).
+    #[error("{}: {problem}", path.display())]
+    Unwritable {
+        /// The output concerned.
+        path: PathBuf,
+        /// Why it cannot be written.
         problem: String,
     },
     /// The request itself cannot be carried out (unknown extension, overwriting the input, ...).
@@ -236,9 +250,15 @@ fn load_bytes(
     format: FileFormat,
     options: LoadOptions,
 ) -> Result<LoadedMesh, IoError> {
-    let fail = |problem: String| IoError::Format { path: path.to_path_buf(), problem };
+    let fail = |problem: FormatError| IoError::Format { path: path.to_path_buf(), problem };
     if bytes.is_empty() {
-        return Err(fail("file is empty".into()));
+        return Err(fail(FormatError::Empty("file is empty".into())));
+    }
+    if let Some(eps) = options.weld_tolerance.filter(|eps| !(eps.is_finite() && *eps >= 0.0)) {
+        return Err(IoError::Refused {
+            path: path.to_path_buf(),
+            problem: format!("weld tolerance {eps} must be a finite non-negative number"),
+        });
     }
     let raw = match format {
         FileFormat::Obj => obj::parse_owned(bytes.into_owned()),
@@ -252,40 +272,44 @@ fn load_bytes(
 }
 
 /// Welds, validates and builds the [`LoadedMesh`] from a parser's output.
-fn assemble(raw: RawMesh, path: &Path, format: FileFormat, options: LoadOptions) -> Result<LoadedMesh, String> {
+fn assemble(raw: RawMesh, path: &Path, format: FileFormat, options: LoadOptions) -> Result<LoadedMesh, FormatError> {
     let RawMesh { positions, triangles, weld_exact, mut warnings, backing } = raw;
     if let Some((i, p)) = positions.iter().enumerate().find(|(_, p)| !p.is_finite()) {
-        return Err(format!("vertex {i} has a non-finite coordinate ({}, {}, {})", p.x, p.y, p.z));
+        return Err(FormatError::NotFinite(format!(
+            "vertex {i} has a non-finite coordinate ({}, {}, {})",
+            p.x, p.y, p.z
+        )));
     }
     let source_count = positions.len();
     if source_count > u32::MAX as usize {
-        return Err(format!("{source_count} vertices is more than Sheen's 32-bit indices can address"));
+        return Err(FormatError::TooLarge(format!(
+            "{source_count} vertices is more than Sheen's 32-bit indices can address"
+        )));
     }
     if let Some((t, &i)) = triangles
         .iter()
         .enumerate()
         .find_map(|(t, tri)| tri.iter().find(|&&i| i as usize >= source_count).map(|i| (t, i)))
     {
-        return Err(format!("triangle {t} refers to vertex {i}, but the file has only {source_count} vertices"));
+        return Err(FormatError::BadReference(format!(
+            "triangle {t} refers to vertex {i}, but the file has only {source_count} vertices"
+        )));
     }
     if triangles.is_empty() {
-        return Err("the file contains no triangles".into());
+        return Err(FormatError::Empty("the file contains no triangles".into()));
     }
     let (lo, hi) =
         positions.iter().fold((DVec3::INFINITY, DVec3::NEG_INFINITY), |(lo, hi), p| (lo.min(*p), hi.max(*p)));
     if crate::core::mesh::robust_distance(lo, hi).is_infinite() {
-        return Err(format!(
+        return Err(FormatError::NotFinite(format!(
             "the coordinates span from {lo} to {hi}, a distance f64 cannot represent; rescale the model"
-        ));
+        )));
     }
     let mut vertex_of_source: Vec<u32> = (0..source_count as u32).collect();
     if weld_exact {
         vertex_of_source = weld::weld_exact(&positions);
     }
     if let Some(eps) = options.weld_tolerance {
-        if !(eps.is_finite() && eps >= 0.0) {
-            return Err(format!("weld tolerance {eps} must be a finite non-negative number"));
-        }
         if let Some(mean) = weld::mean_triangle_edge(&positions, &triangles) {
             if eps > WELD_WARNING_RATIO * mean {
                 warnings.push(format!(
@@ -312,13 +336,15 @@ fn assemble(raw: RawMesh, path: &Path, format: FileFormat, options: LoadOptions)
         warnings.push(format!("{collapsed} triangles with a repeated vertex were skipped"));
     }
     let mesh = Mesh::new(mesh_positions, mesh_triangles).map_err(|e| match e {
-        MeshError::NoTriangles if collapsed > 0 && options.weld_tolerance.is_some() => format!(
+        MeshError::NoTriangles if collapsed > 0 && options.weld_tolerance.is_some() => FormatError::Empty(format!(
             "welding within {} merged the corners of every triangle (the tolerance is larger than the \
              triangles; give a smaller --weld)",
             options.weld_tolerance.unwrap_or_default()
-        ),
-        MeshError::NoTriangles => "the file contains no triangles with three distinct vertices".to_string(),
-        other => other.to_string(),
+        )),
+        MeshError::NoTriangles => {
+            FormatError::Empty("the file contains no triangles with three distinct vertices".into())
+        }
+        other => FormatError::Malformed(other.to_string()),
     })?;
     let degenerate = (0..mesh.triangle_count())
         .filter(|&t| {
@@ -469,7 +495,7 @@ impl LoadedMesh {
         } else {
             self.write_converted(mesh, format, out, &mut warnings)
         }
-        .map_err(|problem| IoError::Format { path: out.to_path_buf(), problem })?;
+        .map_err(|problem| IoError::Unwritable { path: out.to_path_buf(), problem })?;
         // Replacing the input in place may rewrite the input's own files; nothing else may.
         let inputs = self.input_files();
         let protected: Vec<&Path> =
@@ -553,4 +579,42 @@ impl LoadedMesh {
 /// Bitwise equality of two vectors (so -0.0 and 0.0 differ, and a vertex counts as moved only if its bits did).
 fn same_bits(a: DVec3, b: DVec3) -> bool {
     a.x.to_bits() == b.x.to_bits() && a.y.to_bits() == b.y.to_bits() && a.z.to_bits() == b.z.to_bits()
+}
+
+#[cfg(test)]
+mod format_error_tests {
+    use super::*;
+
+    /// The kind of each failure, as `load_from_bytes` reports it with the file's path.
+    fn kind_of(bytes: &[u8], name: &str) -> FormatError {
+        let path = Path::new(name);
+        let format = FileFormat::from_path(path).expect("a mesh extension");
+        match load_from_bytes(bytes, path, format, LoadOptions::default()) {
+            Err(IoError::Format { path: p, problem }) => {
+                assert_eq!(p, path);
+                problem
+            }
+            other => panic!("{name}: expected a format error, got {other:?}"),
+        }
+    }
+
+    #[test]
+    fn each_broken_file_reports_the_kind_of_its_problem() {
+        assert!(matches!(kind_of(b"OFF BINARY\n", "a.off"), FormatError::Unsupported(_)));
+        assert!(matches!(kind_of(b"v 0 0 0\nv 1 0 0\nf 1 2 3\n", "a.obj"), FormatError::BadReference(_)));
+        assert!(matches!(kind_of(b"v 0 0 nan\n", "a.obj"), FormatError::NotFinite(_)));
+        assert!(matches!(kind_of(b"# nothing\n", "a.obj"), FormatError::Empty(_)));
+        assert!(matches!(
+            kind_of(b"OFF\n3 1 0\n0 0 0\n1 0 0\n0 1 0\n3 0 1 7\n", "a.off"),
+            FormatError::BadReference(_)
+        ));
+        assert!(matches!(
+            kind_of(b"solid x\nfacet normal 0 0 1\nouter loop\nvertex 0 0\n", "a.stl"),
+            FormatError::Malformed(_)
+        ));
+        assert!(matches!(kind_of(b"", "a.ply"), FormatError::Empty(_)));
+        // The message is unchanged by the kind: one line naming the file and the problem.
+        let e = load_from_bytes(b"OFF BINARY\n", Path::new("a.off"), FileFormat::Off, LoadOptions::default());
+        assert_eq!(e.err().map(|e| e.to_string()).as_deref(), Some("a.off: binary OFF is not supported"));
+    }
 }

@@ -5,6 +5,7 @@
 //! `v` order and the byte span of every `v` line (it rewrites only those, and only for moved vertices).
 //! The tests cross-check this parser against tobj.
 
+use crate::core::io::FormatError;
 use glam::DVec3;
 
 use super::{Backing, RawMesh, SaveContext};
@@ -131,19 +132,22 @@ fn parse_f64(token: &[u8]) -> Option<f64> {
 }
 
 /// Resolves an OBJ vertex reference (`7`, `7/2`, `7//3`, `-1/...`) against the `v` count seen so far.
-fn vertex_ref(token: &[u8], seen: usize) -> Result<u32, String> {
+fn vertex_ref(token: &[u8], seen: usize) -> Result<u32, FormatError> {
     let head = token.split(|&c| c == b'/').next().unwrap_or(token);
-    let text = std::str::from_utf8(head).map_err(|_| "face index is not text".to_string())?;
-    let index: i64 = text.parse().map_err(|_| format!("face index `{text}` is not an integer"))?;
+    let text = std::str::from_utf8(head).map_err(|_| FormatError::Malformed("face index is not text".to_string()))?;
+    let index: i64 =
+        text.parse().map_err(|_| FormatError::Malformed(format!("face index `{text}` is not an integer")))?;
     let resolved = if index > 0 {
         index - 1
     } else if index < 0 {
         seen as i64 + index
     } else {
-        return Err("face index 0 is invalid (OBJ indices start at 1)".into());
+        return Err(FormatError::BadReference("face index 0 is invalid (OBJ indices start at 1)".into()));
     };
     if resolved < 0 || resolved >= seen as i64 {
-        return Err(format!("face index {index} refers to a vertex that is not defined before it ({seen} are)"));
+        return Err(FormatError::BadReference(format!(
+            "face index {index} refers to a vertex that is not defined before it ({seen} are)"
+        )));
     }
     Ok(resolved as u32)
 }
@@ -151,7 +155,7 @@ fn vertex_ref(token: &[u8], seen: usize) -> Result<u32, String> {
 /// Parses OBJ text: `v` lines in file order become the file vertices; `f` polygons are triangulated as fans.
 /// `bytes` themselves are kept for the save (a copy would be as big as the file, at the moment the load's
 /// memory peaks).
-pub(crate) fn parse_owned(bytes: Vec<u8>) -> Result<RawMesh, String> {
+pub(crate) fn parse_owned(bytes: Vec<u8>) -> Result<RawMesh, FormatError> {
     let (positions, triangles, warnings, spans) = parse_text(&bytes)?;
     Ok(RawMesh {
         positions,
@@ -165,7 +169,7 @@ pub(crate) fn parse_owned(bytes: Vec<u8>) -> Result<RawMesh, String> {
 /// What [`parse_owned`] reads from the text: positions, triangles, warnings and the spans of the `v` lines.
 type Parsed = (Vec<DVec3>, Vec<[u32; 3]>, Vec<String>, Vec<VertexSpan>);
 
-fn parse_text(bytes: &[u8]) -> Result<Parsed, String> {
+fn parse_text(bytes: &[u8]) -> Result<Parsed, FormatError> {
     let mut positions = Vec::new();
     let mut spans = Vec::new();
     let mut triangles = Vec::new();
@@ -176,22 +180,29 @@ fn parse_text(bytes: &[u8]) -> Result<Parsed, String> {
         match keyword {
             b"v" => {
                 if line.tokens.len() < 4 {
-                    return Err(format!("line {}: a vertex needs three coordinates", line.number));
+                    return Err(FormatError::Malformed(format!(
+                        "line {}: a vertex needs three coordinates",
+                        line.number
+                    )));
                 }
                 let mut xyz = [0.0; 3];
                 for (k, value) in xyz.iter_mut().enumerate() {
                     let (tok, _, _) = line.tokens[k + 1];
                     *value = parse_f64(tok).ok_or_else(|| {
-                        format!("line {}: `{}` is not a number", line.number, String::from_utf8_lossy(tok))
+                        FormatError::Malformed(format!(
+                            "line {}: `{}` is not a number",
+                            line.number,
+                            String::from_utf8_lossy(tok)
+                        ))
                     })?;
                 }
                 let p = DVec3::from_array(xyz);
                 if !p.is_finite() {
-                    return Err(format!(
+                    return Err(FormatError::NotFinite(format!(
                         "line {}: vertex {} has a non-finite coordinate",
                         line.number,
                         positions.len() + 1
-                    ));
+                    )));
                 }
                 positions.push(p);
                 spans.push(VertexSpan { start: line.tokens[0].1, coords_end: line.tokens[3].2 });
@@ -199,10 +210,15 @@ fn parse_text(bytes: &[u8]) -> Result<Parsed, String> {
             b"f" => {
                 polygon.clear();
                 for &(tok, _, _) in &line.tokens[1..] {
-                    polygon.push(vertex_ref(tok, positions.len()).map_err(|e| format!("line {}: {e}", line.number))?);
+                    polygon.push(
+                        vertex_ref(tok, positions.len()).map_err(|e| e.context(format!("line {}", line.number)))?,
+                    );
                 }
                 if polygon.len() < 3 {
-                    return Err(format!("line {}: a face needs at least three vertices", line.number));
+                    return Err(FormatError::Malformed(format!(
+                        "line {}: a face needs at least three vertices",
+                        line.number
+                    )));
                 }
                 for k in 1..polygon.len() - 1 {
                     triangles.push([polygon[0], polygon[k], polygon[k + 1]]);
@@ -217,7 +233,7 @@ fn parse_text(bytes: &[u8]) -> Result<Parsed, String> {
         warnings.push(format!("{skipped_elements} point, line or free-form elements were ignored"));
     }
     if positions.is_empty() {
-        return Err("no vertices (`v` lines) found: not an OBJ mesh".into());
+        return Err(FormatError::Empty("no vertices (`v` lines) found: not an OBJ mesh".into()));
     }
     Ok((positions, triangles, warnings, spans))
 }
@@ -281,15 +297,18 @@ mod tests {
 
     #[test]
     fn errors_name_the_line() {
-        let e = parse_owned(b"v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 0\n".to_vec()).err().unwrap_or_default();
+        let e = parse_owned(b"v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 0\n".to_vec())
+            .err()
+            .map(|e| e.to_string())
+            .unwrap_or_default();
         assert!(e.contains("line 4") && e.contains("index 0"), "{e}");
-        let e = parse_owned(b"v 0 0 0\nv 1 x 0\n".to_vec()).err().unwrap_or_default();
+        let e = parse_owned(b"v 0 0 0\nv 1 x 0\n".to_vec()).err().map(|e| e.to_string()).unwrap_or_default();
         assert!(e.contains("line 2") && e.contains("not a number"), "{e}");
-        let e = parse_owned(b"v 0 0 0\nf 1 2 3\n".to_vec()).err().unwrap_or_default();
+        let e = parse_owned(b"v 0 0 0\nf 1 2 3\n".to_vec()).err().map(|e| e.to_string()).unwrap_or_default();
         assert!(e.contains("not defined"), "{e}");
-        let e = parse_owned(b"v 0 0 nan\n".to_vec()).err().unwrap_or_default();
+        let e = parse_owned(b"v 0 0 nan\n".to_vec()).err().map(|e| e.to_string()).unwrap_or_default();
         assert!(e.contains("non-finite"), "{e}");
-        let e = parse_owned(b"\x00\x01garbage\xff".to_vec()).err().unwrap_or_default();
+        let e = parse_owned(b"\x00\x01garbage\xff".to_vec()).err().map(|e| e.to_string()).unwrap_or_default();
         assert!(e.contains("no vertices"), "{e}");
     }
 

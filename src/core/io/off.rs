@@ -10,6 +10,7 @@
 //! Comment lines before the first vertex are written back after the keyword; later comments are dropped.
 //! Extra per-vertex values (such as `NOFF` normals) are written back unchanged even when the vertex moved.
 
+use crate::core::io::FormatError;
 use glam::DVec3;
 
 use super::tokens::shown;
@@ -51,7 +52,7 @@ struct Lines<'a> {
 
 impl<'a> Lines<'a> {
     /// The next line with content, as `(line number, text without comment)`.
-    fn next_line(&mut self) -> Result<Option<(usize, &'a str)>, String> {
+    fn next_line(&mut self) -> Result<Option<(usize, &'a str)>, FormatError> {
         while self.pos < self.bytes.len() {
             let rest = &self.bytes[self.pos..];
             let len = rest.iter().position(|&b| b == b'\n').unwrap_or(rest.len());
@@ -68,8 +69,9 @@ impl<'a> Lines<'a> {
                 }
                 None => raw,
             };
-            let text = std::str::from_utf8(content.trim_ascii())
-                .map_err(|_| format!("line {} is not text (binary OFF is not supported)", self.line))?;
+            let text = std::str::from_utf8(content.trim_ascii()).map_err(|_| {
+                FormatError::Unsupported(format!("line {} is not text (binary OFF is not supported)", self.line))
+            })?;
             if !text.is_empty() {
                 return Ok(Some((self.line, text)));
             }
@@ -101,12 +103,13 @@ fn split_words(text: &str, n: usize) -> (Vec<&str>, &str) {
 }
 
 /// Parses an ascii OFF file.
-pub(crate) fn parse(bytes: &[u8]) -> Result<RawMesh, String> {
+pub(crate) fn parse(bytes: &[u8]) -> Result<RawMesh, FormatError> {
     let mut lines = Lines { bytes, pos: 0, line: 0, comments: Vec::new(), keep_comments: true };
-    let (line, first) = lines.next_line()?.ok_or("not an OFF file: it has no 'OFF' header")?;
+    let (line, first) =
+        lines.next_line()?.ok_or_else(|| FormatError::Malformed("not an OFF file: it has no 'OFF' header".into()))?;
     let (words, _) = split_words(first, usize::MAX);
     let Some(&first_word) = words.first() else {
-        return Err(format!("line {line}: not an OFF header (expected 'OFF')"));
+        return Err(FormatError::Malformed(format!("line {line}: not an OFF header (expected 'OFF')")));
     };
     let (keyword, mut counts) = if first_word.parse::<f64>().is_ok() {
         ("OFF".to_string(), words)
@@ -114,20 +117,27 @@ pub(crate) fn parse(bytes: &[u8]) -> Result<RawMesh, String> {
         let keyword = first_word;
         check_keyword(keyword, line)?;
         if words.get(1).is_some_and(|w| w.eq_ignore_ascii_case("binary")) {
-            return Err("binary OFF is not supported".into());
+            return Err(FormatError::Unsupported("binary OFF is not supported".into()));
         }
         (keyword.to_string(), words[1..].to_vec())
     };
     let mut counts_line = line;
     if counts.is_empty() {
-        let (line, text) = lines.next_line()?.ok_or("the file ends before the vertex and face counts")?;
+        let (line, text) = lines
+            .next_line()?
+            .ok_or_else(|| FormatError::Malformed("the file ends before the vertex and face counts".into()))?;
         counts = split_words(text, usize::MAX).0;
         counts_line = line;
     }
-    let count = |k: usize, what: &str| -> Result<u64, String> {
-        let w = counts.get(k).ok_or_else(|| format!("line {counts_line}: the {what} count is missing"))?;
+    let count = |k: usize, what: &str| -> Result<u64, FormatError> {
+        let w = counts
+            .get(k)
+            .ok_or_else(|| FormatError::Malformed(format!("line {counts_line}: the {what} count is missing")))?;
         w.parse::<u64>().map_err(|_| {
-            format!("line {counts_line}: the {what} count '{}' is not a non-negative integer", shown(w.as_bytes()))
+            FormatError::Malformed(format!(
+                "line {counts_line}: the {what} count '{}' is not a non-negative integer",
+                shown(w.as_bytes())
+            ))
         })
     };
     let (nv, nf) = (count(0, "vertex")?, count(1, "face")?);
@@ -136,15 +146,17 @@ pub(crate) fn parse(bytes: &[u8]) -> Result<RawMesh, String> {
     let remaining = lines.remaining() as u64 + 1;
     let at_most = remaining / MIN_VERTEX_BYTES as u64;
     if nv > at_most {
-        return Err(format!("header claims {nv} vertices but the file holds at most {at_most}"));
+        return Err(FormatError::Malformed(format!(
+            "header claims {nv} vertices but the file holds at most {at_most}"
+        )));
     }
     // Each count is bounded on its own (not their sum), so a malformed line gets its own precise message.
     let at_most = remaining / MIN_FACE_BYTES as u64;
     if nf > at_most {
-        return Err(format!("header claims {nf} faces but the file holds at most {at_most}"));
+        return Err(FormatError::Malformed(format!("header claims {nf} faces but the file holds at most {at_most}")));
     }
     if nv > u64::from(u32::MAX) {
-        return Err(format!("{nv} vertices is more than Sheen's 32-bit indices can address"));
+        return Err(FormatError::TooLarge(format!("{nv} vertices is more than Sheen's 32-bit indices can address")));
     }
     // Both counts are now bounded by the file size.
     let (nv, nf) = (nv as usize, nf as usize);
@@ -152,17 +164,24 @@ pub(crate) fn parse(bytes: &[u8]) -> Result<RawMesh, String> {
     let mut positions = Vec::with_capacity(nv);
     let mut vertex_extras = Vec::with_capacity(nv);
     for v in 0..nv {
-        let (line, text) =
-            lines.next_line()?.ok_or_else(|| format!("the file ends after {v} of {nv} vertices (truncated?)"))?;
+        let (line, text) = lines
+            .next_line()?
+            .ok_or_else(|| FormatError::Malformed(format!("the file ends after {v} of {nv} vertices (truncated?)")))?;
         lines.keep_comments = false;
         let (words, rest) = split_words(text, 3);
         if words.len() < 3 {
-            return Err(format!("line {line}: vertex {v} has {} coordinates, 3 are needed", words.len()));
+            return Err(FormatError::Malformed(format!(
+                "line {line}: vertex {v} has {} coordinates, 3 are needed",
+                words.len()
+            )));
         }
         let mut p = [0.0; 3];
         for (c, w) in p.iter_mut().zip(&words) {
             *c = w.parse::<f64>().map_err(|_| {
-                format!("line {line}: vertex {v} has a coordinate that is not a number: '{}'", shown(w.as_bytes()))
+                FormatError::Malformed(format!(
+                    "line {line}: vertex {v} has a coordinate that is not a number: '{}'",
+                    shown(w.as_bytes())
+                ))
             })?;
         }
         positions.push(DVec3::from_array(p));
@@ -176,31 +195,46 @@ pub(crate) fn parse(bytes: &[u8]) -> Result<RawMesh, String> {
     let mut face_extras = Vec::with_capacity(nf);
     let mut triangles = Vec::with_capacity(nf);
     for f in 0..nf {
-        let (line, text) =
-            lines.next_line()?.ok_or_else(|| format!("the file ends after {f} of {nf} faces (truncated?)"))?;
+        let (line, text) = lines
+            .next_line()?
+            .ok_or_else(|| FormatError::Malformed(format!("the file ends after {f} of {nf} faces (truncated?)")))?;
         let (first, rest) = split_words(text, 1);
         let n = first.first().and_then(|w| w.parse::<u64>().ok()).ok_or_else(|| {
-            format!("line {line}: face {f} does not start with its vertex count: '{}'", shown(text.as_bytes()))
+            FormatError::Malformed(format!(
+                "line {line}: face {f} does not start with its vertex count: '{}'",
+                shown(text.as_bytes())
+            ))
         })?;
         if n < 3 {
-            return Err(format!("line {line}: face {f} has {n} vertices; a face needs at least 3"));
+            return Err(FormatError::Malformed(format!(
+                "line {line}: face {f} has {n} vertices; a face needs at least 3"
+            )));
         }
         // Count before allocating: `n` comes from the file.
         let available = rest.split_ascii_whitespace().count();
         if (available as u64) < n {
-            return Err(format!("line {line}: face {f} lists {n} vertices but only {available} indices follow"));
+            return Err(FormatError::Malformed(format!(
+                "line {line}: face {f} lists {n} vertices but only {available} indices follow"
+            )));
         }
         let (words, extra) = split_words(rest, n as usize);
         let start = face_indices.len();
         for w in words {
             let i = w.parse::<i64>().map_err(|_| {
-                format!("line {line}: face {f} has a vertex index that is not an integer: '{}'", shown(w.as_bytes()))
+                FormatError::Malformed(format!(
+                    "line {line}: face {f} has a vertex index that is not an integer: '{}'",
+                    shown(w.as_bytes())
+                ))
             })?;
             if i < 0 {
-                return Err(format!("line {line}: face {f} has a negative vertex index {i}"));
+                return Err(FormatError::BadReference(format!(
+                    "line {line}: face {f} has a negative vertex index {i}"
+                )));
             }
             if i as u64 >= nv as u64 {
-                return Err(format!("line {line}: face {f} refers to vertex {i}, but the file has only {nv} vertices"));
+                return Err(FormatError::BadReference(format!(
+                    "line {line}: face {f} refers to vertex {i}, but the file has only {nv} vertices"
+                )));
             }
             face_indices.push(i as u32);
         }
@@ -232,8 +266,13 @@ pub(crate) fn parse(bytes: &[u8]) -> Result<RawMesh, String> {
 }
 
 /// Checks the header keyword: `[ST][C][N]OFF`, any case; names what is not supported.
-fn check_keyword(keyword: &str, line: usize) -> Result<(), String> {
-    let not_off = || format!("not an OFF file: line {line} starts with '{}', not 'OFF'", shown(keyword.as_bytes()));
+fn check_keyword(keyword: &str, line: usize) -> Result<(), FormatError> {
+    let not_off = || {
+        FormatError::Malformed(format!(
+            "not an OFF file: line {line} starts with '{}', not 'OFF'",
+            shown(keyword.as_bytes())
+        ))
+    };
     let split = keyword.len().checked_sub(3).filter(|&i| keyword.is_char_boundary(i)).ok_or_else(not_off)?;
     let (prefix, off) = keyword.split_at(split);
     if !off.eq_ignore_ascii_case("OFF") {
@@ -241,7 +280,7 @@ fn check_keyword(keyword: &str, line: usize) -> Result<(), String> {
     }
     // Geomview's `nOFF` (lower-case n) announces a dimension line; `NOFF` announces normals.
     if prefix.ends_with('n') && off == "OFF" {
-        return Err(format!("'{keyword}' (OFF with a dimension line) is not supported"));
+        return Err(FormatError::Unsupported(format!("'{keyword}' (OFF with a dimension line) is not supported")));
     }
     let upper = prefix.to_ascii_uppercase();
     let mut rest = upper.as_str();
@@ -250,8 +289,8 @@ fn check_keyword(keyword: &str, line: usize) -> Result<(), String> {
     }
     match rest {
         "" => Ok(()),
-        "4" => Err(format!("'{keyword}' (4-dimensional OFF) is not supported")),
-        _ => Err(format!("unknown OFF keyword '{}'", shown(keyword.as_bytes()))),
+        "4" => Err(FormatError::Unsupported(format!("'{keyword}' (4-dimensional OFF) is not supported"))),
+        _ => Err(FormatError::Malformed(format!("unknown OFF keyword '{}'", shown(keyword.as_bytes())))),
     }
 }
 
@@ -360,10 +399,10 @@ mod tests {
         for k in ["OFF", "off", "COFF", "NOFF", "CNOFF", "STOFF", "STCNOFF"] {
             assert!(check_keyword(k, 1).is_ok(), "{k}");
         }
-        assert!(check_keyword("4OFF", 1).unwrap_err().contains("4-dimensional"));
-        assert!(check_keyword("nOFF", 1).unwrap_err().contains("dimension"));
-        assert!(check_keyword("PLY", 1).unwrap_err().contains("not an OFF file"));
-        let e = parse(b"OFF BINARY\n").err().unwrap();
+        assert!(check_keyword("4OFF", 1).unwrap_err().to_string().contains("4-dimensional"));
+        assert!(check_keyword("nOFF", 1).unwrap_err().to_string().contains("dimension"));
+        assert!(check_keyword("PLY", 1).unwrap_err().to_string().contains("not an OFF file"));
+        let e = parse(b"OFF BINARY\n").err().unwrap().to_string();
         assert_eq!(e, "binary OFF is not supported");
     }
 
@@ -382,7 +421,7 @@ mod tests {
             ("OFF\n1000000000 1 0\n0 0 0\n", "header claims 1000000000 vertices but the file holds at most 1"),
         ];
         for (text, want) in cases {
-            let e = parse(text.as_bytes()).err().unwrap();
+            let e = parse(text.as_bytes()).err().unwrap().to_string();
             assert!(e.contains(want), "{e:?} should mention {want:?}");
         }
     }

@@ -10,6 +10,7 @@
 //! recomputed from the positions on writing. The 80-byte binary header and the per-facet attribute words are
 //! not kept (a save writes a Sheen header and zero attributes).
 
+use crate::core::io::FormatError;
 use glam::{DVec3, Vec3};
 
 use super::tokens::{shown, Tokens};
@@ -34,7 +35,7 @@ pub(crate) struct StlBacking {
 ///
 /// Binary when the size is exactly what the facet count at offset 80 implies; otherwise ascii when the text
 /// starts with `solid`; otherwise an error that says why neither fits.
-pub(crate) fn parse(bytes: &[u8]) -> Result<RawMesh, String> {
+pub(crate) fn parse(bytes: &[u8]) -> Result<RawMesh, FormatError> {
     let binary_size = binary_size(bytes);
     if let Some((count, expected)) = binary_size {
         if expected == bytes.len() as u64 {
@@ -43,18 +44,18 @@ pub(crate) fn parse(bytes: &[u8]) -> Result<RawMesh, String> {
     }
     // Text that contains bytes no ascii STL has is a binary file whose size does not match its header.
     if starts_with_solid(bytes) && !(binary_size.is_some() && looks_binary(bytes)) {
-        return parse_ascii(bytes).map_err(|e| format!("ascii STL: {e}"));
+        return parse_ascii(bytes).map_err(|e| e.context("ascii STL"));
     }
     match binary_size {
-        Some((count, expected)) => Err(format!(
+        Some((count, expected)) => Err(FormatError::Malformed(format!(
             "binary STL is truncated or corrupt: the header's {count} facets need {expected} bytes, the file has {}",
             bytes.len()
-        )),
-        None => Err(format!(
+        ))),
+        None => Err(FormatError::Malformed(format!(
             "not an STL file: it does not start with 'solid' and is too short for binary STL ({} bytes, at least \
              {BINARY_PREFIX} needed)",
             bytes.len()
-        )),
+        ))),
     }
 }
 
@@ -122,12 +123,13 @@ fn looks_binary(bytes: &[u8]) -> bool {
 }
 
 /// Reads a binary STL whose size has already been checked against `count`.
-fn parse_binary(bytes: &[u8], count: u32) -> Result<RawMesh, String> {
+fn parse_binary(bytes: &[u8], count: u32) -> Result<RawMesh, FormatError> {
     let count = count as usize;
-    let corners = count
-        .checked_mul(3)
-        .filter(|&n| n <= u32::MAX as usize)
-        .ok_or_else(|| format!("binary STL has {count} facets, more than Sheen's 32-bit vertex indices can address"))?;
+    let corners = count.checked_mul(3).filter(|&n| n <= u32::MAX as usize).ok_or_else(|| {
+        FormatError::TooLarge(format!(
+            "binary STL has {count} facets, more than Sheen's 32-bit vertex indices can address"
+        ))
+    })?;
     let mut positions = Vec::with_capacity(corners);
     let body = bytes.get(BINARY_PREFIX..).unwrap_or_default();
     for record in body.chunks_exact(BINARY_FACET).take(count) {
@@ -138,11 +140,11 @@ fn parse_binary(bytes: &[u8], count: u32) -> Result<RawMesh, String> {
         }
     }
     if positions.len() != corners {
-        return Err(format!(
+        return Err(FormatError::Malformed(format!(
             "binary STL is truncated: {count} facets need {} bytes, the file has {}",
             BINARY_PREFIX + BINARY_FACET * count,
             bytes.len()
-        ));
+        )));
     }
     Ok(raw(positions, true, Vec::new()))
 }
@@ -160,7 +162,7 @@ fn raw(positions: Vec<DVec3>, binary: bool, warnings: Vec<String>) -> RawMesh {
 }
 
 /// Reads an ascii STL: any number of `solid ... endsolid` blocks of triangular facets.
-fn parse_ascii(bytes: &[u8]) -> Result<RawMesh, String> {
+fn parse_ascii(bytes: &[u8]) -> Result<RawMesh, FormatError> {
     let mut tokens = Tokens::new(bytes.strip_prefix(b"\xEF\xBB\xBF").unwrap_or(bytes));
     let mut positions: Vec<DVec3> = Vec::new();
     let mut warnings = Vec::new();
@@ -170,7 +172,11 @@ fn parse_ascii(bytes: &[u8]) -> Result<RawMesh, String> {
             None => break,
             Some(t) if t.text.eq_ignore_ascii_case(b"solid") => tokens.skip_name(&[b"facet", b"endsolid"]),
             Some(t) => {
-                return Err(format!("line {}: expected 'solid', found '{}'", t.line, shown(t.text)));
+                return Err(FormatError::Malformed(format!(
+                    "line {}: expected 'solid', found '{}'",
+                    t.line,
+                    shown(t.text)
+                )));
             }
         }
         loop {
@@ -186,7 +192,11 @@ fn parse_ascii(bytes: &[u8]) -> Result<RawMesh, String> {
                 break;
             }
             if !t.text.eq_ignore_ascii_case(b"facet") {
-                return Err(format!("line {}: expected 'facet' or 'endsolid', found '{}'", t.line, shown(t.text)));
+                return Err(FormatError::Malformed(format!(
+                    "line {}: expected 'facet' or 'endsolid', found '{}'",
+                    t.line,
+                    shown(t.text)
+                )));
             }
             let context = format!("in facet {facet}");
             tokens.expect("normal", &format!("after 'facet' ({context})"))?;
@@ -197,17 +207,18 @@ fn parse_ascii(bytes: &[u8]) -> Result<RawMesh, String> {
             tokens.expect("loop", &context)?;
             let mut corners = 0usize;
             loop {
-                let t =
-                    tokens.next_token().ok_or_else(|| format!("the file ends inside facet {facet} (truncated?)"))?;
+                let t = tokens.next_token().ok_or_else(|| {
+                    FormatError::Malformed(format!("the file ends inside facet {facet} (truncated?)"))
+                })?;
                 if t.text.eq_ignore_ascii_case(b"endloop") {
                     break;
                 }
                 if !t.text.eq_ignore_ascii_case(b"vertex") {
-                    return Err(format!(
+                    return Err(FormatError::Malformed(format!(
                         "line {}: expected 'vertex' or 'endloop' in facet {facet}, found '{}'",
                         t.line,
                         shown(t.text)
-                    ));
+                    )));
                 }
                 let mut p = [0.0; 3];
                 for (c, axis) in p.iter_mut().zip(["x", "y", "z"]) {
@@ -219,12 +230,16 @@ fn parse_ascii(bytes: &[u8]) -> Result<RawMesh, String> {
                 }
             }
             if corners != 3 {
-                return Err(format!("facet {facet} has {corners} vertices; STL facets must be triangles"));
+                return Err(FormatError::Malformed(format!(
+                    "facet {facet} has {corners} vertices; STL facets must be triangles"
+                )));
             }
             tokens.expect("endfacet", &context)?;
             facet += 1;
             if positions.len() > u32::MAX as usize - 3 {
-                return Err("the file has more corners than Sheen's 32-bit vertex indices can address".into());
+                return Err(FormatError::TooLarge(
+                    "the file has more corners than Sheen's 32-bit vertex indices can address".into(),
+                ));
             }
         }
     }
@@ -289,12 +304,12 @@ mod tests {
     fn truncated_binary_names_sizes() {
         let (p, t) = tetra();
         let bytes = write(true, &p, &t);
-        let e = parse(&bytes[..bytes.len() - 7]).err().unwrap();
+        let e = parse(&bytes[..bytes.len() - 7]).err().unwrap().to_string();
         assert!(e.contains("284") && e.contains("277"), "{e}");
         // Same when the header happens to start with "solid".
         let mut bytes = bytes[..200].to_vec();
         bytes[..5].copy_from_slice(b"solid");
-        let e = parse(&bytes).err().unwrap();
+        let e = parse(&bytes).err().unwrap().to_string();
         assert!(e.contains("284") && e.contains("200"), "{e}");
     }
 
@@ -323,7 +338,7 @@ mod tests {
             (b"hello world", "not an STL file"),
         ];
         for (text, want) in cases {
-            let e = parse(text).err().unwrap();
+            let e = parse(text).err().unwrap().to_string();
             assert!(e.contains(want), "{e:?} should mention {want:?}");
             assert!(!e.contains('\n'), "{e:?}");
         }

@@ -1,6 +1,8 @@
 //! Whitespace-separated words of the ASCII formats (STL, PLY bodies), with the line each is on, and the
 //! one-line form of a bad word for error messages; shared so that every parser reports alike.
 
+use super::FormatError;
+
 /// A whitespace-separated word of the text with the line it is on.
 pub(super) struct Token<'a> {
     /// The word.
@@ -66,22 +68,31 @@ impl<'a> Tokens<'a> {
     }
 
     /// The next word, which must be the keyword `want` (any case).
-    pub fn expect(&mut self, want: &str, context: &str) -> Result<(), String> {
+    pub fn expect(&mut self, want: &str, context: &str) -> Result<(), FormatError> {
         match self.next_token() {
             Some(t) if t.text.eq_ignore_ascii_case(want.as_bytes()) => Ok(()),
-            Some(t) => Err(format!("line {}: expected '{want}' {context}, found '{}'", t.line, shown(t.text))),
-            None => Err(format!("the file ends {context}, where '{want}' was expected (truncated?)")),
+            Some(t) => Err(FormatError::Malformed(format!(
+                "line {}: expected '{want}' {context}, found '{}'",
+                t.line,
+                shown(t.text)
+            ))),
+            None => Err(FormatError::Malformed(format!(
+                "the file ends {context}, where '{want}' was expected (truncated?)"
+            ))),
         }
     }
 
     /// The next word as a number.
-    pub fn number(&mut self, what: &str, context: &str) -> Result<f64, String> {
+    pub fn number(&mut self, what: &str, context: &str) -> Result<f64, FormatError> {
         match self.next_token() {
-            Some(t) => std::str::from_utf8(t.text)
-                .ok()
-                .and_then(|s| s.parse::<f64>().ok())
-                .ok_or_else(|| format!("line {}: {what} {context} is not a number: '{}'", t.line, shown(t.text))),
-            None => Err(format!("the file ends inside {context} (truncated?)")),
+            Some(t) => std::str::from_utf8(t.text).ok().and_then(|s| s.parse::<f64>().ok()).ok_or_else(|| {
+                FormatError::Malformed(format!(
+                    "line {}: {what} {context} is not a number: '{}'",
+                    t.line,
+                    shown(t.text)
+                ))
+            }),
+            None => Err(FormatError::Malformed(format!("the file ends inside {context} (truncated?)"))),
         }
     }
 }

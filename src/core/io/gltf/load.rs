@@ -1,5 +1,6 @@
 //! Loading glTF / GLB: the container, the buffers, the scene's placements and the triangle primitives.
 
+use crate::core::io::FormatError;
 use std::collections::{BTreeSet, HashMap};
 use std::panic::{catch_unwind, AssertUnwindSafe};
 use std::path::Path;
@@ -15,7 +16,7 @@ use crate::core::io::{Backing, RawMesh};
 
 /// Parses a glTF JSON or GLB file (told apart by the GLB magic, whatever the extension) into its file
 /// vertices and triangles; `path` locates external buffers.
-pub(crate) fn parse(bytes: &[u8], path: &Path) -> Result<RawMesh, String> {
+pub(crate) fn parse(bytes: &[u8], path: &Path) -> Result<RawMesh, FormatError> {
     let (mut container, json_bytes) =
         if bytes.starts_with(GLB_MAGIC) { split_glb(bytes)? } else { (Container::Json, bytes.to_vec()) };
     let root = parse_root(&json_bytes)?;
@@ -53,7 +54,7 @@ pub(super) fn finish(
     document: &gltf::Document,
     buffers: Vec<BufferData>,
     path: &Path,
-) -> Result<RawMesh, String> {
+) -> Result<RawMesh, FormatError> {
     let mut warnings = Vec::new();
     let placements = placements(document, &mut warnings)?;
     let mut loader = Loader {
@@ -120,54 +121,65 @@ pub(super) fn finish(
 
 /// Splits a GLB file into its container description (every chunk's data kept raw, except the JSON chunk's)
 /// and the JSON chunk's data.
-pub(super) fn split_glb(bytes: &[u8]) -> Result<(Container, Vec<u8>), String> {
+pub(super) fn split_glb(bytes: &[u8]) -> Result<(Container, Vec<u8>), FormatError> {
     if bytes.len() < GLB_HEADER {
-        return Err(format!("truncated GLB: {} bytes is shorter than the 12-byte header", bytes.len()));
+        return Err(FormatError::Malformed(format!(
+            "truncated GLB: {} bytes is shorter than the 12-byte header",
+            bytes.len()
+        )));
     }
     let version = read_u32(bytes, 4);
     if version != 2 {
-        return Err(format!("GLB version {version} is not supported (only glTF 2.0)"));
+        return Err(FormatError::Unsupported(format!("GLB version {version} is not supported (only glTF 2.0)")));
     }
     let declared = read_u32(bytes, 8) as usize;
     if declared > bytes.len() {
-        return Err(format!("truncated GLB: the header declares {declared} bytes, the file has {}", bytes.len()));
+        return Err(FormatError::Malformed(format!(
+            "truncated GLB: the header declares {declared} bytes, the file has {}",
+            bytes.len()
+        )));
     }
     if declared < GLB_HEADER + CHUNK_HEADER {
-        return Err(format!("malformed GLB: the header declares a length of {declared} bytes, too short for a chunk"));
+        return Err(FormatError::Malformed(format!(
+            "malformed GLB: the header declares a length of {declared} bytes, too short for a chunk"
+        )));
     }
     let mut chunks = Vec::new();
     let mut json = None;
     let mut at = GLB_HEADER;
     while at < declared {
         if declared - at < CHUNK_HEADER {
-            return Err(format!("truncated GLB: chunk {} at byte {at} has an incomplete header", chunks.len()));
+            return Err(FormatError::Malformed(format!(
+                "truncated GLB: chunk {} at byte {at} has an incomplete header",
+                chunks.len()
+            )));
         }
         let length = read_u32(bytes, at) as usize;
         let kind: [u8; 4] = [bytes[at + 4], bytes[at + 5], bytes[at + 6], bytes[at + 7]];
         let data_start = at + CHUNK_HEADER;
         if length > declared - data_start {
-            return Err(format!(
+            return Err(FormatError::Malformed(format!(
                 "truncated GLB: chunk {} declares {length} bytes, only {} remain",
                 chunks.len(),
                 declared - data_start
-            ));
+            )));
         }
         let data = bytes[data_start..data_start + length].to_vec();
         if chunks.is_empty() {
             if kind != CHUNK_JSON {
-                return Err("malformed GLB: the first chunk is not the JSON chunk".into());
+                return Err(FormatError::Malformed("malformed GLB: the first chunk is not the JSON chunk".into()));
             }
             json = Some(data);
             chunks.push(Chunk { kind, data: ChunkData::Json });
         } else {
             if kind == CHUNK_JSON {
-                return Err("malformed GLB: more than one JSON chunk".into());
+                return Err(FormatError::Malformed("malformed GLB: more than one JSON chunk".into()));
             }
             chunks.push(Chunk { kind, data: ChunkData::Raw(data) });
         }
         at = data_start + length;
     }
-    let json = json.ok_or("malformed GLB: no JSON chunk")?;
+    let json = json.ok_or_else(|| FormatError::Malformed("malformed GLB: no JSON chunk".into()))?;
     Ok((Container::Glb { chunks }, json))
 }
 
@@ -179,7 +191,7 @@ pub(super) fn read_u32(bytes: &[u8], at: usize) -> u32 {
 }
 
 /// Deserialises the JSON text (a byte order mark and GLB padding of spaces or NULs are tolerated).
-pub(super) fn parse_root(text: &[u8]) -> Result<json::Root, String> {
+pub(super) fn parse_root(text: &[u8]) -> Result<json::Root, FormatError> {
     let mut t = text.strip_prefix(&[0xEF, 0xBB, 0xBF]).unwrap_or(text);
     while let Some((&last, rest)) = t.split_last() {
         if last == 0 || last.is_ascii_whitespace() {
@@ -188,20 +200,25 @@ pub(super) fn parse_root(text: &[u8]) -> Result<json::Root, String> {
             break;
         }
     }
-    json::deserialize::from_slice(t).map_err(|e| format!("invalid glTF JSON: {e}"))
+    json::deserialize::from_slice(t).map_err(|e| FormatError::Malformed(format!("invalid glTF JSON: {e}")))
 }
 
 /// Refuses documents Sheen cannot read correctly: glTF 1, geometry-compressing extensions, and anything the
 /// `gltf` crate's validation rejects (dangling indices, invalid enums, ...), except the rules that do not
 /// matter for geometry (a missing or malformed POSITION `min`/`max`, required extensions about materials).
-pub(super) fn check_document(root: &json::Root) -> Result<(), String> {
+pub(super) fn check_document(root: &json::Root) -> Result<(), FormatError> {
     use gltf::json::validation::Validate;
     if !root.asset.version.starts_with("2.") {
-        return Err(format!("glTF version {} is not supported (only glTF 2.0)", root.asset.version));
+        return Err(FormatError::Unsupported(format!(
+            "glTF version {} is not supported (only glTF 2.0)",
+            root.asset.version
+        )));
     }
     for required in &root.extensions_required {
         if let Some((name, what)) = UNSUPPORTED_GEOMETRY_EXTENSIONS.iter().find(|(n, _)| *n == required.as_str()) {
-            return Err(format!("the file requires {name} ({what}), which Sheen cannot read; decode it first"));
+            return Err(FormatError::Unsupported(format!(
+                "the file requires {name} ({what}), which Sheen cannot read; decode it first"
+            )));
         }
     }
     // The crate's validation indexes the POSITION accessor before checking the index, so check it first.
@@ -210,10 +227,10 @@ pub(super) fn check_document(root: &json::Root) -> Result<(), String> {
             let position = primitive.attributes.get(&json::validation::Checked::Valid(gltf::Semantic::Positions));
             if let Some(index) = position {
                 if index.value() >= root.accessors.len() {
-                    return Err(format!(
+                    return Err(FormatError::BadReference(format!(
                         "mesh {m} primitive {p}: POSITION refers to accessor {index}, but the file has {} accessors",
                         root.accessors.len()
-                    ));
+                    )));
                 }
             }
         }
@@ -231,12 +248,12 @@ pub(super) fn check_document(root: &json::Root) -> Result<(), String> {
         })
     }));
     if validated.is_err() {
-        return Err("invalid glTF: the document could not be validated".into());
+        return Err(FormatError::Malformed("invalid glTF: the document could not be validated".into()));
     }
     match problems.len() {
         0 => Ok(()),
-        1 => Err(format!("invalid glTF: {}", problems[0])),
-        n => Err(format!("invalid glTF: {} (and {} more problems)", problems[0], n - 1)),
+        1 => Err(FormatError::Malformed(format!("invalid glTF: {}", problems[0]))),
+        n => Err(FormatError::Malformed(format!("invalid glTF: {} (and {} more problems)", problems[0], n - 1))),
     }
 }
 
@@ -246,7 +263,7 @@ pub(super) type LoadedBuffers = (Vec<BufferData>, Option<usize>, Option<Vec<u8>>
 /// The buffers that the loaded geometry reads: those behind the POSITION, NORMAL and index accessors
 /// (sparse parts included) of the triangle primitives that the scene places. Only these are loaded, so a
 /// buffer nothing loads (perhaps naming a device or a private file) is never opened.
-pub(super) fn used_buffers(document: &gltf::Document) -> Result<BTreeSet<usize>, String> {
+pub(super) fn used_buffers(document: &gltf::Document) -> Result<BTreeSet<usize>, FormatError> {
     let mut used = BTreeSet::new();
     let mut add = |accessor: Option<gltf::Accessor<'_>>| {
         let Some(accessor) = accessor else { return };
@@ -283,7 +300,7 @@ pub(super) fn load_buffers(
     is_glb: bool,
     path: &Path,
     used: &BTreeSet<usize>,
-) -> Result<LoadedBuffers, String> {
+) -> Result<LoadedBuffers, FormatError> {
     let dir = match path.parent() {
         Some(d) if !d.as_os_str().is_empty() => d,
         _ => Path::new("."),
@@ -295,14 +312,16 @@ pub(super) fn load_buffers(
         let (bytes, source) = match buffer.source() {
             gltf::buffer::Source::Bin => {
                 if !is_glb {
-                    return Err(format!("buffer {i} has no uri"));
+                    return Err(FormatError::Malformed(format!("buffer {i} has no uri")));
                 }
                 if let Some(first) = bin_user {
-                    return Err(format!("buffers {first} and {i} both claim the GLB BIN chunk"));
+                    return Err(FormatError::Malformed(format!(
+                        "buffers {first} and {i} both claim the GLB BIN chunk"
+                    )));
                 }
-                let bytes = bin
-                    .take()
-                    .ok_or_else(|| format!("buffer {i} refers to the GLB BIN chunk, but the file has none"))?;
+                let bytes = bin.take().ok_or_else(|| {
+                    FormatError::BadReference(format!("buffer {i} refers to the GLB BIN chunk, but the file has none"))
+                })?;
                 bin_user = Some(i);
                 (bytes, BufferSource::Bin)
             }
@@ -311,22 +330,22 @@ pub(super) fn load_buffers(
                 (Vec::new(), BufferSource::Unloaded { relative })
             }
             gltf::buffer::Source::Uri(uri) if uri.starts_with("data:") => {
-                let (prefix, bytes) = decode_data_uri(uri).map_err(|e| format!("buffer {i}: {e}"))?;
+                let (prefix, bytes) = decode_data_uri(uri).map_err(|e| e.context(format!("buffer {i}")))?;
                 (bytes, BufferSource::DataUri { prefix })
             }
             gltf::buffer::Source::Uri(uri) => {
-                let relative = relative_path(uri).map_err(|e| format!("buffer {i}: {e}"))?;
+                let relative = relative_path(uri).map_err(|e| e.context(format!("buffer {i}")))?;
                 let (file, bytes) =
-                    read_confined(dir, &relative, buffer.length()).map_err(|e| format!("buffer {i}: {e}"))?;
+                    read_confined(dir, &relative, buffer.length()).map_err(|e| e.context(format!("buffer {i}")))?;
                 (bytes, BufferSource::External { path: file, relative })
             }
         };
         if bytes.len() < buffer.length() && !matches!(source, BufferSource::Unloaded { .. }) {
-            return Err(format!(
+            return Err(FormatError::Malformed(format!(
                 "buffer {i} is truncated: it declares {} bytes but holds {}",
                 buffer.length(),
                 bytes.len()
-            ));
+            )));
         }
         buffers.push(BufferData { bytes, source });
     }
@@ -338,7 +357,7 @@ pub(super) fn load_buffers(
 pub(super) fn placements<'d>(
     document: &'d gltf::Document,
     warnings: &mut Vec<String>,
-) -> Result<Vec<(Option<usize>, DMat4, gltf::Mesh<'d>)>, String> {
+) -> Result<Vec<(Option<usize>, DMat4, gltf::Mesh<'d>)>, FormatError> {
     let mut out = Vec::new();
     let Some(scene) = document.default_scene().or_else(|| document.scenes().next()) else {
         warnings.push("the file has no scene; every mesh was loaded once, untransformed".into());
@@ -355,11 +374,16 @@ pub(super) fn placements<'d>(
     while let Some((node, parent, depth)) = stack.pop() {
         visits += 1;
         if visits > MAX_NODE_VISITS {
-            return Err("the node hierarchy is too large (nodes are reachable along too many paths)".into());
+            return Err(FormatError::TooLarge(
+                "the node hierarchy is too large (nodes are reachable along too many paths)".into(),
+            ));
         }
         path.truncate(depth);
         if path.contains(&node.index()) {
-            return Err(format!("node {} is its own ancestor (the node hierarchy has a cycle)", node.index()));
+            return Err(FormatError::BadReference(format!(
+                "node {} is its own ancestor (the node hierarchy has a cycle)",
+                node.index()
+            )));
         }
         path.push(node.index());
         let world = parent * local_matrix(&node)?;
@@ -375,7 +399,7 @@ pub(super) fn placements<'d>(
 }
 
 /// A node's local transform in f64, from its `matrix` or its translation, rotation and scale.
-pub(super) fn local_matrix(node: &gltf::Node<'_>) -> Result<DMat4, String> {
+pub(super) fn local_matrix(node: &gltf::Node<'_>) -> Result<DMat4, FormatError> {
     Ok(match node.transform() {
         gltf::scene::Transform::Matrix { matrix } => DMat4::from_cols_array_2d(&matrix.map(|c| c.map(f64::from))),
         gltf::scene::Transform::Decomposed { translation, rotation, scale } => {
@@ -383,7 +407,10 @@ pub(super) fn local_matrix(node: &gltf::Node<'_>) -> Result<DMat4, String> {
             let q = DQuat::from_xyzw(x, y, z, w);
             let len = q.length();
             if !(len > 0.0 && len.is_finite()) {
-                return Err(format!("node {} has a zero or non-finite rotation quaternion", node.index()));
+                return Err(FormatError::NotFinite(format!(
+                    "node {} has a zero or non-finite rotation quaternion",
+                    node.index()
+                )));
             }
             DMat4::from_scale_rotation_translation(
                 DVec3::from_array(scale.map(f64::from)),
@@ -401,18 +428,18 @@ pub(super) fn guarded<T>(f: impl FnOnce() -> Option<T>) -> Option<T> {
 }
 
 /// The byte range `(start, length)` of a buffer view within its buffer, checked against the buffer's bytes.
-pub(super) fn view_range(view: &gltf::buffer::View<'_>, buffers: &[BufferData]) -> Result<(usize, usize), String> {
+pub(super) fn view_range(view: &gltf::buffer::View<'_>, buffers: &[BufferData]) -> Result<(usize, usize), FormatError> {
     let buffer = view.buffer().index();
     let have = buffers.get(buffer).map_or(0, |b| b.bytes.len());
     let end = view.offset().checked_add(view.length());
     match end {
         Some(end) if end <= have => Ok((view.offset(), view.length())),
-        _ => Err(format!(
+        _ => Err(FormatError::Refused(format!(
             "buffer view {} (bytes {}..+{}) lies outside buffer {buffer}, which has {have} bytes",
             view.index(),
             view.offset(),
             view.length()
-        )),
+        ))),
     }
 }
 
@@ -424,9 +451,11 @@ pub(super) fn check_span(
     size: usize,
     count: usize,
     length: usize,
-) -> Result<(), String> {
+) -> Result<(), FormatError> {
     if stride < size {
-        return Err(format!("{what}: byteStride {stride} is less than the element size {size}"));
+        return Err(FormatError::Malformed(format!(
+            "{what}: byteStride {stride} is less than the element size {size}"
+        )));
     }
     let end = count
         .checked_sub(1)
@@ -435,18 +464,25 @@ pub(super) fn check_span(
         .and_then(|b| b.checked_add(size));
     match end {
         Some(end) if end <= length => Ok(()),
-        Some(end) => Err(format!("{what} reaches byte {end} of its buffer view, which has only {length} bytes")),
-        None => Err(format!("{what} has an impossible size (count {count}, offset {offset}, stride {stride})")),
+        Some(end) => Err(FormatError::Malformed(format!(
+            "{what} reaches byte {end} of its buffer view, which has only {length} bytes"
+        ))),
+        None => Err(FormatError::Malformed(format!(
+            "{what} has an impossible size (count {count}, offset {offset}, stride {stride})"
+        ))),
     }
 }
 
 /// Checks that everything `accessor` reads (its elements and, if sparse, its indices and values) lies inside
 /// the buffers, with strides no smaller than the elements, and returns where its elements are.
-pub(super) fn check_accessor(accessor: &gltf::Accessor<'_>, buffers: &[BufferData]) -> Result<AccessorLayout, String> {
+pub(super) fn check_accessor(
+    accessor: &gltf::Accessor<'_>,
+    buffers: &[BufferData],
+) -> Result<AccessorLayout, FormatError> {
     let what = format!("accessor {}", accessor.index());
     let count = accessor.count();
     if count == 0 {
-        return Err(format!("{what} has count 0"));
+        return Err(FormatError::Malformed(format!("{what} has count 0")));
     }
     let size = accessor.size();
     let (buffer, start, stride) = match accessor.view() {
@@ -462,7 +498,9 @@ pub(super) fn check_accessor(accessor: &gltf::Accessor<'_>, buffers: &[BufferDat
     if let Some(sparse) = &sparse {
         let n = sparse.count();
         if n == 0 || n > count {
-            return Err(format!("{what}: sparse count {n} is not between 1 and the accessor's count {count}"));
+            return Err(FormatError::Malformed(format!(
+                "{what}: sparse count {n} is not between 1 and the accessor's count {count}"
+            )));
         }
         let indices = sparse.indices();
         let view = indices.view();

@@ -1,6 +1,7 @@
 //! The loader's walk over the placed primitives: each instance's positions, taken to world space, and
 //! its triangles, with the file-vertex bookkeeping a byte-preserving save needs.
 
+use crate::core::io::FormatError;
 use std::collections::HashMap;
 
 use glam::{DMat4, DVec3};
@@ -31,7 +32,12 @@ pub(super) struct Loader<'b> {
 
 impl Loader<'_> {
     /// Loads every triangle primitive of `mesh` placed by `node` with `world`.
-    pub(super) fn load_mesh(&mut self, node: Option<usize>, world: DMat4, mesh: &gltf::Mesh<'_>) -> Result<(), String> {
+    pub(super) fn load_mesh(
+        &mut self,
+        node: Option<usize>,
+        world: DMat4,
+        mesh: &gltf::Mesh<'_>,
+    ) -> Result<(), FormatError> {
         for primitive in mesh.primitives() {
             self.load_primitive(node, world, mesh.index(), &primitive)?;
         }
@@ -45,40 +51,42 @@ impl Loader<'_> {
         world: DMat4,
         mesh: usize,
         primitive: &gltf::Primitive<'_>,
-    ) -> Result<(), String> {
+    ) -> Result<(), FormatError> {
         let name = format!("mesh {mesh} primitive {}", primitive.index());
         let mode = primitive.mode();
         if !matches!(mode, Mode::Triangles | Mode::TriangleStrip | Mode::TriangleFan) {
             self.skipped_modes += 1;
             return Ok(());
         }
-        let accessor =
-            primitive.get(&gltf::Semantic::Positions).ok_or_else(|| format!("{name} has no POSITION attribute"))?;
+        let accessor = primitive
+            .get(&gltf::Semantic::Positions)
+            .ok_or_else(|| FormatError::Malformed(format!("{name} has no POSITION attribute")))?;
         if accessor.data_type() != gltf::accessor::DataType::F32
             || accessor.dimensions() != gltf::accessor::Dimensions::Vec3
         {
-            return Err(format!(
+            return Err(FormatError::Unsupported(format!(
                 "{name}: POSITION accessor {} is not FLOAT VEC3 (quantized positions are not supported)",
                 accessor.index()
-            ));
+            )));
         }
         let layout = check_accessor(&accessor, self.buffers)?;
         let count = layout.count;
         let first = self.positions.len();
         if first.saturating_add(count) > u32::MAX as usize {
-            return Err("more vertices than Sheen's 32-bit indices can address".into());
+            return Err(FormatError::TooLarge("more vertices than Sheen's 32-bit indices can address".into()));
         }
         let buffers = self.buffers;
         let get = |b: gltf::Buffer<'_>| buffers.get(b.index()).map(|d| d.bytes.as_slice());
         let reader = primitive.reader(get);
-        let local: Vec<[f32; 3]> = guarded(|| reader.read_positions().map(|it| it.collect()))
-            .ok_or_else(|| format!("{name}: cannot read POSITION accessor {}", accessor.index()))?;
+        let local: Vec<[f32; 3]> = guarded(|| reader.read_positions().map(|it| it.collect())).ok_or_else(|| {
+            FormatError::Malformed(format!("{name}: cannot read POSITION accessor {}", accessor.index()))
+        })?;
         if local.len() != count {
-            return Err(format!(
+            return Err(FormatError::Malformed(format!(
                 "{name}: POSITION accessor {} yields {} of its {count} elements",
                 accessor.index(),
                 local.len()
-            ));
+            )));
         }
         let indices: Vec<u32> = match primitive.indices() {
             Some(ia) => {
@@ -88,23 +96,28 @@ impl Loader<'_> {
                         gltf::accessor::DataType::U8 | gltf::accessor::DataType::U16 | gltf::accessor::DataType::U32
                     )
                 {
-                    return Err(format!("{name}: index accessor {} is not unsigned integer SCALAR", ia.index()));
+                    return Err(FormatError::Malformed(format!(
+                        "{name}: index accessor {} is not unsigned integer SCALAR",
+                        ia.index()
+                    )));
                 }
                 let il = check_accessor(&ia, self.buffers)?;
-                let v: Vec<u32> = guarded(|| reader.read_indices().map(|it| it.into_u32().collect()))
-                    .ok_or_else(|| format!("{name}: cannot read index accessor {}", ia.index()))?;
+                let v: Vec<u32> =
+                    guarded(|| reader.read_indices().map(|it| it.into_u32().collect())).ok_or_else(|| {
+                        FormatError::Malformed(format!("{name}: cannot read index accessor {}", ia.index()))
+                    })?;
                 if v.len() != il.count {
-                    return Err(format!(
+                    return Err(FormatError::Malformed(format!(
                         "{name}: index accessor {} yields {} of its {} elements",
                         ia.index(),
                         v.len(),
                         il.count
-                    ));
+                    )));
                 }
                 if let Some(bad) = v.iter().find(|&&i| i as usize >= count) {
-                    return Err(format!(
+                    return Err(FormatError::BadReference(format!(
                         "{name}: index {bad} is out of range (the POSITION accessor has {count} elements)"
-                    ));
+                    )));
                 }
                 v
             }

@@ -309,13 +309,30 @@ mod tests {
     }
 
     /// Draco and quantization cannot be decoded, so they are refused by name instead of loading garbage.
+    /// The kinds a caller can act on: convert the file, or know that a reference was refused for safety.
+    #[test]
+    fn compression_is_unsupported_and_escaping_uris_are_refused() {
+        use crate::core::io::FormatError;
+        let text = triangle_json(Some("x.bin"), r#""extensionsRequired": ["KHR_draco_mesh_compression"],"#);
+        let err = parse(text.as_bytes(), Path::new("t.gltf")).err();
+        assert!(matches!(err, Some(FormatError::Unsupported(_))), "{err:?}");
+        for uri in ["../secret.bin", "/etc/passwd", "https://example.com/x.bin"] {
+            let err = parse(triangle_json(Some(uri), "").as_bytes(), Path::new("t.gltf")).err();
+            assert!(matches!(err, Some(FormatError::Refused(ref m)) if m.starts_with("buffer 0: ")), "{uri}: {err:?}");
+        }
+    }
+
     #[test]
     fn geometry_compression_is_refused_clearly() {
         let text = triangle_json(Some("x.bin"), r#""extensionsRequired": ["KHR_draco_mesh_compression"],"#);
-        let err = parse(text.as_bytes(), Path::new("t.gltf")).err().unwrap();
+        let err = parse(text.as_bytes(), Path::new("t.gltf")).err().unwrap().to_string();
         assert!(err.contains("KHR_draco_mesh_compression"), "{err}");
         let text = triangle_json(Some("x.bin"), r#""extensionsRequired": ["KHR_mesh_quantization"],"#);
-        assert!(parse(text.as_bytes(), Path::new("t.gltf")).err().unwrap().contains("KHR_mesh_quantization"));
+        assert!(parse(text.as_bytes(), Path::new("t.gltf"))
+            .err()
+            .unwrap()
+            .to_string()
+            .contains("KHR_mesh_quantization"));
     }
 
     /// A node hierarchy with a cycle would loop forever; it must be an error.
@@ -323,7 +340,7 @@ mod tests {
     fn node_cycles_are_an_error() {
         let text = r#"{"asset": {"version": "2.0"}, "scenes": [{"nodes": [0]}],
             "nodes": [{"children": [1]}, {"children": [0]}]}"#;
-        let err = parse(text.as_bytes(), Path::new("t.gltf")).err().unwrap();
+        let err = parse(text.as_bytes(), Path::new("t.gltf")).err().unwrap().to_string();
         assert!(err.contains("cycle"), "{err}");
     }
 
@@ -346,7 +363,7 @@ mod tests {
     #[test]
     fn dangling_position_index_is_an_error() {
         let text = triangle_json(Some("x.bin"), "").replace("\"POSITION\": 0", "\"POSITION\": 7");
-        let err = parse(text.as_bytes(), Path::new("t.gltf")).err().unwrap();
+        let err = parse(text.as_bytes(), Path::new("t.gltf")).err().unwrap().to_string();
         assert!(err.contains("accessor 7"), "{err}");
     }
 
@@ -381,7 +398,7 @@ mod tests {
         let mut bad = b"glTF".to_vec();
         bad.extend_from_slice(&2u32.to_le_bytes());
         bad.extend_from_slice(&1000u32.to_le_bytes());
-        assert!(split_glb(&bad).err().unwrap().contains("truncated"));
+        assert!(split_glb(&bad).err().unwrap().to_string().contains("truncated"));
         let mut tiny = b"glTF".to_vec();
         tiny.extend_from_slice(&2u32.to_le_bytes());
         tiny.extend_from_slice(&4u32.to_le_bytes());

@@ -12,6 +12,7 @@
 //! what the rest of the file could possibly hold before anything is allocated, so a corrupt or hostile header
 //! gives an error instead of exhausting memory.
 
+use crate::core::io::FormatError;
 use glam::DVec3;
 
 use super::tokens::Tokens;
@@ -152,7 +153,7 @@ pub(crate) struct PlyBacking {
 }
 
 /// Parses a PLY file.
-pub(crate) fn parse(bytes: &[u8]) -> Result<RawMesh, String> {
+pub(crate) fn parse(bytes: &[u8]) -> Result<RawMesh, FormatError> {
     let header = parse_header(bytes)?;
     let Header { encoding, version, items, mut elements, body_start, lines } = header;
     let body = bytes.get(body_start..).unwrap_or_default();
@@ -178,16 +179,21 @@ pub(crate) fn parse(bytes: &[u8]) -> Result<RawMesh, String> {
         }
     }
 
-    let vertex = elements.iter().position(|e| e.name == "vertex").ok_or("the PLY file has no 'vertex' element")?;
+    let vertex = elements
+        .iter()
+        .position(|e| e.name == "vertex")
+        .ok_or_else(|| FormatError::Empty("the PLY file has no 'vertex' element".into()))?;
     let mut xyz = [0usize; 3];
     for (k, axis) in ["x", "y", "z"].into_iter().enumerate() {
         let p = elements[vertex]
             .properties
             .iter_mut()
             .find(|p| p.name == axis)
-            .ok_or_else(|| format!("the vertex element has no '{axis}' property"))?;
+            .ok_or_else(|| FormatError::Malformed(format!("the vertex element has no '{axis}' property")))?;
         match p.kind {
-            Kind::List { .. } => return Err(format!("the vertex property '{axis}' is a list, not a number")),
+            Kind::List { .. } => {
+                return Err(FormatError::Malformed(format!("the vertex property '{axis}' is a list, not a number")))
+            }
             Kind::Scalar(t) if !t.is_float() => {
                 // Integer coordinates are written back as double: moved vertices are not integers.
                 p.kind = Kind::Scalar(Scalar::F64);
@@ -215,34 +221,36 @@ pub(crate) fn parse(bytes: &[u8]) -> Result<RawMesh, String> {
         })
         .collect();
 
-    let face = elements
-        .iter()
-        .find(|e| e.name == "face")
-        .ok_or("the PLY file has no 'face' element (a point cloud?); Sheen needs triangles")?;
+    let face = elements.iter().find(|e| e.name == "face").ok_or_else(|| {
+        FormatError::Empty("the PLY file has no 'face' element (a point cloud?); Sheen needs triangles".into())
+    })?;
     let list = face
         .properties
         .iter()
         .find(|p| matches!(p.kind, Kind::List { .. }) && (p.name == "vertex_indices" || p.name == "vertex_index"))
         .map(|p| &face.lists[p.slot])
-        .ok_or("the 'face' element has no 'vertex_indices' list property")?;
+        .ok_or_else(|| FormatError::Malformed("the 'face' element has no 'vertex_indices' list property".into()))?;
     let mut triangles = Vec::with_capacity(list.items.len().saturating_sub(2 * face.count));
     for f in 0..face.count {
         let items = &list.items[list.starts[f]..list.starts[f + 1]];
         if items.len() < 3 {
-            return Err(format!("face {f} has {} vertices; a face needs at least 3", items.len()));
+            return Err(FormatError::Malformed(format!(
+                "face {f} has {} vertices; a face needs at least 3",
+                items.len()
+            )));
         }
-        let index = |i: f64| -> Result<u32, String> {
+        let index = |i: f64| -> Result<u32, FormatError> {
             if i < 0.0 {
-                return Err(format!("face {f} has a negative vertex index {i}"));
+                return Err(FormatError::BadReference(format!("face {f} has a negative vertex index {i}")));
             }
             if !(i.fract() == 0.0 && i <= f64::from(u32::MAX)) {
-                return Err(format!("face {f} has an invalid vertex index {i}"));
+                return Err(FormatError::BadReference(format!("face {f} has an invalid vertex index {i}")));
             }
             if i as usize >= positions.len() {
-                return Err(format!(
+                return Err(FormatError::BadReference(format!(
                     "face {f} refers to vertex {i}, but the file has only {} vertices",
                     positions.len()
-                ));
+                )));
             }
             Ok(i as u32)
         };
@@ -305,7 +313,7 @@ mod tests {
             ("ply\nformat ascii 1.0\nelement vertex -3\nend_header\n", "non-negative"),
         ];
         for (text, want) in cases {
-            let e = parse(text.as_bytes()).err().unwrap();
+            let e = parse(text.as_bytes()).err().unwrap().to_string();
             assert!(e.contains(want), "{e:?} should mention {want:?}");
         }
     }
@@ -316,7 +324,7 @@ mod tests {
             property float y\nproperty float z\nelement face 1\nproperty list uchar int vertex_indices\nend_header\n";
         let mut bytes = text.as_bytes().to_vec();
         bytes.extend_from_slice(&[0; 40]);
-        let e = parse(&bytes).err().unwrap();
+        let e = parse(&bytes).err().unwrap().to_string();
         assert_eq!(e, "header claims 1000000000 vertices but the file holds at most 3");
     }
 

@@ -3,6 +3,7 @@
 
 use super::*;
 use crate::core::io::tokens::{shown, Token, Tokens};
+use crate::core::io::FormatError;
 
 /// The parsed header.
 pub(super) struct Header {
@@ -17,7 +18,7 @@ pub(super) struct Header {
 }
 
 /// Parses the header, up to and including the `end_header` line.
-pub(super) fn parse_header(bytes: &[u8]) -> Result<Header, String> {
+pub(super) fn parse_header(bytes: &[u8]) -> Result<Header, FormatError> {
     let mut pos = 0usize;
     let mut line_no = 0usize;
     let mut encoding = None;
@@ -27,9 +28,9 @@ pub(super) fn parse_header(bytes: &[u8]) -> Result<Header, String> {
     loop {
         if pos >= bytes.len() {
             return Err(if line_no == 0 {
-                "not a PLY file: it does not start with 'ply'".into()
+                FormatError::Malformed("not a PLY file: it does not start with 'ply'".into())
             } else {
-                "the PLY header has no 'end_header' line".into()
+                FormatError::Malformed("the PLY header has no 'end_header' line".into())
             });
         }
         let end = bytes[pos..].iter().position(|&b| b == b'\n').map_or(bytes.len(), |i| pos + i);
@@ -39,14 +40,15 @@ pub(super) fn parse_header(bytes: &[u8]) -> Result<Header, String> {
         let raw = raw.strip_suffix(b"\r").unwrap_or(raw);
         if line_no == 1 {
             if raw.trim_ascii() != b"ply" {
-                return Err("not a PLY file: it does not start with 'ply'".into());
+                return Err(FormatError::Malformed("not a PLY file: it does not start with 'ply'".into()));
             }
             continue;
         }
-        let text = std::str::from_utf8(raw).map_err(|_| format!("header line {line_no} is not text"))?;
+        let text = std::str::from_utf8(raw)
+            .map_err(|_| FormatError::Malformed(format!("header line {line_no} is not text")))?;
         let words: Vec<&str> = text.split_ascii_whitespace().collect();
         let Some(&keyword) = words.first() else { continue };
-        let bad = |what: &str| format!("header line {line_no}: {what}: '{}'", shown(raw));
+        let bad = |what: &str| FormatError::Malformed(format!("header line {line_no}: {what}: '{}'", shown(raw)));
         match keyword {
             "comment" | "obj_info" => items.push(HeaderItem::Text(text.trim().to_string())),
             "format" => {
@@ -106,7 +108,7 @@ pub(super) fn parse_header(bytes: &[u8]) -> Result<Header, String> {
             _ => return Err(bad("unknown header keyword")),
         }
     }
-    let encoding = encoding.ok_or("the PLY header has no 'format' line")?;
+    let encoding = encoding.ok_or_else(|| FormatError::Malformed("the PLY header has no 'format' line".into()))?;
     Ok(Header { encoding, version, items, elements, body_start: pos, lines: line_no })
 }
 
@@ -123,7 +125,7 @@ pub(super) fn what(e: &Element) -> String {
 ///
 /// Binary: each scalar takes its size, each list at least its count. Ascii: each property takes at least one
 /// token, and `n` bytes hold at most `(n + 1) / 2` tokens.
-pub(super) fn check_counts(elements: &[Element], encoding: Encoding, body_len: usize) -> Result<(), String> {
+pub(super) fn check_counts(elements: &[Element], encoding: Encoding, body_len: usize) -> Result<(), FormatError> {
     let ascii = encoding == Encoding::Ascii;
     let capacity = if ascii { (body_len as u128).div_ceil(2) } else { body_len as u128 };
     let mut used = 0u128;
@@ -142,7 +144,11 @@ pub(super) fn check_counts(elements: &[Element], encoding: Encoding, body_len: u
         }
         let at_most = capacity.saturating_sub(used) / per_record;
         if e.count as u128 > at_most {
-            return Err(format!("header claims {} {} but the file holds at most {at_most}", e.count, what(e)));
+            return Err(FormatError::Malformed(format!(
+                "header claims {} {} but the file holds at most {at_most}",
+                e.count,
+                what(e)
+            )));
         }
         used += e.count as u128 * per_record;
     }
@@ -176,19 +182,22 @@ pub(super) fn prepare_storage(e: &mut Element) -> bool {
 }
 
 /// Reads all records of an element from the ascii body.
-pub(super) fn read_ascii(e: &mut Element, tokens: &mut Tokens) -> Result<(), String> {
+pub(super) fn read_ascii(e: &mut Element, tokens: &mut Tokens) -> Result<(), FormatError> {
     if !prepare_storage(e) {
         return Ok(());
     }
     let (count, name) = (e.count, e.name.clone());
     for r in 0..count {
         for p in &e.properties {
-            let mut value = |t: Scalar, what: &str| -> Result<f64, String> {
-                let Token { text, line } = tokens
-                    .next_token()
-                    .ok_or_else(|| format!("the file ends inside '{name}' {r} of {count} (truncated?)"))?;
+            let mut value = |t: Scalar, what: &str| -> Result<f64, FormatError> {
+                let Token { text, line } = tokens.next_token().ok_or_else(|| {
+                    FormatError::Malformed(format!("the file ends inside '{name}' {r} of {count} (truncated?)"))
+                })?;
                 ascii_value(text, t).ok_or_else(|| {
-                    format!("line {line}: {what} of '{name}' {r} is not a valid number: '{}'", shown(text))
+                    FormatError::Malformed(format!(
+                        "line {line}: {what} of '{name}' {r} is not a valid number: '{}'",
+                        shown(text)
+                    ))
                 })
             };
             match p.kind {
@@ -199,7 +208,7 @@ pub(super) fn read_ascii(e: &mut Element, tokens: &mut Tokens) -> Result<(), Str
                 Kind::List { count: ct, item } => {
                     let n = value(ct, &format!("the length of list '{}'", p.name))?;
                     if n < 0.0 {
-                        return Err(format!("'{name}' {r} has a negative list length {n}"));
+                        return Err(FormatError::Malformed(format!("'{name}' {r} has a negative list length {n}")));
                     }
                     let list = &mut e.lists[p.slot];
                     for _ in 0..n as u64 {
@@ -250,12 +259,13 @@ impl Reader<'_> {
 }
 
 /// Reads all records of an element from the binary body.
-pub(super) fn read_binary(e: &mut Element, reader: &mut Reader) -> Result<(), String> {
+pub(super) fn read_binary(e: &mut Element, reader: &mut Reader) -> Result<(), FormatError> {
     if !prepare_storage(e) {
         return Ok(());
     }
     let count = e.count;
-    let truncated = |r: usize| format!("the file ends inside '{}' {r} of {count} (truncated?)", e.name);
+    let truncated =
+        |r: usize| FormatError::Malformed(format!("the file ends inside '{}' {r} of {count} (truncated?)", e.name));
     for r in 0..count {
         for p in &e.properties {
             match p.kind {
@@ -263,7 +273,7 @@ pub(super) fn read_binary(e: &mut Element, reader: &mut Reader) -> Result<(), St
                 Kind::List { count: ct, item } => {
                     let n = reader.read(ct).ok_or_else(|| truncated(r))?;
                     if n < 0.0 {
-                        return Err(format!("'{}' {r} has a negative list length {n}", e.name));
+                        return Err(FormatError::Malformed(format!("'{}' {r} has a negative list length {n}", e.name)));
                     }
                     let n = n as usize;
                     if n.saturating_mul(item.size()) > reader.bytes.len() - reader.pos {
