@@ -87,13 +87,21 @@ impl SheenApp {
         });
         egui::Panel::right("edit").resizable(true).default_size(280.0).show(ui, |ui| {
             egui::ScrollArea::vertical().show(ui, |ui| {
-                self.irregularity_ui(ui);
+                use super::panels::irregularity_panel::{irregularity_ui, InspectionAction};
+                match irregularity_ui(&mut self.inspection, self.scene.highlight_generation, ui) {
+                    Some(InspectionAction::Focus(spot)) => self.focus_spot(spot),
+                    Some(InspectionAction::SuggestRegion) => self.suggest_region(),
+                    None => {}
+                }
                 ui.separator();
                 self.region_ui(ui);
                 ui.separator();
                 self.fairing_ui(ui);
                 ui.separator();
-                self.history_ui(ui);
+                let go_to = super::panels::history_panel::history_ui(&self.region_edit.history, &mut self.notices, ui);
+                if let Some(done) = go_to {
+                    self.go_to_history(done);
+                }
             });
         });
         egui::CentralPanel::default().frame(egui::Frame::NONE).show(ui, |ui| self.viewport(ui));

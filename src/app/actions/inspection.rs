@@ -17,9 +17,7 @@ impl SheenApp {
 
     /// The finder's results for the lines on screen, once they are computed.
     pub fn irregularities(&self) -> Option<&Irregularities> {
-        let current = self.inspection.irregularities_generation == self.scene.highlight_generation
-            && self.inspection.find_irregularities;
-        self.inspection.irregularities.as_ref().filter(|_| current)
+        self.inspection.current(self.scene.highlight_generation)
     }
 
     /// Selects spot `index` of the list and centres the view on it.

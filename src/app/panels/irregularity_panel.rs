@@ -1,70 +1,72 @@
 //! The Irregularities panel: the finder, its threshold, the worst spots and Suggest region.
 
-use crate::app::sheen_app::SheenApp;
+use crate::app::state::Inspection;
 
-impl SheenApp {
-    /// The Irregularities panel.
-    pub(crate) fn irregularity_ui(&mut self, ui: &mut egui::Ui) {
-        ui.heading("Irregularities");
-        let mut on = self.inspection.find_irregularities;
-        if ui
-            .checkbox(&mut on, "Find irregularities")
-            .on_hover_text("Score every highlight line by how its curvature varies along it; heat map on the lines")
-            .changed()
-        {
-            self.set_find_irregularities(on);
-        }
-        if !on {
-            return;
-        }
-        ui.add(
-            egui::Slider::new(&mut self.inspection.irregularity_threshold, 0.01..=2.0)
-                .logarithmic(true)
-                .text("threshold"),
-        );
-        let Some(found) = self.irregularities() else {
-            ui.horizontal(|ui| {
-                ui.spinner();
-                ui.label("scoring the lines…");
-            });
-            return;
+/// What the Irregularities panel asks the window to do.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(crate) enum InspectionAction {
+    /// Select spot `0` of the list and centre the view on it.
+    Focus(usize),
+    /// Suggest a region around the selected (or worst) spot.
+    SuggestRegion,
+}
+
+/// The Irregularities panel over the finder's part, showing its result for the lines of
+/// `highlight_generation`; what the user asked for that needs the rest of the window.
+pub(crate) fn irregularity_ui(
+    inspection: &mut Inspection,
+    highlight_generation: u64,
+    ui: &mut egui::Ui,
+) -> Option<InspectionAction> {
+    ui.heading("Irregularities");
+    ui.checkbox(&mut inspection.find_irregularities, "Find irregularities")
+        .on_hover_text("Score every highlight line by how its curvature varies along it; heat map on the lines");
+    if !inspection.find_irregularities {
+        return None;
+    }
+    ui.add(egui::Slider::new(&mut inspection.irregularity_threshold, 0.01..=2.0).logarithmic(true).text("threshold"));
+    let selected = inspection.selected_spot;
+    let Some(found) = inspection.current(highlight_generation) else {
+        ui.horizontal(|ui| {
+            ui.spinner();
+            ui.label("scoring the lines…");
+        });
+        return None;
+    };
+    let rows: Vec<String> = found
+        .spots
+        .iter()
+        .enumerate()
+        .take(6)
+        .map(|(i, s)| {
+            let p = s.center_world;
+            format!("{}. score {:.2} at ({:.3}, {:.3}, {:.3})", i + 1, s.score, p.x, p.y, p.z)
+        })
+        .collect();
+    let worst = found.worst.as_ref().map(|s| s.score);
+    let more = found.spots.len().saturating_sub(rows.len());
+    if rows.is_empty() {
+        match worst {
+            Some(w) => ui.label(format!("Nothing above the threshold (worst score {w:.3}).")),
+            None => ui.label("No line long enough to judge."),
         };
-        let rows: Vec<String> = found
-            .spots
-            .iter()
-            .enumerate()
-            .take(6)
-            .map(|(i, s)| {
-                let p = s.center_world;
-                format!("{}. score {:.2} at ({:.3}, {:.3}, {:.3})", i + 1, s.score, p.x, p.y, p.z)
-            })
-            .collect();
-        let worst = found.worst.as_ref().map(|s| s.score);
-        let more = found.spots.len().saturating_sub(rows.len());
-        if rows.is_empty() {
-            match worst {
-                Some(w) => ui.label(format!("Nothing above the threshold (worst score {w:.3}).")),
-                None => ui.label("No line long enough to judge."),
-            };
-        }
-        let mut focus = None;
-        for (i, row) in rows.iter().enumerate() {
-            if ui.selectable_label(self.inspection.selected_spot == Some(i), row).clicked() {
-                focus = Some(i);
-            }
-        }
-        if more > 0 {
-            ui.small(format!("and {more} more"));
-        }
-        if let Some(i) = focus {
-            self.focus_spot(i);
-        }
-        if ui
-            .add_enabled(worst.is_some(), egui::Button::new("Suggest region"))
-            .on_hover_text("A region around the selected (or worst) spot, large enough that fairing can move all of it")
-            .clicked()
-        {
-            self.suggest_region();
+    }
+    let mut focus = None;
+    for (i, row) in rows.iter().enumerate() {
+        if ui.selectable_label(selected == Some(i), row).clicked() {
+            focus = Some(i);
         }
     }
+    if more > 0 {
+        ui.small(format!("and {more} more"));
+    }
+    let mut action = focus.map(InspectionAction::Focus);
+    if ui
+        .add_enabled(worst.is_some(), egui::Button::new("Suggest region"))
+        .on_hover_text("A region around the selected (or worst) spot, large enough that fairing can move all of it")
+        .clicked()
+    {
+        action = Some(InspectionAction::SuggestRegion);
+    }
+    action
 }

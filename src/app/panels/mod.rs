@@ -3,8 +3,8 @@
 //! keeps the window layout, the viewport and the prompts.
 
 mod fairing_panel;
-mod history_panel;
-mod irregularity_panel;
+pub(crate) mod history_panel;
+pub(crate) mod irregularity_panel;
 mod menu_bar;
 pub(crate) mod mesh_panel;
 mod region_panel;

@@ -27,3 +27,12 @@ impl Default for Inspection {
         }
     }
 }
+
+impl Inspection {
+    /// The finder's result if it is for the lines of `highlight_generation` (the scene's current ones) and
+    /// the finder is on.
+    pub fn current(&self, highlight_generation: u64) -> Option<&Irregularities> {
+        let current = self.irregularities_generation == highlight_generation && self.find_irregularities;
+        self.irregularities.as_ref().filter(|_| current)
+    }
+}
