@@ -104,11 +104,11 @@ impl SheenApp {
                 }
             });
         });
-        egui::CentralPanel::default().frame(egui::Frame::NONE).show(ui, |ui| self.viewport(ui));
-        self.prompts(ui.ctx());
+        egui::CentralPanel::default().frame(egui::Frame::NONE).show(ui, |ui| self.viewport_ui(ui));
+        self.prompts_ui(ui.ctx());
     }
 
-    fn prompts(&mut self, ctx: &egui::Context) {
+    fn prompts_ui(&mut self, ctx: &egui::Context) {
         // Taken out while shown: an action may open a new prompt (Save… → the overwrite question), which
         // then replaces this one.
         let Some(prompt) = self.prompt.take() else { return };

@@ -15,7 +15,7 @@ use callback::ViewportCallback;
 
 impl SheenApp {
     /// The central viewport: takes the pointer, paints the scene, draws the overlays.
-    pub(crate) fn viewport(&mut self, ui: &mut egui::Ui) {
+    pub(crate) fn viewport_ui(&mut self, ui: &mut egui::Ui) {
         let rect = ui.max_rect();
         let response = ui.allocate_rect(rect, Sense::click_and_drag());
         let ppp = ui.ctx().pixels_per_point();
