@@ -181,10 +181,6 @@ impl SheenApp {
         }
     }
 
-    pub(crate) fn next_generation(&mut self) -> u64 {
-        self.scene.next_generation()
-    }
-
     /// Shows a message in the window.
     pub(crate) fn notify(&mut self, text: impl Into<String>, is_error: bool) {
         self.notices.push(Notice { text: text.into(), is_error });
@@ -411,7 +407,7 @@ impl SheenApp {
         }
         if let Some(p) = self.fairing.preview_worker.latest() {
             if p.generation == self.scene.preview_generation {
-                let generation = self.next_generation();
+                let generation = self.scene.next_generation();
                 self.scene.preview_lines_faint = Arc::new(super::targets_display::faint(&p.lines, generation));
                 self.scene.preview_lines = Arc::clone(&p.lines);
                 self.fairing.preview = Some(p);
@@ -424,7 +420,7 @@ impl SheenApp {
         let light_key = self.light_key();
         if self.scene.lines_wanted(light_key) {
             let lights = self.lights();
-            let generation = self.next_generation();
+            let generation = self.scene.next_generation();
             self.scene.highlight_generation = generation;
             let Some(doc) = &self.doc else { return };
             self.scene.highlight_worker.request(HighlightJob {
@@ -448,7 +444,7 @@ impl SheenApp {
                     instances.push(LineInstance::point(h, doc.center, [1.0, 0.85, 0.3, 1.0], 3.0));
                 }
             }
-            let light_generation = self.next_generation();
+            let light_generation = self.scene.next_generation();
             self.scene.light_lines = Arc::new(LineData { generation: light_generation, instances });
             if !self.region_edit.region.is_empty() {
                 self.request_preview();

@@ -188,7 +188,7 @@ impl SheenApp {
     /// Drops everything derived from the document's mesh (GPU buffers, lines, preview, fairing summary) and
     /// asks for it again: after a new document or a change of its triangles.
     fn reset_derived(&mut self) {
-        let topology_generation = self.next_generation();
+        let topology_generation = self.scene.next_generation();
         let Some(doc) = &self.doc else { return };
         self.scene.mesh_data = Arc::new(MeshData {
             generation: topology_generation,

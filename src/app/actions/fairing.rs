@@ -22,7 +22,7 @@ impl SheenApp {
         if self.doc.is_none() {
             return;
         }
-        let generation = self.next_generation();
+        let generation = self.scene.next_generation();
         let lights = self.fairing_lights();
         let Some(doc) = &self.doc else { return };
         self.scene.preview_generation = generation;
@@ -118,7 +118,7 @@ impl SheenApp {
             FairingEvent::Finished(done) => {
                 // The lines on show are the surface's before this fairing (if they are current).
                 self.scene.before_lines = if self.highlights_ready() {
-                    let generation = self.next_generation();
+                    let generation = self.scene.next_generation();
                     Arc::new(crate::app::targets_display::recolored(
                         &self.scene.highlight_lines,
                         crate::app::targets_display::BEFORE_COLOR,

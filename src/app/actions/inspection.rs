@@ -5,11 +5,6 @@ use crate::app::workers::scene_jobs::Irregularities;
 use crate::core::irregularity::{touching, widen_with_crossing_arrays, Spot};
 
 impl SheenApp {
-    /// Turns the irregularity finder (line scores, heat map, worst spots) on or off.
-    pub fn set_find_irregularities(&mut self, on: bool) {
-        self.inspection.find_irregularities = on;
-    }
-
     /// The score above which a spot is listed.
     pub fn irregularity_threshold_mut(&mut self) -> &mut f64 {
         &mut self.inspection.irregularity_threshold
