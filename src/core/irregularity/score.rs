@@ -41,7 +41,10 @@ pub const MIN_NODES: usize = 8;
 pub struct LineScores {
     /// Per node of the model: the irregularity score there (0 on lines too short to judge).
     pub node_score: Vec<f32>,
-    /// Per node: the spacing of the highlight lines around it, in world units (0 where unknown).
+    /// Per node: the scale of its score, in world units (0 where unknown): the spacing of the highlight
+    /// lines around it, or the mean length of the mesh edges its line crosses where that is larger (lines
+    /// denser than the triangles resolve nothing finer than the triangles). Spots link, merge and reach
+    /// at this scale.
     pub node_spacing: Vec<f32>,
     /// Per node: the length (world units) of the window that gave its score: about the size of what the
     /// line bends around there.
@@ -62,8 +65,10 @@ impl LineScores {
 /// At each node the score is how far the line strays sideways (across itself, within the surface) from a
 /// local cubic fit over windows of [`WINDOWS`] line spacings, in local spacings `d` of the lines, less what
 /// the doubled window predicts for a fair line (a cubic's miss grows with the fourth power of the window, a
-/// defect's stops growing once the window spans it); the largest excess over the windows counts. It has no
-/// unit and does not change when the model is scaled or remeshed finer.
+/// defect's stops growing once the window spans it); the largest excess over the windows counts. Where the
+/// lines are denser than the triangles, the windows and the unit are the mean length of the edges the line
+/// crosses instead of the spacing (whichever is larger): a wiggle smaller than a triangle is the
+/// tessellation's. It has no unit and does not change when the model is scaled or remeshed finer.
 pub fn score_lines(positions: &[DVec3], topology: &Topology, normals: &[DVec3], model: &HighlightModel) -> LineScores {
     score_lines_with(positions, topology, normals, model, &[])
 }
@@ -133,7 +138,7 @@ pub fn score_lines_with(
             NodeSite::Edge(e) => topology.edges().get(e as usize).is_some_and(|&[a, b]| near(a) || near(b)),
         }
     };
-    let per_line: Vec<Vec<(u32, f32, f32)>> = model
+    let per_line: Vec<Vec<(u32, f32, f32, f32)>> = model
         .polylines
         .par_iter()
         .map(|line| {
@@ -155,17 +160,21 @@ pub fn score_lines_with(
         .collect();
     let mut node_score = vec![0.0f32; model.nodes.len()];
     let mut node_window = vec![0.0f32; model.nodes.len()];
+    let mut node_spacing: Vec<f32> = spacing.iter().map(|&d| d as f32).collect();
     let mut polyline_score = vec![0.0f32; model.polylines.len()];
     for (k, scores) in per_line.iter().enumerate() {
-        for &(n, s, w) in scores {
+        for &(n, s, w, scale) in scores {
             if s > node_score[n as usize] {
                 node_score[n as usize] = s;
                 node_window[n as usize] = w;
             }
+            if node_spacing[n as usize] > 0.0 {
+                node_spacing[n as usize] = node_spacing[n as usize].max(scale);
+            }
             polyline_score[k] = polyline_score[k].max(s);
         }
     }
-    LineScores { node_score, node_spacing: spacing.iter().map(|&d| d as f32).collect(), node_window, polyline_score }
+    LineScores { node_score, node_spacing, node_window, polyline_score }
 }
 
 /// The vertex normal interpolated at a node.
@@ -223,7 +232,8 @@ fn positive_median(values: impl Iterator<Item = f64>) -> f64 {
     *v.select_nth_unstable_by(mid, f64::total_cmp).1
 }
 
-/// Scores of the nodes of one polyline, as `(node, score, window length in world units)`.
+/// Scores of the nodes of one polyline, as `(node, score, window length, the line's mean edge length)`,
+/// lengths in world units.
 fn score_polyline(
     positions: &[DVec3],
     topology: &Topology,
@@ -232,12 +242,13 @@ fn score_polyline(
     spacing: &[f64],
     edge_length: f64,
     line: &Polyline,
-) -> Vec<(u32, f32, f32)> {
+) -> Vec<(u32, f32, f32, f32)> {
     let n = line.nodes.len();
     if n < MIN_NODES {
         return Vec::new();
     }
     let points: Vec<DVec3> = line.nodes.iter().map(|&k| model.nodes[k as usize].position).collect();
+    let line_edge = mean_edge_crossed(positions, topology, model, line);
     let node_normals: Vec<DVec3> = line
         .nodes
         .iter()
@@ -258,8 +269,12 @@ fn score_polyline(
         return Vec::new();
     }
     // Local spacing per node, never below the line's median (where the lines spread apart, around a
-    // critical point of the highlight distance, a sharp turn is the field's own, not a wobble).
-    let node_d: Vec<f64> = line.nodes.iter().map(|&k| spacing[k as usize].max(d)).collect();
+    // critical point of the highlight distance, a sharp turn is the field's own, not a wobble), nor below
+    // the edges the line crosses: where the lines are denser than the triangles, a wiggle smaller than a
+    // triangle is the tessellation's, whatever it measures in spacings.
+    let node_d: Vec<f64> = line.nodes.iter().map(|&k| spacing[k as usize].max(d).max(line_edge)).collect();
+    // The windows too span at least as many edge lengths as spacings.
+    let d = d.max(line_edge);
     let mean_segment = length / segments as f64;
     // Resample at a uniform step: the smoothing then works in arc length, not in nodes.
     let step = (mean_segment / 2.0).min(edge_length / 2.0).max(length * 1e-6);
@@ -354,9 +369,28 @@ fn score_polyline(
         .zip(&arc)
         .map(|(&n, &s)| {
             let k = ((s / step).round() as usize).min(count - 1);
-            (n, deviation[k] as f32, window_at[k] as f32)
+            (n, deviation[k] as f32, window_at[k] as f32, line_edge as f32)
         })
         .collect()
+}
+
+/// The mean length of the mesh edges a line crosses (its edge nodes' edges); 0 for a line through vertices
+/// only.
+fn mean_edge_crossed(positions: &[DVec3], topology: &Topology, model: &HighlightModel, line: &Polyline) -> f64 {
+    let (mut sum, mut count) = (0.0, 0usize);
+    for &k in &line.nodes {
+        if let NodeSite::Edge(e) = model.nodes[k as usize].site {
+            if let Some(&[a, b]) = topology.edges().get(e as usize) {
+                sum += positions[a as usize].distance(positions[b as usize]);
+                count += 1;
+            }
+        }
+    }
+    if count > 0 {
+        sum / count as f64
+    } else {
+        0.0
+    }
 }
 
 /// The least-squares cubic through the `2·half + 1` samples around each sample, evaluated there (a
