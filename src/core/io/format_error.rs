@@ -50,12 +50,48 @@ impl FormatError {
 
 #[cfg(test)]
 mod tests {
+    use std::path::Path;
+
     use super::*;
+    use crate::core::io::{load_from_bytes, FileFormat, IoError, LoadOptions};
 
     #[test]
     fn context_keeps_the_kind_and_prefixes_the_message() {
         let e = FormatError::Refused("`../secret` leaves the model's folder".into()).context("buffer 0");
         assert_eq!(e, FormatError::Refused("buffer 0: `../secret` leaves the model's folder".into()));
         assert_eq!(e.to_string(), "buffer 0: `../secret` leaves the model's folder");
+    }
+
+    /// The kind of each failure, as `load_from_bytes` reports it with the file's path.
+    fn kind_of(bytes: &[u8], name: &str) -> FormatError {
+        let path = Path::new(name);
+        let format = FileFormat::from_path(path).expect("a mesh extension");
+        match load_from_bytes(bytes, path, format, LoadOptions::default()) {
+            Err(IoError::Format { path: p, problem }) => {
+                assert_eq!(p, path);
+                problem
+            }
+            other => panic!("{name}: expected a format error, got {other:?}"),
+        }
+    }
+
+    #[test]
+    fn each_broken_file_reports_the_kind_of_its_problem() {
+        assert!(matches!(kind_of(b"OFF BINARY\n", "a.off"), FormatError::Unsupported(_)));
+        assert!(matches!(kind_of(b"v 0 0 0\nv 1 0 0\nf 1 2 3\n", "a.obj"), FormatError::BadReference(_)));
+        assert!(matches!(kind_of(b"v 0 0 nan\n", "a.obj"), FormatError::NotFinite(_)));
+        assert!(matches!(kind_of(b"# nothing\n", "a.obj"), FormatError::Empty(_)));
+        assert!(matches!(
+            kind_of(b"OFF\n3 1 0\n0 0 0\n1 0 0\n0 1 0\n3 0 1 7\n", "a.off"),
+            FormatError::BadReference(_)
+        ));
+        assert!(matches!(
+            kind_of(b"solid x\nfacet normal 0 0 1\nouter loop\nvertex 0 0\n", "a.stl"),
+            FormatError::Malformed(_)
+        ));
+        assert!(matches!(kind_of(b"", "a.ply"), FormatError::Empty(_)));
+        // The message is unchanged by the kind: one line naming the file and the problem.
+        let e = load_from_bytes(b"OFF BINARY\n", Path::new("a.off"), FileFormat::Off, LoadOptions::default());
+        assert_eq!(e.err().map(|e| e.to_string()).as_deref(), Some("a.off: binary OFF is not supported"));
     }
 }
