@@ -94,9 +94,28 @@ impl SheenApp {
                     None => {}
                 }
                 ui.separator();
-                self.region_ui(ui);
+                use super::panels::region_panel::{region_ui, RegionAction};
+                let preview = self.fairing.current_preview(self.scene.preview_generation);
+                match region_ui(&mut self.region_edit, preview, ui) {
+                    Some(RegionAction::Grow) => self.grow_region(),
+                    Some(RegionAction::Shrink) => self.shrink_region(),
+                    Some(RegionAction::Clear) => self.clear_region(),
+                    Some(RegionAction::UseBaseline) => {
+                        self.fairing.params.method = crate::core::fairing::Method::Bilaplacian;
+                        self.request_preview();
+                    }
+                    None => {}
+                }
                 ui.separator();
-                self.fairing_ui(ui);
+                use super::panels::fairing_panel::{fairing_ui, FairingAction};
+                match fairing_ui(&mut self.fairing, &mut self.view, &mut self.scene, ui) {
+                    Some(FairingAction::TargetsChanged) if !self.region_edit.region.is_empty() => {
+                        self.request_preview();
+                    }
+                    Some(FairingAction::Start) => self.start_fair(),
+                    Some(FairingAction::Cancel) => self.cancel_fair(),
+                    Some(FairingAction::TargetsChanged) | None => {}
+                }
                 ui.separator();
                 let go_to = super::panels::history_panel::history_ui(&self.region_edit.history, &mut self.notices, ui);
                 if let Some(done) = go_to {

@@ -15,7 +15,7 @@ use std::time::Instant;
 impl SheenApp {
     /// The latest region preview, if it matches the current region.
     pub fn preview(&self) -> Option<&PreviewResult> {
-        self.fairing.preview.as_ref().filter(|p| p.generation == self.scene.preview_generation)
+        self.fairing.current_preview(self.scene.preview_generation)
     }
 
     pub(crate) fn request_preview(&mut self) {

@@ -3,115 +3,127 @@
 
 use egui::Color32;
 
-use crate::app::sheen_app::SheenApp;
+use crate::app::state::RegionEdit;
 use crate::app::tools::Tool;
-use crate::core::fairing::{Method, TargetSource};
+use crate::app::workers::scene_jobs::PreviewResult;
+use crate::core::fairing::TargetSource;
 
-impl SheenApp {
-    /// The Region panel.
-    pub(crate) fn region_ui(&mut self, ui: &mut egui::Ui) {
-        ui.heading("Region");
-        ui.horizontal(|ui| {
-            ui.selectable_value(&mut self.region_edit.tool, Tool::Navigate, "Navigate");
-            ui.selectable_value(&mut self.region_edit.tool, Tool::Lasso, "Lasso");
-            ui.selectable_value(&mut self.region_edit.tool, Tool::PolygonLasso, "Polygon");
-            ui.selectable_value(&mut self.region_edit.tool, Tool::Brush, "Brush");
-        });
-        if self.region_edit.tool == Tool::Brush {
-            ui.add(
-                egui::Slider::new(&mut self.region_edit.brush_radius_px, 3.0..=200.0)
-                    .logarithmic(true)
-                    .text("brush radius"),
-            );
+/// What the Region panel asks the window to do.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(crate) enum RegionAction {
+    /// Grow the region by one ring (one undo step).
+    Grow,
+    /// Shrink it by one ring.
+    Shrink,
+    /// Clear it.
+    Clear,
+    /// Fair with the bi-Laplacian baseline instead (the preview found no targets to follow).
+    UseBaseline,
+}
+
+/// The Region panel over the region and its tools, with the current `preview` of the region (none while
+/// it computes); what the user asked for that needs the rest of the window.
+pub(crate) fn region_ui(
+    region_edit: &mut RegionEdit,
+    preview: Option<&PreviewResult>,
+    ui: &mut egui::Ui,
+) -> Option<RegionAction> {
+    let mut action = None;
+    ui.heading("Region");
+    ui.horizontal(|ui| {
+        ui.selectable_value(&mut region_edit.tool, Tool::Navigate, "Navigate");
+        ui.selectable_value(&mut region_edit.tool, Tool::Lasso, "Lasso");
+        ui.selectable_value(&mut region_edit.tool, Tool::PolygonLasso, "Polygon");
+        ui.selectable_value(&mut region_edit.tool, Tool::Brush, "Brush");
+    });
+    if region_edit.tool == Tool::Brush {
+        ui.add(egui::Slider::new(&mut region_edit.brush_radius_px, 3.0..=200.0).logarithmic(true).text("brush radius"));
+    }
+    ui.label("Shift adds, Ctrl subtracts; right drag orbits in lasso tools.");
+    ui.horizontal(|ui| {
+        if ui.button("Grow").clicked() {
+            action = Some(RegionAction::Grow);
         }
-        ui.label("Shift adds, Ctrl subtracts; right drag orbits in lasso tools.");
-        ui.horizontal(|ui| {
-            if ui.button("Grow").clicked() {
-                self.grow_region();
-            }
-            if ui.button("Shrink").clicked() {
-                self.shrink_region();
-            }
-            if ui.button("Clear").clicked() {
-                self.clear_region();
-            }
-        });
-        let (mut use_baseline, mut grow) = (false, false);
-        if !self.region_edit.region.is_empty() {
-            match self.preview() {
-                Some(p) => {
-                    ui.label(format!("{} vertices", p.region_vertices));
-                    match &p.movable {
-                        Ok(m) => {
-                            ui.label(format!("{} movable", m.len()));
-                        }
-                        Err(e) => {
-                            ui.colored_label(Color32::LIGHT_RED, format!("no movable vertices: {e}"));
-                        }
+        if ui.button("Shrink").clicked() {
+            action = Some(RegionAction::Shrink);
+        }
+        if ui.button("Clear").clicked() {
+            action = Some(RegionAction::Clear);
+        }
+    });
+    let (mut use_baseline, mut grow) = (false, false);
+    if !region_edit.region.is_empty() {
+        match preview {
+            Some(p) => {
+                ui.label(format!("{} vertices", p.region_vertices));
+                match &p.movable {
+                    Ok(m) => {
+                        ui.label(format!("{} movable", m.len()));
                     }
-                    ui.label(format!("{} crossing lines", p.crossing_runs));
-                    if let Some(mode) = p.target_source {
-                        ui.label(target_source_label(mode, p.prediction, p.choice.as_ref())).on_hover_text(
-                            "The blue lines are the targets the fairing will use. Automatic: every target source \
+                    Err(e) => {
+                        ui.colored_label(Color32::LIGHT_RED, format!("no movable vertices: {e}"));
+                    }
+                }
+                ui.label(format!("{} crossing lines", p.crossing_runs));
+                if let Some(mode) = p.target_source {
+                    ui.label(target_source_label(mode, p.prediction, p.choice.as_ref())).on_hover_text(
+                        "The blue lines are the targets the fairing will use. Automatic: every target source \
                              (the paper's OGH curves, the filled highlight field, fills of the surface from \
                              margins of several widths, isotropic or soft across the part's bend, and the \
                              bi-Laplacian baseline's own fill) predicts a band of rings just outside the region \
                              from further out; the one that lands closest to the known lines is used.",
-                        );
-                    }
-                    if let Some(choice) = p.choice.clone() {
-                        validation_ui(ui, &choice);
-                        let just_faired = matches!(
-                            self.region_edit.history.last(),
-                            Some(crate::app::history::Change::Geometry { .. })
-                        );
-                        if choice.do_no_harm && just_faired {
-                            // After a Fair the same verdict means the region now fits its surroundings.
-                            ui.label(
-                                "Faired: the region's lines now fit their surroundings as well as any target \
+                    );
+                }
+                if let Some(choice) = p.choice.clone() {
+                    validation_ui(ui, &choice);
+                    let just_faired =
+                        matches!(region_edit.history.last(), Some(crate::app::history::Change::Geometry { .. }));
+                    if choice.do_no_harm && just_faired {
+                        // After a Fair the same verdict means the region now fits its surroundings.
+                        ui.label(
+                            "Faired: the region's lines now fit their surroundings as well as any target \
                                  source predicts them; another Fair would leave it as it is.",
-                            );
-                        } else if choice.do_no_harm {
-                            ui.colored_label(
-                                Color32::YELLOW,
-                                "No target source predicts the surroundings better than the region already fits \
+                        );
+                    } else if choice.do_no_harm {
+                        ui.colored_label(
+                            Color32::YELLOW,
+                            "No target source predicts the surroundings better than the region already fits \
                                  them: Fair leaves the region as it is rather than make it worse. Use the \
                                  baseline, or grow the region if the defect reaches past it.",
-                            );
-                            ui.horizontal(|ui| {
-                                use_baseline = ui.button("Use the baseline").clicked();
-                                grow = ui.button("Grow the region").clicked();
-                            });
-                        }
-                    }
-                    if !p.untargeted.is_empty() {
-                        ui.colored_label(Color32::YELLOW, format!("{} runs without targets:", p.untargeted.len()));
-                        for u in p.untargeted.iter().take(5) {
-                            ui.small(u);
-                        }
-                    }
-                    if let Some(e) = &p.error {
-                        ui.colored_label(Color32::LIGHT_RED, e);
+                        );
+                        ui.horizontal(|ui| {
+                            use_baseline = ui.button("Use the baseline").clicked();
+                            grow = ui.button("Grow the region").clicked();
+                        });
                     }
                 }
-                None => {
-                    ui.horizontal(|ui| {
-                        ui.spinner();
-                        ui.label(format!("{} vertices; computing targets…", self.region_edit.region.len()));
-                    });
+                if !p.untargeted.is_empty() {
+                    ui.colored_label(Color32::YELLOW, format!("{} runs without targets:", p.untargeted.len()));
+                    for u in p.untargeted.iter().take(5) {
+                        ui.small(u);
+                    }
+                }
+                if let Some(e) = &p.error {
+                    ui.colored_label(Color32::LIGHT_RED, e);
                 }
             }
-        } else {
-            ui.label("No region: pick the Lasso and draw around the irregularity.");
+            None => {
+                ui.horizontal(|ui| {
+                    ui.spinner();
+                    ui.label(format!("{} vertices; computing targets…", region_edit.region.len()));
+                });
+            }
         }
-        if use_baseline {
-            self.fairing.params.method = Method::Bilaplacian;
-            self.request_preview();
-        }
-        if grow {
-            self.grow_region();
-        }
+    } else {
+        ui.label("No region: pick the Lasso and draw around the irregularity.");
     }
+    if use_baseline {
+        action = Some(RegionAction::UseBaseline);
+    }
+    if grow {
+        action = Some(RegionAction::Grow);
+    }
+    action
 }
 
 /// Every candidate's validation error on the band around the region, the chosen one marked.

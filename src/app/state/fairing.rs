@@ -50,3 +50,10 @@ impl Fairing {
         }
     }
 }
+
+impl Fairing {
+    /// The preview if it is for the latest request (`preview_generation`, the scene's), not an older one.
+    pub fn current_preview(&self, preview_generation: u64) -> Option<&PreviewResult> {
+        self.preview.as_ref().filter(|p| p.generation == preview_generation)
+    }
+}
