@@ -35,13 +35,16 @@ fn scene(name: &'static str, resolution: usize) -> Scene {
         vertices,
         indices: MeshData::indices_of(surface.mesh().triangles()),
     });
-    let lines = extract_highlights(HighlightJob {
-        surface,
-        lights: vec![light],
-        origin_world: center,
-        generation: 1,
-        irregularity_threshold: None,
-    })
+    let lines = extract_highlights(
+        HighlightJob {
+            surface,
+            lights: vec![light],
+            origin_world: center,
+            generation: 1,
+            irregularity_threshold: None,
+        },
+        &mut Vec::new(),
+    )
     .lines;
     Scene { name, mesh, lines, camera: Camera::fitted(min, max, UpAxis::Z, 1280.0 / 800.0), light }
 }

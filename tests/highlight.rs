@@ -4,7 +4,7 @@ use std::collections::{HashMap, HashSet};
 
 use glam::DVec3;
 use proptest::prelude::*;
-use sheen::core::highlight::{extract, HighlightModel, NodeSite};
+use sheen::core::highlight::{extract, extract_into, HighlightModel, NodeSite};
 use sheen::core::light::LightArray;
 use sheen::core::mesh::normals::vertex_normals;
 use sheen::core::mesh::surface::Surface;
@@ -492,4 +492,71 @@ fn lines_per_edge_of_a_flat_grid_is_its_edge_length_over_the_spacing() {
     let h = 0.1;
     let expect = h * (2.0 + 2f64.sqrt()) / 3.0 / s;
     assert!((ratio - expect).abs() < 1e-9 * expect, "{ratio} against {expect}");
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(32))]
+
+    /// Sweeping reuses one model's buffers (`extract_into`); whatever the model held before (another mesh,
+    /// another spacing, a cut-off, a failed extraction), the result is the fresh model's, node for node.
+    #[test]
+    fn extraction_into_a_used_model_equals_a_fresh_one(
+        seeds in proptest::collection::vec((0u64..10_000, 4usize..24, 0.005f64..0.3, 0.0f64..40.0), 2..5),
+    ) {
+        let mut reused = HighlightModel::default();
+        for (seed, n, spacing, degrees) in seeds {
+            let mesh = random_bumpy(seed, n);
+            let topo = Topology::new(&mesh);
+            let normals = vertex_normals(&mesh);
+            let l = light(DVec3::new(0.1, -0.3, 1.5), DVec3::new(0.2, 0.1, 1.0).normalize(), DVec3::X, spacing)
+                .with_grazing(degrees)
+                .expect("cut-off");
+            let fresh = extract(mesh.positions(), mesh.triangles(), &topo, &normals, &l);
+            let into = extract_into(&mut reused, mesh.positions(), mesh.triangles(), &topo, &normals, &l);
+            match fresh {
+                Ok(fresh) => {
+                    prop_assert!(into.is_ok());
+                    prop_assert_eq!(&reused.nodes, &fresh.nodes);
+                    prop_assert_eq!(&reused.segments, &fresh.segments);
+                    prop_assert_eq!(&reused.polylines, &fresh.polylines);
+                    prop_assert_eq!(reused.grazing_left_out, fresh.grazing_left_out);
+                    for (k, node) in fresh.nodes.iter().enumerate() {
+                        prop_assert_eq!(reused.find_node(node.site, node.m), Some(k as u32));
+                    }
+                    check_invariants(&mesh, &topo, &reused);
+                }
+                Err(e) => {
+                    prop_assert_eq!(into, Err(e));
+                    prop_assert!(reused.nodes.is_empty() && reused.polylines.is_empty());
+                }
+            }
+        }
+    }
+}
+
+#[test]
+fn a_duplicated_patch_draws_the_lines_of_its_original_unbroken() {
+    // The motorbike of issue 15 repeats 67k faces: each repeat made every line crossing it end at the
+    // patch's edges (its nodes had four segments). Repeating a patch, in either orientation, now changes
+    // nothing: same nodes, same segments, same polylines.
+    let mesh = random_bumpy(7, 16);
+    let mut triangles = mesh.triangles().to_vec();
+    let patch: Vec<[u32; 3]> = triangles[40..120].to_vec();
+    triangles.extend(patch.iter().map(|t| [t[0], t[2], t[1]]));
+    triangles.extend(patch.iter().take(30).copied());
+    let doubled = Mesh::new(mesh.positions().to_vec(), triangles).expect("mesh");
+    let l = light(DVec3::new(0.1, -0.3, 1.5), DVec3::new(0.2, 0.1, 1.0).normalize(), DVec3::X, 0.02);
+    // The same normals for both (a reversed repeat would cancel its original's area in the vertex
+    // normals): what is compared is how the lines run, not where.
+    let normals = vertex_normals(&mesh);
+    let model_of = |m: &Mesh| {
+        let topo = Topology::new(m);
+        extract(m.positions(), m.triangles(), &topo, &normals, &l).expect("model")
+    };
+    let (plain, repeated) = (model_of(&mesh), model_of(&doubled));
+    assert!(plain.polylines.len() > 3);
+    assert_eq!(repeated.nodes, plain.nodes);
+    assert_eq!(repeated.segments, plain.segments);
+    assert_eq!(repeated.polylines, plain.polylines);
+    check_invariants(&doubled, &Topology::new(&doubled), &repeated);
 }

@@ -64,8 +64,11 @@ pub struct Scene {
 impl Scene {
     /// Nothing derived yet, and a line worker that wakes the window with `waker`.
     pub fn new(waker: &Waker) -> Self {
+        // The worker keeps its highlight models between jobs, so a sweep re-extracts into their buffers.
+        let models = std::cell::RefCell::new(Vec::new());
+        let extract = move |job| extract_highlights(job, &mut models.borrow_mut());
         let highlight_worker =
-            LatestWorker::spawn("sheen highlights", Arc::clone(waker), extract_highlights, |msg| HighlightResult {
+            LatestWorker::spawn("sheen highlights", Arc::clone(waker), extract, |msg| HighlightResult {
                 generation: 0,
                 lines: Arc::new(LineData::default()),
                 stats: Default::default(),

@@ -7,7 +7,10 @@ use std::time::Instant;
 
 use glam::DVec3;
 
+use rayon::prelude::*;
+
 use crate::core::fairing::{self, region, Region};
+use crate::core::highlight::{HighlightModel, Segment};
 use crate::core::irregularity::{default_features, find_spots, score_lines_with, LineScores, Spot};
 use crate::core::{LightArray, Surface};
 use crate::render::{LineData, LineInstance};
@@ -95,54 +98,57 @@ pub fn heat_color(base: [f32; 4], score: f64, threshold: f64) -> [f32; 4] {
     [c[0], c[1], c[2], 1.0]
 }
 
-/// Runs a [`HighlightJob`].
-pub fn extract_highlights(job: HighlightJob) -> HighlightResult {
+/// Runs a [`HighlightJob`]. `models` holds one highlight model per array between jobs, so that a light
+/// being dragged re-extracts into the same buffers instead of allocating a million nodes per frame.
+pub fn extract_highlights(job: HighlightJob, models: &mut Vec<HighlightModel>) -> HighlightResult {
     let t = Instant::now();
     let mut instances = Vec::new();
     let mut stats = HighlightStats::default();
     let mut error = None;
     let mut scored = Vec::new();
+    if models.len() < job.lights.len() {
+        models.resize_with(job.lights.len(), HighlightModel::default);
+    }
     for (k, light) in job.lights.iter().enumerate() {
         let color = if k == 0 { HIGHLIGHT_COLOR } else { CROSSED_COLOR };
-        match job.surface.highlight_lines(light) {
-            Ok(model) => {
-                stats.nodes += model.nodes.len();
-                stats.polylines += model.polylines.len();
-                stats.grazing_left_out = stats.grazing_left_out.saturating_add(model.grazing_left_out);
-                if k == 0 {
-                    let mesh = job.surface.mesh();
-                    stats.lines_per_edge = model.field.lines_per_edge(mesh.positions(), mesh.triangles());
+        let model = &mut models[k];
+        if let Err(e) = job.surface.highlight_lines_into(light, model) {
+            error = Some(e.to_string());
+            continue;
+        }
+        let model = &*model;
+        stats.nodes += model.nodes.len();
+        stats.polylines += model.polylines.len();
+        stats.grazing_left_out = stats.grazing_left_out.saturating_add(model.grazing_left_out);
+        if k == 0 {
+            let mesh = job.surface.mesh();
+            stats.lines_per_edge = model.field.lines_per_edge(mesh.positions(), mesh.triangles());
+        }
+        let scores = job.irregularity_threshold.map(|_| {
+            let mesh = job.surface.mesh();
+            let features = default_features(&job.surface);
+            score_lines_with(mesh.positions(), job.surface.topology(), job.surface.normals(), model, &features)
+        });
+        let instance = |s: &Segment| {
+            let a = model.nodes[s.nodes[0] as usize].position;
+            let b = model.nodes[s.nodes[1] as usize].position;
+            match (&scores, job.irregularity_threshold) {
+                (Some(sc), Some(threshold)) => {
+                    let score = sc.node_score[s.nodes[0] as usize].max(sc.node_score[s.nodes[1] as usize]) as f64;
+                    let c = heat_color(color, score, threshold);
+                    let width = if c == color { 1.0 } else { 1.0 + (score / threshold).min(1.0) as f32 };
+                    LineInstance::new(a, b, job.origin_world, c, width)
                 }
-                instances.reserve(model.segments.len());
-                let scores = job.irregularity_threshold.map(|_| {
-                    let mesh = job.surface.mesh();
-                    let features = default_features(&job.surface);
-                    score_lines_with(mesh.positions(), job.surface.topology(), job.surface.normals(), &model, &features)
-                });
-                for s in &model.segments {
-                    let a = model.nodes[s.nodes[0] as usize].position;
-                    let b = model.nodes[s.nodes[1] as usize].position;
-                    match (&scores, job.irregularity_threshold) {
-                        (Some(sc), Some(threshold)) => {
-                            let score =
-                                sc.node_score[s.nodes[0] as usize].max(sc.node_score[s.nodes[1] as usize]) as f64;
-                            let c = heat_color(color, score, threshold);
-                            let width = if c == color { 1.0 } else { 1.0 + (score / threshold).min(1.0) as f32 };
-                            instances.push(LineInstance::new(a, b, job.origin_world, c, width));
-                        }
-                        _ => instances.push(LineInstance::new(a, b, job.origin_world, color, 1.0)),
-                    }
-                }
-                if let Some(sc) = scores {
-                    scored.push((model, sc));
-                }
+                _ => LineInstance::new(a, b, job.origin_world, color, 1.0),
             }
-            Err(e) => error = Some(e.to_string()),
+        };
+        instances.par_extend(model.segments.par_iter().map(instance));
+        if let Some(sc) = scores {
+            scored.push((k, sc));
         }
     }
     let irregularities = job.irregularity_threshold.map(|threshold| {
-        let pairs: Vec<(&crate::core::highlight::HighlightModel, &LineScores)> =
-            scored.iter().map(|(m, s)| (m, s)).collect();
+        let pairs: Vec<(&HighlightModel, &LineScores)> = scored.iter().map(|(k, s)| (&models[*k], s)).collect();
         let topology = job.surface.topology();
         let spots = find_spots(topology, &pairs, threshold, MAX_SPOTS);
         let worst = spots.first().cloned().or_else(|| find_spots(topology, &pairs, 0.0, 1).into_iter().next());

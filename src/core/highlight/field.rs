@@ -28,23 +28,35 @@ pub struct HighlightField {
 impl HighlightField {
     /// Evaluates eq. 1 at every vertex.
     pub fn new(positions: &[DVec3], normals: &[DVec3], light: &LightArray) -> Self {
+        let mut field = Self::default();
+        field.refill(positions, normals, light);
+        field
+    }
+
+    /// [`HighlightField::new`] into this field's buffers, so that sweeping the light allocates nothing.
+    pub fn refill(&mut self, positions: &[DVec3], normals: &[DVec3], light: &LightArray) {
         let inv_s = 1.0 / light.spacing();
-        let (u, side) = positions
-            .par_iter()
-            .zip(normals.par_iter())
-            .map(|(p, n)| match light.highlight_distance(*p, *n) {
-                // Beyond the i32 range of source indices the normal all but lies in the plane: undefined.
-                Some(d) if (d * inv_s).abs() <= super::model::MAX_SOURCE_INDEX => {
-                    (d * inv_s, if light.plane_normal().dot(*n) > 0.0 { 1 } else { -1 })
+        let n = positions.len().min(normals.len());
+        self.u.resize(n, 0.0);
+        self.side.resize(n, 0);
+        self.u.par_iter_mut().zip(self.side.par_iter_mut()).zip(positions.par_iter().zip(normals.par_iter())).for_each(
+            |((u, side), (p, n))| {
+                (*u, *side) = match light.highlight_distance(*p, *n) {
+                    // Beyond the i32 range of source indices the normal all but lies in the plane: undefined.
+                    Some(d) if (d * inv_s).abs() <= super::model::MAX_SOURCE_INDEX => {
+                        (d * inv_s, if light.plane_normal().dot(*n) > 0.0 { 1 } else { -1 })
+                    }
+                    _ => (0.0, 0),
                 }
-                _ => (0.0, 0),
-            })
-            .unzip();
+            },
+        );
         let grazing_sin = light.grazing_sin();
+        self.normals.clear();
         if grazing_sin > 0.0 {
-            Self { u, side, normals: normals.to_vec(), grazing: Some((light.plane_normal(), grazing_sin)) }
+            self.normals.extend_from_slice(&normals[..n]);
+            self.grazing = Some((light.plane_normal(), grazing_sin));
         } else {
-            Self { u, side, normals: Vec::new(), grazing: None }
+            self.grazing = None;
         }
     }
 

@@ -12,8 +12,8 @@ mod polyline;
 
 pub use field::HighlightField;
 pub use model::{
-    check_index_range, extract, extract_field, node_budget, HighlightError, HighlightModel, Segment, MAX_NODES,
-    MAX_SOURCE_INDEX,
+    check_index_range, extract, extract_field, extract_into, node_budget, HighlightError, HighlightModel, Segment,
+    MAX_NODES, MAX_SOURCE_INDEX,
 };
 pub use node::{Node, NodeSite};
 pub use polyline::Polyline;

@@ -108,12 +108,28 @@ pub struct HighlightModel {
     edge_node_start: Vec<u32>,
     /// For vertex v, the index of its node, or `u32::MAX`.
     vertex_node: Vec<u32>,
+    /// Per vertex, `[floor(u), ceil(u)]` ([`vertex_levels`]): scratch kept with the model so that a
+    /// re-extraction into it reuses the buffer.
+    levels: Vec<[i32; 2]>,
+    /// With a grazing cut-off, each edge's first level (meaningful where it has nodes); scratch like
+    /// `levels`.
+    edge_first: Vec<i32>,
     /// Nodes the light's grazing cut-off left out ([`LightArray::with_grazing`]), so that the app and
     /// `sheen lines` can say how many; 0 without a cut-off.
     pub grazing_left_out: u64,
 }
 
 impl HighlightModel {
+    /// Empties the model, keeping its buffers for the next [`extract_into`].
+    fn clear(&mut self) {
+        self.nodes.clear();
+        self.segments.clear();
+        self.polylines.clear();
+        self.edge_node_start.clear();
+        self.vertex_node.clear();
+        self.grazing_left_out = 0;
+    }
+
     /// The node of source `m` at `site`, if the model has one.
     pub fn find_node(&self, site: NodeSite, m: i64) -> Option<u32> {
         match site {
@@ -152,22 +168,40 @@ fn ceil(x: f64) -> f64 {
     -floor(-x)
 }
 
-/// Integers strictly between `a` and `b`, intersected with `[lo, hi]`, as an inclusive range (may be empty).
-#[inline]
-fn interior_levels(a: f64, b: f64, lo: i64, hi: i64) -> (i64, i64) {
-    let (min, max) = if a < b { (a, b) } else { (b, a) };
-    let first = (floor(min) + 1.0).max(lo as f64);
-    let last = (ceil(max) - 1.0).min(hi as f64);
-    (first as i64, last as i64)
+/// Per vertex, the integers next to its distance, `[floor(u), ceil(u)]` (both u where u is an integer;
+/// `[0, 0]` where it is undefined): computed once per extraction, so the passes over the edges and the
+/// triangles decide which levels they span with integer comparisons only (a floating-point floor per edge
+/// end cost more than everything else in the edge pass).
+fn vertex_levels(field: &HighlightField, levels: &mut Vec<[i32; 2]>) {
+    levels.resize(field.u.len(), [0, 0]);
+    levels.par_iter_mut().zip(field.u.par_iter().zip(field.side.par_iter())).for_each(|(l, (&u, &side))| {
+        *l = if side == 0 { [0, 0] } else { [floor(u) as i32, ceil(u) as i32] };
+    });
+}
+
+/// Integers strictly between the distances of two vertices with levels `la` and `lb`
+/// ([`vertex_levels`]), intersected with `[lo, hi]`, as an inclusive range (may be empty).
+#[inline(always)]
+fn interior_levels(la: [i32; 2], lb: [i32; 2], lo: i64, hi: i64) -> (i64, i64) {
+    let first = (i64::from(la[0].min(lb[0])) + 1).max(lo);
+    let last = (i64::from(la[1].max(lb[1])) - 1).min(hi);
+    (first, last)
 }
 
 /// The source indices whose nodes edge `a`–`b` carries, as an inclusive range (may be empty): those strictly
 /// between the ends' distances, within the array's range and, with a grazing cut-off, where the
 /// interpolated normal passes it ([`HighlightField::lit_interval`]). Also the count before the cut-off.
 #[inline]
-fn edge_levels(field: &HighlightField, a: usize, b: usize, m_lo: i64, m_hi: i64) -> ((i64, i64), i128) {
+fn edge_levels(
+    field: &HighlightField,
+    levels: &[[i32; 2]],
+    a: usize,
+    b: usize,
+    m_lo: i64,
+    m_hi: i64,
+) -> ((i64, i64), i128) {
     let (ua, ub) = (field.u[a], field.u[b]);
-    let (first, last) = interior_levels(ua, ub, m_lo, m_hi);
+    let (first, last) = interior_levels(levels[a], levels[b], m_lo, m_hi);
     let all = (i128::from(last) - i128::from(first) + 1).max(0);
     if field.grazing.is_none() || all == 0 {
         return ((first, last), all);
@@ -189,12 +223,34 @@ pub fn extract(
     normals: &[DVec3],
     light: &LightArray,
 ) -> Result<HighlightModel, HighlightError> {
-    if positions.len() != topology.vertex_count() || normals.len() != positions.len() {
-        return Err(HighlightError::Mismatch("positions, normals and topology disagree in size".into()));
+    let mut model = HighlightModel::default();
+    extract_into(&mut model, positions, triangles, topology, normals, light)?;
+    Ok(model)
+}
+
+/// [`extract`] into `model`, reusing its buffers: what sweeping the light calls every frame, where
+/// allocating and touching fresh memory for a million nodes would cost as much as computing them. On an
+/// error `model` is left empty (its buffers kept).
+pub fn extract_into(
+    model: &mut HighlightModel,
+    positions: &[DVec3],
+    triangles: &[[u32; 3]],
+    topology: &Topology,
+    normals: &[DVec3],
+    light: &LightArray,
+) -> Result<(), HighlightError> {
+    let result = (|| {
+        if positions.len() != topology.vertex_count() || normals.len() != positions.len() {
+            return Err(HighlightError::Mismatch("positions, normals and topology disagree in size".into()));
+        }
+        check_index_range(positions, light)?;
+        model.field.refill(positions, normals, light);
+        build(model, positions, triangles, topology, light)
+    })();
+    if result.is_err() {
+        model.clear();
     }
-    check_index_range(positions, light)?;
-    let field = HighlightField::new(positions, normals, light);
-    extract_field(positions, triangles, topology, field, light)
+    result
 }
 
 /// Extracts the highlight lines of a given distance field `field` over the mesh `positions`: the lines a
@@ -212,6 +268,31 @@ pub fn extract_field(
     {
         return Err(HighlightError::Mismatch("positions, field and topology disagree in size".into()));
     }
+    let mut model = HighlightModel { field, ..HighlightModel::default() };
+    build(&mut model, positions, triangles, topology, light)?;
+    Ok(model)
+}
+
+/// Fills `model`'s nodes, segments and polylines from its field, in its buffers.
+fn build(
+    model: &mut HighlightModel,
+    positions: &[DVec3],
+    triangles: &[[u32; 3]],
+    topology: &Topology,
+    light: &LightArray,
+) -> Result<(), HighlightError> {
+    let HighlightModel {
+        field,
+        nodes,
+        segments,
+        polylines,
+        edge_node_start,
+        vertex_node,
+        grazing_left_out,
+        levels,
+        edge_first,
+    } = model;
+    let field = &*field;
     let (m_lo, m_hi) = light.index_range();
     let edges = topology.edges();
 
@@ -219,20 +300,28 @@ pub fn extract_field(
     // anything is allocated.
     // Each block writes its local running sums into its part of `edge_node_start`; the block totals are
     // then scanned and added back, all without a separate counts array.
-    let mut edge_node_start = vec![0u32; edges.len() + 1];
+    // Every slot is written below; resizing only touches new memory.
+    edge_node_start.resize(edges.len() + 1, 0);
+    let plain = field.grazing.is_none();
+    vertex_levels(field, levels);
+    let levels = &levels[..];
     let (block_totals, block_left_out): (Vec<u64>, Vec<u64>) = edge_node_start[1..]
         .par_chunks_mut(BLOCK)
-        .enumerate()
-        .map(|(b, out)| {
+        .zip(edges.par_chunks(BLOCK))
+        .map(|(out, block_edges)| {
             let (mut local, mut left_out) = (0u64, 0u64);
-            for (k, slot) in out.iter_mut().enumerate() {
-                let [a, b] = edges[b * BLOCK + k];
+            for (slot, &[a, b]) in out.iter_mut().zip(block_edges) {
                 let (a, b) = (a as usize, b as usize);
                 if field.edge_valid(a, b) {
-                    let ((first, last), all) = edge_levels(&field, a, b, m_lo, m_hi);
-                    let count = (i128::from(last) - i128::from(first) + 1).max(0);
-                    local = local.saturating_add(u64::try_from(count).unwrap_or(u64::MAX));
-                    left_out = left_out.saturating_add(u64::try_from(all - count).unwrap_or(u64::MAX));
+                    if plain {
+                        let (first, last) = interior_levels(levels[a], levels[b], m_lo, m_hi);
+                        local += (last - first + 1).max(0) as u64;
+                    } else {
+                        let ((first, last), all) = edge_levels(field, levels, a, b, m_lo, m_hi);
+                        let count = (i128::from(last) - i128::from(first) + 1).max(0);
+                        local = local.saturating_add(u64::try_from(count).unwrap_or(u64::MAX));
+                        left_out = left_out.saturating_add(u64::try_from(all - count).unwrap_or(u64::MAX));
+                    }
                 }
                 // Clamped here; the total check below rejects anything that does not fit.
                 *slot = local.min(u64::from(u32::MAX)) as u32;
@@ -240,102 +329,142 @@ pub fn extract_field(
             (local, left_out)
         })
         .unzip();
-    let mut grazing_left_out = block_left_out.iter().fold(0u64, |s, &x| s.saturating_add(x));
-    let mut block_offsets = Vec::with_capacity(block_totals.len());
-    let mut total = 0u64;
+    *grazing_left_out = block_left_out.iter().fold(0u64, |s, &x| s.saturating_add(x));
     let budget = node_budget(triangles.len());
+    let mut total = 0u64;
     for &t in &block_totals {
-        block_offsets.push(total as u32);
         total = total.saturating_add(t);
         if total > budget as u64 {
             return Err(HighlightError::TooManyNodes { limit: budget });
         }
     }
+
+    // Vertex nodes: a vertex whose u is exactly an integer m, reached by at least one valid edge. Found block
+    // by block in parallel, in vertex order.
+    let vertex_blocks: Vec<(Vec<Node>, u64)> = block_ranges(positions.len())
+        .into_par_iter()
+        .map(|range| {
+            let (mut found, mut left_out) = (Vec::new(), 0u64);
+            for v in range {
+                let u = field.u[v];
+                if field.side[v] == 0 || floor(u) != u {
+                    continue;
+                }
+                let m = u as i64;
+                if m < m_lo || m > m_hi || !topology.neighbors(v).iter().any(|&w| field.edge_valid(v, w as usize)) {
+                    continue;
+                }
+                if field.vertex_lit(v) {
+                    found.push(Node { position: positions[v], m, site: NodeSite::Vertex(v as u32) });
+                } else {
+                    left_out += 1;
+                }
+            }
+            (found, left_out)
+        })
+        .collect();
+    let vertex_count: usize = vertex_blocks.iter().map(|(found, _)| found.len()).sum();
+    if total as usize + vertex_count > budget {
+        return Err(HighlightError::TooManyNodes { limit: budget });
+    }
+    vertex_node.resize(positions.len(), u32::MAX);
+    vertex_node.par_iter_mut().for_each(|k| *k = u32::MAX);
+    // Resized without clearing, so that only new memory is written before the passes overwrite it.
+    let placeholder = Node { position: DVec3::ZERO, m: 0, site: NodeSite::Vertex(0) };
+    nodes.resize(vertex_count + total as usize, placeholder);
+    let mut k = 0;
+    for (found, left_out) in vertex_blocks {
+        *grazing_left_out += left_out;
+        for node in found {
+            if let NodeSite::Vertex(v) = node.site {
+                vertex_node[v as usize] = k as u32;
+            }
+            nodes[k] = node;
+            k += 1;
+        }
+    }
+
+    // The running sums become node indices: each block's offset (the vertex nodes, then the blocks before
+    // it) is added back in parallel.
+    let mut block_offsets = Vec::with_capacity(block_totals.len());
+    let mut offset = vertex_count as u32;
+    for &t in &block_totals {
+        block_offsets.push(offset);
+        offset += t as u32;
+    }
+    edge_node_start[0] = vertex_count as u32;
     edge_node_start[1..].par_chunks_mut(BLOCK).zip(block_offsets.par_iter()).for_each(|(out, &offset)| {
         for slot in out {
             *slot += offset;
         }
     });
 
-    // Vertex nodes: a vertex whose u is exactly an integer m, reached by at least one valid edge.
-    let mut nodes = Vec::new();
-    let mut vertex_node = vec![u32::MAX; positions.len()];
-    for v in 0..positions.len() {
-        let u = field.u[v];
-        if field.side[v] == 0 || u.fract() != 0.0 {
-            continue;
-        }
-        let m = u as i64;
-        if m < m_lo || m > m_hi {
-            continue;
-        }
-        if topology.neighbors(v).iter().any(|&w| field.edge_valid(v, w as usize)) {
-            if !field.vertex_lit(v) {
-                grazing_left_out += 1;
+    // Pass 2: the edge nodes (eq. 4 in units of s), block by block in parallel, each block written straight
+    // into its part of `nodes`, so the result is the same as a sequential pass in edge order.
+    // With a cut-off an edge's run of levels may start above its first interior integer: each edge's
+    // first level is kept, so that the segment pass finds its nodes without reading them.
+    if plain {
+        edge_first.clear();
+    } else {
+        edge_first.resize(edges.len(), 0);
+    }
+    let mut first_parts = edge_first.chunks_mut(BLOCK);
+    let mut parts = Vec::with_capacity(block_totals.len());
+    let mut rest = &mut nodes[vertex_count..];
+    for (b, &t) in block_totals.iter().enumerate() {
+        let (part, tail) = rest.split_at_mut(t as usize);
+        parts.push((b, part, first_parts.next().unwrap_or_default()));
+        rest = tail;
+    }
+    parts.into_par_iter().for_each(|(b, part, firsts)| {
+        let mut k = 0;
+        let block_start = b * BLOCK;
+        for e in block_start..((b + 1) * BLOCK).min(edges.len()) {
+            if edge_node_start[e] == edge_node_start[e + 1] {
                 continue;
             }
-            vertex_node[v] = nodes.len() as u32;
-            nodes.push(Node { position: positions[v], m, site: NodeSite::Vertex(v as u32) });
+            let [a, b] = edges[e];
+            let (ua, ub) = (field.u[a as usize], field.u[b as usize]);
+            let (pa, pb) = (positions[a as usize], positions[b as usize]);
+            let ((first, last), _) = edge_levels(field, levels, a as usize, b as usize, m_lo, m_hi);
+            if let Some(f) = firsts.get_mut(e - block_start) {
+                *f = first as i32;
+            }
+            let inv = 1.0 / (ua - ub);
+            for m in first..=last {
+                let mf = m as f64;
+                let position = pa * ((mf - ub) * inv) + pb * ((ua - mf) * inv);
+                part[k] = Node { position, m, site: NodeSite::Edge(e as u32) };
+                k += 1;
+            }
         }
-    }
-    let vertex_count = nodes.len() as u32;
-    if total as usize + nodes.len() > budget {
+    });
+
+    let ctx = SegmentContext { topology, field, levels, edge_node_start, edge_first, vertex_node, m_lo, m_hi };
+    triangle_segments(triangles, &ctx, segments);
+    if segments.len() > super::polyline::MAX_SEGMENTS {
         return Err(HighlightError::TooManyNodes { limit: budget });
     }
-    // Pass 2: the edge nodes (eq. 4 in units of s), block by block in parallel and concatenated in edge
-    // order, so the result is the same as a sequential pass.
-    let blocks: Vec<Vec<Node>> = block_ranges(edges.len())
-        .into_par_iter()
-        .map(|range| {
-            let mut out = Vec::with_capacity((edge_node_start[range.end] - edge_node_start[range.start]) as usize);
-            for e in range {
-                if edge_node_start[e] == edge_node_start[e + 1] {
-                    continue;
-                }
-                let [a, b] = edges[e];
-                let (ua, ub) = (field.u[a as usize], field.u[b as usize]);
-                let (pa, pb) = (positions[a as usize], positions[b as usize]);
-                let ((first, last), _) = edge_levels(&field, a as usize, b as usize, m_lo, m_hi);
-                let inv = 1.0 / (ua - ub);
-                for m in first..=last {
-                    let mf = m as f64;
-                    let position = pa * ((mf - ub) * inv) + pb * ((ua - mf) * inv);
-                    out.push(Node { position, m, site: NodeSite::Edge(e as u32) });
-                }
-            }
-            out
-        })
-        .collect();
-    nodes.reserve_exact(total as usize);
-    for block in blocks {
-        nodes.extend(block);
-    }
-    for s in &mut edge_node_start {
-        *s += vertex_count;
-    }
-
-    let ctx = SegmentContext {
-        topology,
-        field: &field,
-        edge_node_start: &edge_node_start,
-        vertex_node: &vertex_node,
-        nodes: &nodes,
-        m_lo,
-        m_hi,
-    };
-    let segments = triangle_segments(triangles, &ctx);
-    let polylines = chain(&segments, nodes.len());
-    Ok(HighlightModel { field, nodes, segments, polylines, edge_node_start, vertex_node, grazing_left_out })
+    // The old lines' node lists become the new lines' buffers.
+    let buffers = polylines.drain(..).map(|p| p.nodes).collect();
+    *polylines = chain(segments, nodes.len(), buffers);
+    Ok(())
 }
 
 /// Connects, inside every triangle whose three vertices have valid distances on the same side, the nodes of
 /// equal index (the paper's Figure 2 cases): two edge crossings, a vertex and the opposite crossing, or a
-/// highlight edge (both its vertices at the level; emitted once even though two triangles share it).
-fn triangle_segments(triangles: &[[u32; 3]], ctx: &SegmentContext) -> Vec<Segment> {
+/// highlight edge (both its vertices at the level; emitted once even though two triangles share it). A
+/// duplicated face ([`Topology::repeats_earlier_face`]) adds nothing: its segments would repeat its
+/// original's and end every line at the patch's edges.
+fn triangle_segments(triangles: &[[u32; 3]], ctx: &SegmentContext, segments: &mut Vec<Segment>) {
+    // A segment per node is the usual count (a line enters and leaves each triangle through its edges'
+    // nodes, and each node is shared by two triangles): reserved up front, so a block rarely regrows.
+    let node_count = ctx.edge_node_start.last().copied().unwrap_or(0) as usize;
+    let per_triangle = node_count as f64 / triangles.len().max(1) as f64;
     let per_block: Vec<(Vec<Segment>, Vec<Segment>)> = block_ranges(triangles.len())
         .into_par_iter()
         .map(|range| {
-            let mut segments = Vec::new();
+            let mut segments = Vec::with_capacity((range.len() as f64 * per_triangle * 1.1) as usize + 16);
             let mut highlight_edges = Vec::new();
             for t in range {
                 segments_of_triangle(t, &triangles[t], ctx, &mut segments, &mut highlight_edges);
@@ -343,26 +472,35 @@ fn triangle_segments(triangles: &[[u32; 3]], ctx: &SegmentContext) -> Vec<Segmen
             (segments, highlight_edges)
         })
         .collect();
-    let mut segments = Vec::with_capacity(per_block.iter().map(|b| b.0.len()).sum());
+    // The blocks are concatenated in parallel, each copied into its part of the result.
+    let count: usize = per_block.iter().map(|b| b.0.len()).sum();
+    segments.resize(count, Segment { nodes: [0, 0], triangle: 0, m: 0 });
+    let mut parts = Vec::with_capacity(per_block.len());
+    let mut rest = &mut segments[..];
+    for (block, _) in &per_block {
+        let (part, tail) = rest.split_at_mut(block.len());
+        parts.push((part, block));
+        rest = tail;
+    }
+    parts.into_par_iter().for_each(|(part, block)| part.copy_from_slice(block));
     let mut highlight_edges = Vec::new();
-    for (s, h) in per_block {
-        segments.extend(s);
+    for (_, h) in per_block {
         highlight_edges.extend(h);
     }
     // A highlight edge is seen from each of its triangles: keep one copy per (node pair, m).
     highlight_edges.sort_by_key(|s| (s.nodes[0].min(s.nodes[1]), s.nodes[0].max(s.nodes[1]), s.m, s.triangle));
     highlight_edges.dedup_by_key(|s| (s.nodes[0].min(s.nodes[1]), s.nodes[0].max(s.nodes[1]), s.m));
     segments.extend(highlight_edges);
-    segments
 }
 
 /// What the segment pass reads: the extraction so far.
 struct SegmentContext<'a> {
     topology: &'a Topology,
     field: &'a HighlightField,
+    levels: &'a [[i32; 2]],
     edge_node_start: &'a [u32],
+    edge_first: &'a [i32],
     vertex_node: &'a [u32],
-    nodes: &'a [Node],
     m_lo: i64,
     m_hi: i64,
 }
@@ -390,24 +528,23 @@ fn segments_of_triangle(
     segments: &mut Vec<Segment>,
     highlight_edges: &mut Vec<Segment>,
 ) {
-    let SegmentContext { topology, field, edge_node_start, vertex_node, nodes, m_lo, m_hi } = *ctx;
+    let SegmentContext { topology, field, levels, edge_node_start, edge_first, vertex_node, m_lo, m_hi } = *ctx;
     let [i0, i1, i2] = tri.map(|i| i as usize);
     let side = field.side[i0];
-    if side == 0 || field.side[i1] != side || field.side[i2] != side {
+    if side == 0 || field.side[i1] != side || field.side[i2] != side || topology.repeats_earlier_face(t) {
         return;
     }
-    let u = [field.u[i0], field.u[i1], field.u[i2]];
-    let min = u[0].min(u[1]).min(u[2]);
-    let max = u[0].max(u[1]).max(u[2]);
-    let first = ceil(min).max(m_lo as f64) as i64;
-    let last = floor(max).min(m_hi as f64) as i64;
+    let l = [levels[i0], levels[i1], levels[i2]];
+    // Levels m with min u ≤ m ≤ max u: from the smallest ceiling to the largest floor.
+    let first = i64::from(l[0][1].min(l[1][1]).min(l[2][1])).max(m_lo);
+    let last = i64::from(l[0][0].max(l[1][0]).max(l[2][0])).min(m_hi);
     if last < first {
         return;
     }
     let tri_edges = topology.triangle_edges(t);
     for m in first..=last {
-        let mf = m as f64;
-        let c = u.map(|x| (x > mf) as i8 - (x < mf) as i8);
+        // u > m exactly where ceil(u) > m, and u < m where floor(u) < m.
+        let c = l.map(|[fl, ce]| (i64::from(ce) > m) as i8 - (i64::from(fl) < m) as i8);
         let zeros = c.iter().filter(|&&x| x == 0).count();
         if zeros == 3 {
             continue;
@@ -423,11 +560,19 @@ fn segments_of_triangle(
                 count += 1;
             } else if c[k] * c[k1] < 0 {
                 let e = tri_edges[k] as usize;
-                let (start, end) = (edge_node_start[e], edge_node_start[e + 1]);
-                // The edge's nodes are a run of consecutive levels; the cut-off may have left this one out.
-                let node = match nodes.get(start as usize) {
-                    Some(n) if start < end && m >= n.m && m - n.m < i64::from(end - start) => start + (m - n.m) as u32,
-                    _ => u32::MAX,
+                let start = edge_node_start[e];
+                // The edge's nodes are a run of consecutive levels. Without a cut-off the run starts at the
+                // first integer above the lower end and holds m; with one it may have left this one out.
+                let node = if field.grazing.is_none() {
+                    let (first, _) = interior_levels(l[k], l[k1], m_lo, m_hi);
+                    start + (m - first) as u32
+                } else {
+                    let (end, first) = (edge_node_start[e + 1], i64::from(edge_first[e]));
+                    if start < end && m >= first && m - first < i64::from(end - start) {
+                        start + (m - first) as u32
+                    } else {
+                        u32::MAX
+                    }
                 };
                 points[count] = (node, 2 * k + 1);
                 count += 1;

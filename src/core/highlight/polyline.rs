@@ -1,5 +1,9 @@
 //! Chaining segments into polylines.
 
+use std::sync::atomic::{AtomicBool, Ordering};
+
+use rayon::prelude::*;
+
 use super::model::Segment;
 
 /// A highlight line of one source: node indices in order along it.
@@ -17,151 +21,234 @@ pub struct Polyline {
     pub nodes: Vec<u32>,
 }
 
+/// Most segments [`chain`] takes: a segment's index and one bit share a `u32` in its adjacency, below the
+/// two codes that mark empty slots and junctions (the node budget keeps real models far below).
+pub const MAX_SEGMENTS: usize = (1 << 31) - 2;
+
 /// Chains `segments` (over `node_count` nodes) into polylines that partition them: every segment is used by
 /// exactly one polyline, once. Each polyline is oriented along the majority direction of its segments (the
 /// direction with the higher highlight distance on the left, seen from the front of the surface), and the
-/// list is sorted by `m`, then by first node, so the output is deterministic.
-pub fn chain(segments: &[Segment], node_count: usize) -> Vec<Polyline> {
-    // Nearly always every node has at most two segments: then a fixed two-slot adjacency replaces the CSR
-    // build (the sequential part of extraction, so it matters for sweeping).
-    let mut pair = vec![[u32::MAX; 2]; node_count];
-    let mut simple = true;
+/// list is sorted by `m`, then by first node (then by the order of the walks), so the output is
+/// deterministic. At most [`MAX_SEGMENTS`] segments. The polylines' node lists reuse `buffers` (the
+/// previous model's, when a sweep re-extracts), so that a model of many short lines is not a heap
+/// allocation per line per frame.
+///
+/// Lines of different sources never share a node, so the sources are dealt into classes (m modulo
+/// [`WALK_GROUPS`] × [`WALK_LANES`]) that chain independently: the groups in parallel, and within a group
+/// its lanes one step each in turn, so that the scattered read each step makes overlaps with the other
+/// lanes' instead of waiting alone (the walk is bound by memory latency, not by arithmetic). Within a
+/// class the walks run in the sequential order (from the nodes that are not in the middle of a line, in
+/// node order, then the loops from their first segment), so the result is that of one sequential walk.
+pub fn chain(segments: &[Segment], node_count: usize, buffers: Vec<Vec<u32>>) -> Vec<Polyline> {
+    assert!(segments.len() <= MAX_SEGMENTS, "chain: more than 2^31 segments");
+    // Nearly always every node has at most two segments: a fixed two-slot adjacency, holding for each node
+    // the segment and the node at its other end, is built in one pass; the rare junctions of three or more
+    // (a saddle through a vertex, a non-manifold edge) keep their links in an overflow list.
+    let mut slots = vec![[Link::NONE; 2]; node_count];
+    let mut overflow: Vec<Vec<Link>> = Vec::new();
     for (k, s) in segments.iter().enumerate() {
-        for &n in &s.nodes {
-            let slots = &mut pair[n as usize];
-            if slots[0] == u32::MAX {
-                slots[0] = k as u32;
-            } else if slots[1] == u32::MAX {
-                slots[1] = k as u32;
+        for (end, &n) in s.nodes.iter().enumerate() {
+            let link = Link::new(k, end, s);
+            let here = &mut slots[n as usize];
+            if here[0].code == u32::MAX {
+                here[0] = link;
+            } else if here[0].code == Link::JUNCTION {
+                overflow[here[1].code as usize].push(link);
+            } else if here[1].code == u32::MAX {
+                here[1] = link;
             } else {
-                simple = false;
+                overflow.push(vec![here[0], here[1], link]);
+                *here = [Link { code: Link::JUNCTION, other: 0 }, Link { code: (overflow.len() - 1) as u32, other: 0 }];
             }
         }
     }
-    if simple {
-        return chain_simple(segments, &pair);
-    }
-    drop(pair);
-    let mut offsets = vec![0u32; node_count + 1];
-    for s in segments {
-        offsets[s.nodes[0] as usize + 1] += 1;
-        offsets[s.nodes[1] as usize + 1] += 1;
-    }
-    for i in 0..node_count {
-        offsets[i + 1] += offsets[i];
-    }
-    let mut fill = offsets.clone();
-    let mut incident = vec![0u32; segments.len() * 2];
-    for (k, s) in segments.iter().enumerate() {
-        for &n in &s.nodes {
-            let slot = &mut fill[n as usize];
-            incident[*slot as usize] = k as u32;
-            *slot += 1;
-        }
-    }
-    let degree = |n: u32| offsets[n as usize + 1] - offsets[n as usize];
-    let around = |n: u32| &incident[offsets[n as usize] as usize..offsets[n as usize + 1] as usize];
-    let mut used = vec![false; segments.len()];
-    let mut polylines = Vec::new();
+    chain_over(segments, &Adjacency { slots, overflow }, buffers)
+}
 
-    // Continue through nodes of degree 2 only; anything else ends the chain.
-    let next_of = |node: u32, used: &[bool]| -> Option<u32> {
-        if degree(node) != 2 {
-            return None;
+/// One end of a segment as seen from a node: the segment (`code >> 1`), whether the node is the segment's
+/// first node (`code & 1`: leaving by it runs the segment forward), and the node at its other end.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+struct Link {
+    code: u32,
+    other: u32,
+}
+
+impl Link {
+    /// An empty slot.
+    const NONE: Link = Link { code: u32::MAX, other: u32::MAX };
+    /// The first slot of a junction, whose second slot's code indexes its overflow list.
+    const JUNCTION: u32 = u32::MAX - 1;
+
+    /// Segment `k` (`s`) seen from its node `end` (0 or 1).
+    fn new(k: usize, end: usize, s: &Segment) -> Self {
+        Link { code: (k as u32) << 1 | u32::from(end == 0), other: s.nodes[1 - end] }
+    }
+
+    /// The segment's index.
+    #[inline(always)]
+    fn segment(self) -> usize {
+        (self.code >> 1) as usize
+    }
+}
+
+/// The segments at each node, in segment order: two slots per node ([`Link::NONE`] where empty, always
+/// after the filled ones), or for a junction its overflow list.
+struct Adjacency {
+    slots: Vec<[Link; 2]>,
+    overflow: Vec<Vec<Link>>,
+}
+
+impl Adjacency {
+    /// The links of node `n`.
+    #[inline(always)]
+    fn links(&self, n: u32) -> &[Link] {
+        let here = &self.slots[n as usize];
+        if here[0].code == Link::JUNCTION {
+            return &self.overflow[here[1].code as usize];
         }
-        around(node).iter().copied().find(|&k| !used[k as usize])
-    };
-    for n in 0..node_count as u32 {
-        if degree(n) == 2 || degree(n) == 0 {
-            continue;
-        }
-        for i in offsets[n as usize]..offsets[n as usize + 1] {
-            let k = incident[i as usize];
-            if !used[k as usize] {
-                polylines.push(walk(segments, n, k, &mut used, next_of));
+        let len = usize::from(here[0].code != u32::MAX) + usize::from(here[1].code != u32::MAX);
+        &here[..len]
+    }
+
+    /// How many nodes.
+    fn node_count(&self) -> usize {
+        self.slots.len()
+    }
+}
+
+/// Groups of source classes chained in parallel by [`chain`].
+const WALK_GROUPS: usize = 4;
+/// Classes one group walks at once, one step each in turn.
+const WALK_LANES: usize = 8;
+
+/// Where a walk begins: its node, the segment it leaves by, and the line's source.
+#[derive(Debug, Clone, Copy)]
+struct Start {
+    node: u32,
+    link: Link,
+    m: i64,
+}
+
+/// [`chain`] over its adjacency: walks continue through nodes of two segments and end anywhere else.
+fn chain_over(segments: &[Segment], adjacency: &Adjacency, mut buffers: Vec<Vec<u32>>) -> Vec<Polyline> {
+    let mut pools: Vec<Vec<Vec<u32>>> = (0..WALK_GROUPS)
+        .map(|g| buffers.split_off(buffers.len() * (WALK_GROUPS - 1 - g) / (WALK_GROUPS - g)))
+        .collect();
+    let used: Vec<AtomicBool> = (0..segments.len()).map(|_| AtomicBool::new(false)).collect();
+    let classes = WALK_GROUPS * WALK_LANES;
+    let class_of = |m: i64| m.rem_euclid(classes as i64) as usize;
+    // Open lines start at the nodes that are not in the middle of one, by each of their segments.
+    let mut starts: Vec<Vec<Start>> = vec![Vec::new(); classes];
+    for n in 0..adjacency.node_count() as u32 {
+        let links = adjacency.links(n);
+        if links.len() != 2 {
+            for &link in links {
+                let m = segments[link.segment()].m;
+                starts[class_of(m)].push(Start { node: n, link, m });
             }
         }
     }
-    // What is left are loops through nodes of degree 2 only.
-    for k in 0..segments.len() {
-        if !used[k] {
-            let start = segments[k].nodes[0];
-            polylines.push(walk(segments, start, k as u32, &mut used, next_of));
+    let mut polylines = walk_classes(&starts, adjacency, &used, &mut pools);
+    // What is left are loops through nodes of two segments only, started at their first unused segment.
+    let loops: Vec<usize> = (0..segments.len()).into_par_iter().filter(|&k| !used[k].load(Ordering::Relaxed)).collect();
+    if !loops.is_empty() {
+        let mut starts: Vec<Vec<Start>> = vec![Vec::new(); classes];
+        for k in loops {
+            let s = &segments[k];
+            let node = s.nodes[0];
+            let link = adjacency.links(node).iter().copied().find(|l| l.segment() == k).unwrap_or(Link::NONE);
+            starts[class_of(s.m)].push(Start { node, link, m: s.m });
         }
+        polylines.extend(walk_classes(&starts, adjacency, &used, &mut pools));
     }
-    polylines.sort_by_key(|p| (p.m, p.nodes.first().copied().unwrap_or(0)));
-    polylines
+    // Sorted by cached keys (the first node's index lies behind a pointer); ties (lines of one source
+    // from one node) keep their walk order, which within a class is the sequential one.
+    let mut keys: Vec<(i64, u32, u32)> =
+        polylines.iter().enumerate().map(|(k, p)| (p.m, p.nodes.first().copied().unwrap_or(0), k as u32)).collect();
+    keys.par_sort_unstable();
+    let mut slots: Vec<Option<Polyline>> = polylines.into_iter().map(Some).collect();
+    keys.iter().filter_map(|&(_, _, k)| slots[k as usize].take()).collect()
 }
 
-/// [`chain`] when no node has more than two segments: `pair[n]` holds them (`u32::MAX` for none). Produces
-/// exactly what the general path would.
-fn chain_simple(segments: &[Segment], pair: &[[u32; 2]]) -> Vec<Polyline> {
-    let degree = |n: u32| pair[n as usize].iter().filter(|&&k| k != u32::MAX).count();
-    let mut used = vec![false; segments.len()];
-    let mut polylines = Vec::new();
-    let next_of = |node: u32, used: &[bool]| -> Option<u32> {
-        pair[node as usize].iter().copied().find(|&k| k != u32::MAX && !used[k as usize])
-    };
-    for n in 0..pair.len() as u32 {
-        if degree(n) != 1 {
-            continue;
-        }
-        let k = pair[n as usize][0];
-        if !used[k as usize] {
-            polylines.push(walk(segments, n, k, &mut used, next_of));
-        }
-    }
-    for k in 0..segments.len() {
-        if !used[k] {
-            polylines.push(walk(segments, segments[k].nodes[0], k as u32, &mut used, next_of));
-        }
-    }
-    polylines.sort_by_key(|p| (p.m, p.nodes.first().copied().unwrap_or(0)));
-    polylines
-}
-
-/// Walks from `start` along segment `first`, then along `next_of(node, used)` (the unused segment to leave a
-/// node by, or `None` where the chain ends), until the chain ends or returns to `start`; marks the segments
-/// used and orients the result along the majority direction of its segments.
-fn walk(
-    segments: &[Segment],
+/// A walk under way.
+struct Walk {
     start: u32,
-    first: u32,
-    used: &mut [bool],
-    next_of: impl Fn(u32, &[bool]) -> Option<u32>,
-) -> Polyline {
-    let mut nodes = vec![start];
-    let mut forward = 0usize;
-    let mut count = 0usize;
-    let mut current = start;
-    let mut seg = first;
-    loop {
-        used[seg as usize] = true;
-        let s = &segments[seg as usize];
-        count += 1;
-        current = if s.nodes[0] == current {
-            forward += 1;
-            s.nodes[1]
-        } else {
-            s.nodes[0]
-        };
-        if current == start {
-            break;
+    m: i64,
+    link: Link,
+    nodes: Vec<u32>,
+    forward: usize,
+    count: usize,
+}
+
+impl Walk {
+    /// Takes one segment; the finished polyline when the walk ends (back at its start, or at a node that
+    /// is not in the middle of a line, or before a segment already taken).
+    #[inline(always)]
+    fn step(&mut self, adjacency: &Adjacency, used: &[AtomicBool]) -> Option<Polyline> {
+        let seg = self.link.segment();
+        used[seg].store(true, Ordering::Relaxed);
+        self.count += 1;
+        self.forward += (self.link.code & 1) as usize;
+        let current = self.link.other;
+        let closed = current == self.start;
+        if !closed {
+            self.nodes.push(current);
+            if let [a, b] = *adjacency.links(current) {
+                self.link = if a.segment() != seg { a } else { b };
+                if !used[self.link.segment()].load(Ordering::Relaxed) {
+                    return None;
+                }
+            }
         }
-        nodes.push(current);
-        match next_of(current, used) {
-            Some(k) => seg = k,
-            None => break,
+        let mut nodes = std::mem::take(&mut self.nodes);
+        if self.forward * 2 < self.count {
+            nodes.reverse();
+            if closed {
+                nodes.rotate_right(1);
+            }
         }
+        Some(Polyline { m: self.m, closed, nodes })
     }
-    let closed = current == start;
-    if forward * 2 < count {
-        nodes.reverse();
-        if closed {
-            nodes.rotate_right(1);
-        }
-    }
-    Polyline { m: segments[first as usize].m, closed, nodes }
+}
+
+/// Walks every class's starts (`starts[class]`, in order), [`WALK_LANES`] classes at a time per group.
+fn walk_classes(
+    starts: &[Vec<Start>],
+    adjacency: &Adjacency,
+    used: &[AtomicBool],
+    pools: &mut [Vec<Vec<u32>>],
+) -> Vec<Polyline> {
+    let per_group: Vec<Vec<Polyline>> = pools
+        .par_iter_mut()
+        .enumerate()
+        .map(|(g, pool)| {
+            let mut out = Vec::new();
+            let mut queues: Vec<std::slice::Iter<Start>> =
+                (0..WALK_LANES).map(|lane| starts[g + WALK_GROUPS * lane].iter()).collect();
+            // The next walk of a lane: its next start whose segment no earlier walk of the class took.
+            let mut next = |queue: &mut std::slice::Iter<Start>| {
+                queue.find(|s| !used[s.link.segment()].load(Ordering::Relaxed)).map(|s| {
+                    let mut nodes = pool.pop().unwrap_or_else(|| Vec::with_capacity(8));
+                    nodes.clear();
+                    nodes.push(s.node);
+                    Walk { start: s.node, m: s.m, link: s.link, nodes, forward: 0, count: 0 }
+                })
+            };
+            let mut lanes: Vec<Option<Walk>> = queues.iter_mut().map(&mut next).collect();
+            while lanes.iter().any(Option::is_some) {
+                for (lane, queue) in lanes.iter_mut().zip(queues.iter_mut()) {
+                    if let Some(walk) = lane {
+                        if let Some(done) = walk.step(adjacency, used) {
+                            out.push(done);
+                            *lane = next(queue);
+                        }
+                    }
+                }
+            }
+            out
+        })
+        .collect();
+    per_group.into_iter().flatten().collect()
 }
 
 #[cfg(test)]
@@ -176,7 +263,7 @@ mod tests {
     fn paths_loops_and_branches() {
         // 0-1-2-3 path (segments given out of order and reversed), a loop 4-5-6, and a Y at node 7.
         let segments = vec![seg(2, 1), seg(0, 1), seg(2, 3), seg(4, 5), seg(5, 6), seg(6, 4)];
-        let lines = chain(&segments, 7);
+        let lines = chain(&segments, 7, Vec::new());
         assert_eq!(lines.len(), 2);
         let path = lines.iter().find(|p| !p.closed).expect("path");
         assert!(path.nodes == vec![0, 1, 2, 3] || path.nodes == vec![3, 2, 1, 0]);
@@ -184,10 +271,10 @@ mod tests {
         assert_eq!(ring.nodes.len(), 3);
         // Majority orientation: two of three segments run 3→2→1, so the path is reversed to follow them.
         let segments = vec![seg(3, 2), seg(2, 1), seg(0, 1)];
-        assert_eq!(chain(&segments, 4)[0].nodes, vec![3, 2, 1, 0]);
+        assert_eq!(chain(&segments, 4, Vec::new())[0].nodes, vec![3, 2, 1, 0]);
         // A branch point (degree 3) ends three polylines there; the general path handles it.
         let segments = vec![seg(0, 7), seg(1, 7), seg(7, 2), seg(2, 3)];
-        let lines = chain(&segments, 8);
+        let lines = chain(&segments, 8, Vec::new());
         assert_eq!(lines.len(), 3);
         let total: usize = lines.iter().map(|p| p.nodes.len() - 1).sum();
         assert_eq!(total, segments.len());

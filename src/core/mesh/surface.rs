@@ -76,6 +76,19 @@ impl Surface {
         highlight::extract(self.mesh.positions(), self.mesh.triangles(), &self.topology, &self.normals, light)
     }
 
+    /// [`Surface::highlight_lines`] into `model`'s buffers ([`highlight::extract_into`]): what a light sweep
+    /// calls, so that it allocates nothing per frame.
+    pub fn highlight_lines_into(&self, light: &LightArray, model: &mut HighlightModel) -> Result<(), HighlightError> {
+        highlight::extract_into(
+            model,
+            self.mesh.positions(),
+            self.mesh.triangles(),
+            &self.topology,
+            &self.normals,
+            light,
+        )
+    }
+
     /// Mean length of the unique edges (computed without overflow or underflow at any representable scale).
     pub fn mean_edge_length(&self) -> f64 {
         let edges = self.topology.edges();

@@ -1,5 +1,7 @@
 //! Mesh connectivity, built once per mesh and shared by normals, highlight lines and fairing.
 
+use rayon::prelude::*;
+
 use super::Mesh;
 
 /// Connectivity of a triangle mesh: unique edges, triangle→edge and edge→triangle incidence, vertex one-rings
@@ -23,6 +25,8 @@ pub struct Topology {
     boundary_vertex: Vec<bool>,
     boundary_edge_count: usize,
     non_manifold_edges: Vec<u32>,
+    /// Per triangle, whether its vertex set repeats an earlier triangle's; empty when none does.
+    repeated_faces: Vec<bool>,
 }
 
 impl Topology {
@@ -150,6 +154,27 @@ impl Topology {
                 _ => non_manifold_edges.push(e as u32),
             }
         }
+        // A repeated face shares all three edges with the face it repeats, so the triangles of its first
+        // edge are the only candidates.
+        let sorted = |t: &[u32; 3]| {
+            let mut key = *t;
+            key.sort_unstable();
+            key
+        };
+        let mut repeated_faces: Vec<bool> = (0..tris.len())
+            .into_par_iter()
+            .map(|t| {
+                let e = tri_edges[t][0] as usize;
+                let around = &edge_tris[edge_tri_offsets[e] as usize..edge_tri_offsets[e + 1] as usize];
+                around.len() > 1 && {
+                    let key = sorted(&tris[t]);
+                    around.iter().any(|&o| (o as usize) < t && sorted(&tris[o as usize]) == key)
+                }
+            })
+            .collect();
+        if !repeated_faces.contains(&true) {
+            repeated_faces = Vec::new();
+        }
         Self {
             vertex_count: n,
             edges,
@@ -164,7 +189,17 @@ impl Topology {
             boundary_vertex,
             boundary_edge_count,
             non_manifold_edges,
+            repeated_faces,
         }
+    }
+
+    /// Whether triangle `t` has the same three vertices as an earlier triangle (a duplicated face, in
+    /// either orientation): what `sheen info` counts as `duplicate_faces`. The highlight line model gives
+    /// such a face no segments of its own, so that a duplicated patch draws the lines of its original,
+    /// unbroken, instead of ending every line at its edges.
+    #[inline]
+    pub fn repeats_earlier_face(&self, t: usize) -> bool {
+        self.repeated_faces.get(t).copied().unwrap_or(false)
     }
 
     /// Number of vertices the topology was built for.
@@ -254,6 +289,17 @@ mod tests {
     fn tetrahedron() -> Mesh {
         let p = vec![DVec3::ZERO, DVec3::X, DVec3::Y, DVec3::Z];
         Mesh::new(p, vec![[0, 2, 1], [0, 1, 3], [1, 2, 3], [0, 3, 2]]).expect("mesh")
+    }
+
+    #[test]
+    fn repeated_faces_are_flagged_after_their_first_in_either_orientation() {
+        let positions = vec![DVec3::ZERO, DVec3::X, DVec3::Y, DVec3::new(1.0, 1.0, 0.0)];
+        let tris = vec![[0, 1, 2], [1, 3, 2], [2, 1, 0], [0, 1, 2], [3, 2, 1]];
+        let topo = Topology::new(&Mesh::new(positions.clone(), tris).expect("mesh"));
+        let flags: Vec<bool> = (0..5).map(|t| topo.repeats_earlier_face(t)).collect();
+        assert_eq!(flags, [false, false, true, true, true]);
+        let single = Topology::new(&Mesh::new(positions, vec![[0, 1, 2], [1, 3, 2]]).expect("mesh"));
+        assert!(!single.repeats_earlier_face(0) && !single.repeats_earlier_face(1));
     }
 
     #[test]
