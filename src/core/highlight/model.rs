@@ -59,8 +59,10 @@ pub const MAX_SOURCE_INDEX: f64 = 2_147_483_647.0;
 /// highlight distance of eq. 1 is the distance from the origin to the point's normal line, measured in the
 /// plane, over `Z·N`; its numerator is at most the distance from the origin to the box's farthest corner.
 pub fn check_index_range(positions: &[DVec3], light: &LightArray) -> Result<(), HighlightError> {
-    let (lo, hi) =
-        positions.iter().fold((DVec3::INFINITY, DVec3::NEG_INFINITY), |(lo, hi), p| (lo.min(*p), hi.max(*p)));
+    let (lo, hi) = positions
+        .par_iter()
+        .fold(|| (DVec3::INFINITY, DVec3::NEG_INFINITY), |(lo, hi), p| (lo.min(*p), hi.max(*p)))
+        .reduce(|| (DVec3::INFINITY, DVec3::NEG_INFINITY), |(a, b), (c, d)| (a.min(c), b.max(d)));
     if positions.is_empty() {
         return Ok(());
     }
@@ -114,6 +116,8 @@ pub struct HighlightModel {
     /// With a grazing cut-off, each edge's first level (meaningful where it has nodes); scratch like
     /// `levels`.
     edge_first: Vec<i32>,
+    /// The segment pass's per-block buffers (segments, highlight edges); scratch like `levels`.
+    segment_blocks: Vec<(Vec<Segment>, Vec<Segment>)>,
     /// Nodes the light's grazing cut-off left out ([`LightArray::with_grazing`]), so that the app and
     /// `sheen lines` can say how many; 0 without a cut-off.
     pub grazing_left_out: u64,
@@ -291,6 +295,7 @@ fn build(
         grazing_left_out,
         levels,
         edge_first,
+        segment_blocks,
     } = model;
     let field = &*field;
     let (m_lo, m_hi) = light.index_range();
@@ -347,7 +352,7 @@ fn build(
             let (mut found, mut left_out) = (Vec::new(), 0u64);
             for v in range {
                 let u = field.u[v];
-                if field.side[v] == 0 || floor(u) != u {
+                if field.side[v] == 0 || levels[v][0] != levels[v][1] {
                     continue;
                 }
                 let m = u as i64;
@@ -441,7 +446,7 @@ fn build(
     });
 
     let ctx = SegmentContext { topology, field, levels, edge_node_start, edge_first, vertex_node, m_lo, m_hi };
-    triangle_segments(triangles, &ctx, segments);
+    triangle_segments(triangles, &ctx, segments, segment_blocks);
     if segments.len() > super::polyline::MAX_SEGMENTS {
         return Err(HighlightError::TooManyNodes { limit: budget });
     }
@@ -456,36 +461,41 @@ fn build(
 /// highlight edge (both its vertices at the level; emitted once even though two triangles share it). A
 /// duplicated face ([`Topology::repeats_earlier_face`]) adds nothing: its segments would repeat its
 /// original's and end every line at the patch's edges.
-fn triangle_segments(triangles: &[[u32; 3]], ctx: &SegmentContext, segments: &mut Vec<Segment>) {
-    // A segment per node is the usual count (a line enters and leaves each triangle through its edges'
-    // nodes, and each node is shared by two triangles): reserved up front, so a block rarely regrows.
+fn triangle_segments(
+    triangles: &[[u32; 3]],
+    ctx: &SegmentContext,
+    segments: &mut Vec<Segment>,
+    blocks: &mut Vec<(Vec<Segment>, Vec<Segment>)>,
+) {
+    // Each block collects into its own pair of buffers (kept with the model between extractions), reserved
+    // at a segment per node, the usual count (a line enters and leaves each triangle through its edges'
+    // nodes, and each node is shared by two triangles).
     let node_count = ctx.edge_node_start.last().copied().unwrap_or(0) as usize;
     let per_triangle = node_count as f64 / triangles.len().max(1) as f64;
-    let per_block: Vec<(Vec<Segment>, Vec<Segment>)> = block_ranges(triangles.len())
-        .into_par_iter()
-        .map(|range| {
-            let mut segments = Vec::with_capacity((range.len() as f64 * per_triangle * 1.1) as usize + 16);
-            let mut highlight_edges = Vec::new();
-            for t in range {
-                segments_of_triangle(t, &triangles[t], ctx, &mut segments, &mut highlight_edges);
-            }
-            (segments, highlight_edges)
-        })
-        .collect();
+    let ranges = block_ranges(triangles.len());
+    blocks.resize_with(ranges.len(), Default::default);
+    blocks.par_iter_mut().zip(ranges.into_par_iter()).for_each(|((segments, highlight_edges), range)| {
+        segments.clear();
+        highlight_edges.clear();
+        segments.reserve((range.len() as f64 * per_triangle * 1.1) as usize + 16);
+        for t in range {
+            segments_of_triangle(t, &triangles[t], ctx, segments, highlight_edges);
+        }
+    });
     // The blocks are concatenated in parallel, each copied into its part of the result.
-    let count: usize = per_block.iter().map(|b| b.0.len()).sum();
+    let count: usize = blocks.iter().map(|b| b.0.len()).sum();
     segments.resize(count, Segment { nodes: [0, 0], triangle: 0, m: 0 });
-    let mut parts = Vec::with_capacity(per_block.len());
+    let mut parts = Vec::with_capacity(blocks.len());
     let mut rest = &mut segments[..];
-    for (block, _) in &per_block {
+    for (block, _) in blocks.iter() {
         let (part, tail) = rest.split_at_mut(block.len());
         parts.push((part, block));
         rest = tail;
     }
     parts.into_par_iter().for_each(|(part, block)| part.copy_from_slice(block));
     let mut highlight_edges = Vec::new();
-    for (_, h) in per_block {
-        highlight_edges.extend(h);
+    for (_, h) in blocks.iter() {
+        highlight_edges.extend_from_slice(h);
     }
     // A highlight edge is seen from each of its triangles: keep one copy per (node pair, m).
     highlight_edges.sort_by_key(|s| (s.nodes[0].min(s.nodes[1]), s.nodes[0].max(s.nodes[1]), s.m, s.triangle));
