@@ -8,7 +8,7 @@ use std::sync::Arc;
 
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
 use glam::DVec3;
-use sheen::app::{extract_highlights, Axis, HighlightJob, LightControls};
+use sheen::app::{extract_highlights, Axis, HighlightJob, HighlightScratch, LightControls};
 use sheen::core::highlight::{extract, extract_into, HighlightModel};
 use sheen::core::io::{load, LoadOptions};
 use sheen::core::irregularity::{find_spots, score_lines, DEFAULT_THRESHOLD};
@@ -100,7 +100,7 @@ fn bench_real(c: &mut Criterion) {
     });
     // What the app's line worker does per light move: extraction, the line-density figure and the
     // segments handed to the renderer.
-    let mut models = Vec::new();
+    let mut scratch = HighlightScratch::default();
     group.bench_function(BenchmarkId::new("app_line_job", tris), |b| {
         b.iter(|| {
             let job = HighlightJob {
@@ -110,7 +110,7 @@ fn bench_real(c: &mut Criterion) {
                 generation: 1,
                 irregularity_threshold: None,
             };
-            extract_highlights(job, &mut models).lines.instances.len()
+            extract_highlights(job, &mut scratch).lines.instances.len()
         })
     });
     group.finish();

@@ -6,7 +6,7 @@
 use std::sync::Arc;
 
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion};
-use sheen::app::{extract_highlights, Axis, Camera, HighlightJob, LightControls, UpAxis};
+use sheen::app::{extract_highlights, Axis, Camera, HighlightJob, HighlightScratch, LightControls, UpAxis};
 use sheen::core::{testing::shapes, Surface};
 use sheen::render::{DisplaySettings, LineData, MeshData, OffscreenRenderer, SceneFrame, Stripes};
 
@@ -43,7 +43,7 @@ fn scene(name: &'static str, resolution: usize) -> Scene {
             generation: 1,
             irregularity_threshold: None,
         },
-        &mut Vec::new(),
+        &mut HighlightScratch::default(),
     )
     .lines;
     Scene { name, mesh, lines, camera: Camera::fitted(min, max, UpAxis::Z, 1280.0 / 800.0), light }

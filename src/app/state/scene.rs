@@ -7,7 +7,9 @@ use glam::DVec3;
 
 use super::super::light_controls::LightControls;
 use super::super::workers::latest_worker::{LatestWorker, Waker};
-use super::super::workers::scene_jobs::{extract_highlights, HighlightJob, HighlightResult, HighlightStats};
+use super::super::workers::scene_jobs::{
+    extract_highlights, HighlightJob, HighlightResult, HighlightScratch, HighlightStats,
+};
 use crate::render::{LineData, MeshData};
 
 /// What a change makes out of date, for [`Scene::invalidate`].
@@ -64,9 +66,9 @@ pub struct Scene {
 impl Scene {
     /// Nothing derived yet, and a line worker that wakes the window with `waker`.
     pub fn new(waker: &Waker) -> Self {
-        // The worker keeps its highlight models between jobs, so a sweep re-extracts into their buffers.
-        let models = std::cell::RefCell::new(Vec::new());
-        let extract = move |job| extract_highlights(job, &mut models.borrow_mut());
+        // The worker keeps its models and recent segment lists, so a sweep re-extracts into their buffers.
+        let scratch = std::cell::RefCell::new(HighlightScratch::default());
+        let extract = move |job| extract_highlights(job, &mut scratch.borrow_mut());
         let highlight_worker =
             LatestWorker::spawn("sheen highlights", Arc::clone(waker), extract, |msg| HighlightResult {
                 generation: 0,

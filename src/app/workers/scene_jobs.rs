@@ -98,11 +98,45 @@ pub fn heat_color(base: [f32; 4], score: f64, threshold: f64) -> [f32; 4] {
     [c[0], c[1], c[2], 1.0]
 }
 
-/// Runs a [`HighlightJob`]. `models` holds one highlight model per array between jobs, so that a light
-/// being dragged re-extracts into the same buffers instead of allocating a million nodes per frame.
-pub fn extract_highlights(job: HighlightJob, models: &mut Vec<HighlightModel>) -> HighlightResult {
+/// What the line worker keeps between jobs, so that a light being dragged re-extracts into the same
+/// buffers instead of allocating (and faulting in) a million nodes and their segments per frame.
+#[derive(Default)]
+pub struct HighlightScratch {
+    /// One highlight model per array.
+    models: Vec<HighlightModel>,
+    /// The last few results' segments: one the window and the renderer have let go of is refilled.
+    recent: Vec<Arc<LineData>>,
+}
+
+impl HighlightScratch {
+    /// Results kept for their buffers (the window holds the newest, the renderer perhaps one more).
+    const RECENT: usize = 3;
+
+    /// An empty segment list with the capacity of a result nobody holds any more, if there is one.
+    fn recycled_instances(&mut self) -> Vec<LineInstance> {
+        let free = self.recent.iter().position(|l| Arc::strong_count(l) == 1);
+        let mut instances = free
+            .and_then(|k| Arc::try_unwrap(self.recent.swap_remove(k)).ok())
+            .map(|l| l.instances)
+            .unwrap_or_default();
+        instances.clear();
+        instances
+    }
+
+    /// Keeps `lines` for its buffer.
+    fn keep(&mut self, lines: &Arc<LineData>) {
+        if self.recent.len() >= Self::RECENT {
+            self.recent.remove(0);
+        }
+        self.recent.push(Arc::clone(lines));
+    }
+}
+
+/// Runs a [`HighlightJob`], in the buffers of `scratch` (see [`HighlightScratch`]).
+pub fn extract_highlights(job: HighlightJob, scratch: &mut HighlightScratch) -> HighlightResult {
     let t = Instant::now();
-    let mut instances = Vec::new();
+    let mut instances = scratch.recycled_instances();
+    let models = &mut scratch.models;
     let mut stats = HighlightStats::default();
     let mut error = None;
     let mut scored = Vec::new();
@@ -154,9 +188,11 @@ pub fn extract_highlights(job: HighlightJob, models: &mut Vec<HighlightModel>) -
         let worst = spots.first().cloned().or_else(|| find_spots(topology, &pairs, 0.0, 1).into_iter().next());
         Irregularities { threshold, spots, worst }
     });
+    let lines = Arc::new(LineData { generation: job.generation, instances });
+    scratch.keep(&lines);
     HighlightResult {
         generation: job.generation,
-        lines: Arc::new(LineData { generation: job.generation, instances }),
+        lines,
         stats,
         seconds: t.elapsed().as_secs_f64(),
         error,
@@ -326,6 +362,47 @@ mod tests {
     use super::*;
     use crate::core::fairing::quality::point_segment_distance;
     use crate::core::fairing::TargetSource;
+
+    /// The line worker refills the buffers of models and segment lists it kept: a sweep (a finer array,
+    /// then a coarser one, with the finder on, then a crossed pair) draws exactly what fresh buffers draw,
+    /// and a list the window still holds is never reused.
+    #[test]
+    fn a_sweep_in_kept_buffers_draws_what_fresh_buffers_draw() {
+        let surface = Arc::new(Surface::new(crate::core::testing::shapes::demo_panel(40).expect("demo")));
+        let light = |spacing: f64, rotate: f64| {
+            let h = DVec3::new(rotate.cos(), rotate.sin(), 0.0);
+            LightArray::new(DVec3::new(0.0, 0.0, 2.0), DVec3::Z, h, spacing, None).expect("light")
+        };
+        let job = |lights: Vec<LightArray>, threshold: Option<f64>| HighlightJob {
+            surface: Arc::clone(&surface),
+            lights,
+            origin_world: DVec3::ZERO,
+            generation: 7,
+            irregularity_threshold: threshold,
+        };
+        let jobs = [
+            (vec![light(0.01, 0.0)], None),
+            (vec![light(0.05, 0.3)], Some(0.1)),
+            (vec![light(0.03, 0.1), light(0.03, 1.6)], None),
+            (vec![light(0.02, 0.7)], None),
+        ];
+        let mut kept = HighlightScratch::default();
+        let mut held = Vec::new();
+        for (k, (lights, threshold)) in jobs.into_iter().enumerate() {
+            let swept = extract_highlights(job(lights.clone(), threshold), &mut kept);
+            let fresh = extract_highlights(job(lights, threshold), &mut HighlightScratch::default());
+            assert!(!fresh.lines.instances.is_empty());
+            assert_eq!(swept.lines.instances, fresh.lines.instances);
+            assert_eq!(swept.stats, fresh.stats);
+            // The window still holds the results of the even jobs: those lists must survive the later jobs.
+            if k % 2 == 0 {
+                held.push((swept.lines, fresh.lines.instances.clone()));
+            }
+        }
+        for (lines, copy) in &held {
+            assert_eq!(&lines.instances, copy);
+        }
+    }
 
     /// On a smooth panel the preview resolves the default mode to the predicted targets, as the fairing
     /// does, and its blue curves run where the clean surface's lines run: a tenth of the defect's error.

@@ -5,6 +5,9 @@ use rayon::prelude::*;
 
 use crate::core::light::LightArray;
 
+/// Most triangles [`HighlightField::lines_per_edge`] takes its median over.
+pub const LINES_PER_EDGE_SAMPLE: usize = 1 << 16;
+
 /// Per-vertex highlight distance divided by the spacing (`u = d/s`, so a node of index m sits where the
 /// interpolated u equals m), and the side of the light plane each normal faces.
 ///
@@ -127,10 +130,15 @@ impl HighlightField {
     /// distances are defined on one side: the triangle's mean edge length times the gradient of the
     /// interpolated u (lines per length). Above about 0.5 the triangles are too coarse against the spacing
     /// for the lines to be judged (a line every two edges is drawn as straight pieces that bend at every
-    /// vertex); the Mesh panel warns with this ratio. `None` without such a triangle.
+    /// vertex); the Mesh panel warns with this ratio. `None` without such a triangle. On a large mesh the
+    /// median is taken over every k-th triangle, at most [`LINES_PER_EDGE_SAMPLE`] of them spread over the
+    /// whole mesh (the app recomputes it at every light move; a median of that many is within a fraction of
+    /// a percent of the full one in rank).
     pub fn lines_per_edge(&self, positions: &[DVec3], triangles: &[[u32; 3]]) -> Option<f64> {
+        let stride = triangles.len().div_ceil(LINES_PER_EDGE_SAMPLE).max(1);
         let mut ratios: Vec<f64> = triangles
             .par_iter()
+            .step_by(stride)
             .filter_map(|t| {
                 let [a, b, c] = t.map(|i| i as usize);
                 let side = *self.side.get(a)?;

@@ -10,7 +10,7 @@ mod model;
 mod node;
 mod polyline;
 
-pub use field::HighlightField;
+pub use field::{HighlightField, LINES_PER_EDGE_SAMPLE};
 pub use model::{
     check_index_range, extract, extract_field, extract_into, node_budget, HighlightError, HighlightModel, Segment,
     MAX_NODES, MAX_SOURCE_INDEX,
