@@ -155,21 +155,15 @@ impl Topology {
             }
         }
         // A repeated face shares all three edges with the face it repeats, so the triangles of its first
-        // edge are the only candidates.
-        let sorted = |t: &[u32; 3]| {
-            let mut key = *t;
-            key.sort_unstable();
-            key
-        };
+        // edge (corners 0 and 1) are the only candidates, and one of them is a repeat where it also holds
+        // corner 2.
         let mut repeated_faces: Vec<bool> = (0..tris.len())
             .into_par_iter()
             .map(|t| {
                 let e = tri_edges[t][0] as usize;
                 let around = &edge_tris[edge_tri_offsets[e] as usize..edge_tri_offsets[e + 1] as usize];
-                around.len() > 1 && {
-                    let key = sorted(&tris[t]);
-                    around.iter().any(|&o| (o as usize) < t && sorted(&tris[o as usize]) == key)
-                }
+                let third = tris[t][2];
+                around.len() > 1 && around.iter().any(|&o| (o as usize) < t && tris[o as usize].contains(&third))
             })
             .collect();
         if !repeated_faces.contains(&true) {
