@@ -602,3 +602,59 @@ fn lines_too_dense_to_draw_leave_the_region_to_auto_and_run_the_baseline() {
         Err(FairingError::Highlight(sheen::core::highlight::HighlightError::TooManyNodes { .. }))
     ));
 }
+
+/// The built-in case `name`, faired with `params`: its RMS line deviation inside the region over the
+/// defective input's (the quality table's ratio), and the run's report.
+fn builtin_ratio(name: &str, params: &FairingParams) -> (f64, sheen::core::fairing::FairingReport) {
+    let case = sheen::core::testing::quality_cases::builtin_cases()
+        .expect("cases")
+        .into_iter()
+        .find(|c| c.name == name)
+        .expect("the case");
+    let clean = Surface::new(case.clean.clone());
+    let score = |mesh: &Mesh| {
+        let surface = Surface::new(mesh.clone());
+        case.lights
+            .iter()
+            .map(|light| {
+                let model = surface.highlight_lines(light).expect("model");
+                let reference = clean.highlight_lines(light).expect("model");
+                let inside = |site: NodeSite, topo: &Topology| case.region.contains_site(site, topo);
+                line_deviation(&model, &reference, inside, surface.topology()).rms / light.spacing()
+            })
+            .sum::<f64>()
+    };
+    let surface = Surface::new(case.dented.clone());
+    let out = fair(&surface, &case.region, &case.lights, params, &mut |_| {}, &AtomicBool::new(false)).expect("fair");
+    let faired = Mesh::new(out.positions.clone(), case.dented.triangles().to_vec()).expect("mesh");
+    (score(&faired) / score(&case.dented), out.report)
+}
+
+/// Regression (session 13): with a free border the highlight iterations stopped 0.027 spacings short of
+/// the validated source on the elongated scratch (6.3% of the input, 15 times CGAL's 0.4%) while the
+/// baseline's own fill came within 0.007 of it; the guard kept the result because it passed its test
+/// alone. The closer of the two to the source is kept now. And the input's one folded face no longer
+/// forces the non-negative weights on the baseline (and on the iterations' start) where the plain fill,
+/// CGAL's, leaves no fold: from there the iterations meet the source.
+#[test]
+fn a_free_border_keeps_the_fill_that_lands_closer_to_the_source() {
+    use sheen::core::fairing::Border;
+    let params = FairingParams { border: Border::Free, ..FairingParams::default() };
+    let (ratio, report) = builtin_ratio("elongated-scratch", &params);
+    let choice = report.target_choice.expect("validated");
+    let (result, baseline) = (choice.result_error.expect("measured"), choice.baseline_error.expect("measured"));
+    assert_eq!(choice.fell_back_to_baseline, baseline < result, "result {result}, baseline {baseline}");
+    assert!(result.min(baseline) < 0.005, "result {result}, baseline {baseline}");
+    assert!(ratio < 0.006, "ratio {ratio} (CGAL: 0.004)");
+    assert_eq!(report.reversed_faces, 0);
+}
+
+/// Regression (session 13): the coarse folded panel's baseline took the non-negative weights although the
+/// plain bi-Laplacian leaves no fold there; the plain one is 0.25 of the input with fixed rings, not 0.33.
+#[test]
+fn a_fold_the_plain_fill_undoes_keeps_the_plain_fill() {
+    let params = FairingParams { method: Method::Bilaplacian, ..FairingParams::default() };
+    let (ratio, report) = builtin_ratio("coarse-gauss", &params);
+    assert!(ratio < 0.3, "ratio {ratio}");
+    assert_eq!(report.reversed_faces, 0);
+}

@@ -362,6 +362,9 @@ pub fn case_from_dir(dir: &std::path::Path) -> Result<QualityCase, CliError> {
     })
 }
 
+/// Relative precision to which a goal's "at most" is checked (see [`print_half`]).
+const GOAL_TOLERANCE: f64 = 1e-6;
+
 /// Prints one half's table; returns whether every goal was met. The goals (issue 13): the default at most
 /// the larger of CGAL's ratio and 1.1 × the oracle's (without CGAL: at most the restricted bi-Laplacian),
 /// the free border at most CGAL's, both at most the input.
@@ -389,8 +392,11 @@ fn print_half(split: &str, rows: &[&Result<QualityRow, (String, String)>], extra
         let c = r.cgal.as_ref().map(|x| ratio(x, r));
         let o = ratio(&r.oracle, r);
         let b = ratio(&r.bilaplacian, r);
-        let goal_default = d <= 1.0 && d <= c.map_or(b, |c| c.max(1.1 * o)) + 1e-12;
-        let goal_free = f.is_some_and(|f| f <= 1.0 && c.is_none_or(|c| f <= c + 1e-12));
+        // "At most" holds to the scores' precision: where the free border runs the same bi-Laplacian as
+        // CGAL (positions equal to 1e-13), the two ratios differ in the tenth digit and are the same result.
+        let at_most = |x: f64, bar: f64| x <= bar * (1.0 + GOAL_TOLERANCE) + 1e-12;
+        let goal_default = at_most(d, 1.0) && at_most(d, c.map_or(b, |c| c.max(1.1 * o)));
+        let goal_free = f.is_some_and(|f| at_most(f, 1.0) && c.is_none_or(|c| at_most(f, c)));
         met_default += usize::from(goal_default);
         met_free += usize::from(goal_free);
         if let Some(f) = f.and_then(|f| over(f, c)) {

@@ -155,7 +155,7 @@ fn validation_ui(ui: &mut egui::Ui, choice: &crate::core::fairing::choice::Targe
                 ui.label(format!("the last result's lines lie {distance:.4} s from the source's"));
             }
             if choice.fell_back_to_baseline {
-                ui.label("the result did not come close enough, so the baseline was kept");
+                ui.label("the baseline's fill came closer to the source than the result, so it was kept");
             }
         },
     );

@@ -131,10 +131,10 @@ pub struct TargetChoice {
     pub result_change: Option<f64>,
     /// RMS distance of the result's lines from the chosen source's (spacings), where measured.
     pub result_error: Option<f64>,
-    /// The same for the baseline, where the result did not come close enough and the baseline was tried.
+    /// The same for the baseline's fill, measured beside every result of a source other than the baseline.
     pub baseline_error: Option<f64>,
-    /// The result did not come close enough to the chosen source ([`improves`]) and the baseline, which
-    /// did, was kept instead.
+    /// The baseline's fill was kept instead of the result: its lines came closer to the chosen source's and
+    /// close enough ([`improves`]), or the result's did not come close enough and the baseline's did.
     pub fell_back_to_baseline: bool,
 }
 

@@ -210,7 +210,7 @@ fn run_highlight(
     // there (the fold's own triangles, whose corners' normals the fold corrupts, are not all found above).
     let start_positions = if report.folded_input_faces > 0 {
         let t = Instant::now();
-        let p = bilaplacian::solve_unfolding(patch, cancel)?;
+        let p = baseline_positions(patch, cancel)?;
         report.times.solve += t.elapsed().as_secs_f64();
         p
     } else if params.start_from_baseline {
@@ -371,12 +371,12 @@ fn run_highlight(
     Ok(eval.positions)
 }
 
-/// The last line of defence of [`TargetSource::Auto`]: the result is kept only where its lines came close
-/// enough to the chosen source's to be expected closer to the true lines than the region as it is
-/// ([`choice::improves`]). Where they did not (a region across a thin part, lines grazing the surface, a
-/// fairing held back by the fixed rings), the baseline is tried in its place by the same test, and where
-/// it fails too the region is left as it is. The report says which (`target_choice`). A fold is never
-/// left: with a folded input the closer of the result and the (unfolding) baseline is kept.
+/// The last line of defence of [`TargetSource::Auto`]: of the result and the baseline's fill, the one
+/// whose lines land closer to the chosen source's is kept, provided it came close enough to be expected
+/// closer to the true lines than the region as it is ([`choice::improves`]); where the closer one does not
+/// and the other does, the other is kept. Where neither does (a region across a thin part, lines grazing
+/// the surface, a fairing held back by the fixed rings) the region is left as it is. The report says
+/// which (`target_choice`). A fold is never left: with a folded input the closer of the two is kept.
 fn result_guard(
     prepared: &mut Prepared,
     lights: &[LightArray],
@@ -409,41 +409,62 @@ fn result_guard(
     let (distance, moved) = distance_to_source(&result);
     choice.result_error = distance;
     choice.result_change = moved;
-    // A result whose distance cannot be measured (no node of it has a source line) is kept.
-    if distance.is_none_or(|d| choice::improves(change, error, d)) {
-        return Ok(result);
-    }
+    // The baseline's fill is measured against the same source: the result of following a source is the
+    // one that lands closest to it, whichever of the two that is (a free border can leave the highlight
+    // iterations short of a source that the plain fill of the region meets).
+    let mut baseline = None;
     if report.params.target_source != TargetSource::Baseline {
-        let baseline = baseline_positions(patch, cancel)?;
-        let (baseline_distance, baseline_moved) = distance_to_source(&baseline);
+        let positions = baseline_positions(patch, cancel)?;
+        let (baseline_distance, baseline_moved) = distance_to_source(&positions);
         choice.baseline_error = baseline_distance;
-        let closer = baseline_distance.is_some_and(|b| distance.is_none_or(|d| b < d));
-        // With a folded input the region cannot stay as it is: the closer of the two is kept.
-        if baseline_distance.is_some_and(|d| choice::improves(change, error, d)) || (folded && closer) {
-            choice.fell_back_to_baseline = true;
-            choice.result_change = baseline_moved;
-            report.params.target_source = TargetSource::Baseline;
-            return Ok(baseline);
-        }
+        baseline = Some((positions, baseline_distance, baseline_moved));
     }
-    if folded {
-        return Ok(result);
+    let passes = |d: Option<f64>| d.is_some_and(|d| choice::improves(change, error, d));
+    let closer = |b: Option<f64>| b.is_some_and(|b| distance.is_none_or(|d| b < d));
+    match baseline {
+        Some((positions, b, b_moved)) if closer(b) && (passes(b) || folded) => {
+            // With a folded input the region cannot stay as it is: the closer of the two is kept.
+            choice.fell_back_to_baseline = true;
+            choice.result_change = b_moved;
+            report.params.target_source = TargetSource::Baseline;
+            return Ok(positions);
+        }
+        // A result whose distance cannot be measured (no node of it has a source line) is kept.
+        _ if distance.is_none() || passes(distance) || folded => return Ok(result),
+        _ => {}
     }
     choice.do_no_harm = true;
     Ok(patch.surface.mesh().positions().to_vec())
 }
 
-/// The baseline's fill of the patch: [`bilaplacian::solve`], or where the input is folded,
-/// [`bilaplacian::solve_unfolding`] (the folded triangles' cotangent weights would keep the fold).
+/// The baseline's fill of the patch: [`bilaplacian::solve`] (CGAL's `fair`, to rounding), also where the
+/// input is folded if its result has no fold left ([`folded_in`]), as CGAL's unfolds most; where a fold
+/// survives it (a folded triangle's cotangent weights can hold the fold in), the fill with non-negative
+/// weights, [`bilaplacian::solve_unfolding`].
 fn baseline_positions(patch: &Patch, cancel: &AtomicBool) -> Result<Vec<DVec3>, FairingError> {
     let triangles = patch.surface.mesh().triangles();
     let moving: Vec<usize> =
         (0..triangles.len()).filter(|&t| triangles[t].iter().any(|&v| patch.is_movable(v))).collect();
-    if folded_triangles(patch, &moving).into_iter().any(|f| f) {
-        bilaplacian::solve_unfolding(patch, cancel)
-    } else {
-        bilaplacian::solve(patch, cancel)
+    let plain = bilaplacian::solve(patch, cancel)?;
+    if !folded_triangles(patch, &moving).into_iter().any(|f| f) || folded_in(patch, &plain, &moving) == 0 {
+        return Ok(plain);
     }
+    bilaplacian::solve_unfolding(patch, cancel)
+}
+
+/// How many of `triangles` (of the patch) are folded with the patch's vertices at `positions`: facing
+/// against the mean normal of their corners there, as [`folded_triangles`] finds them in the input.
+fn folded_in(patch: &Patch, positions: &[DVec3], triangles: &[usize]) -> usize {
+    let all = patch.surface.mesh().triangles();
+    let normals = crate::core::mesh::normals::vertex_normals_of(positions, all);
+    triangles
+        .iter()
+        .filter(|&&t| {
+            let [a, b, c] = all[t].map(|i| i as usize);
+            let n = triangle_cross(positions[a], positions[b], positions[c]);
+            n.length_squared() > 0.0 && n.dot(normals[a] + normals[b] + normals[c]) < 0.0
+        })
+        .count()
 }
 
 /// Which of `triangles` (of the patch) the input has folded over: facing against the mean normal of their
