@@ -532,6 +532,27 @@ proptest! {
             }
         }
     }
+    /// The segment pass has a fast path for the plain case (no cut-off, no vertex exactly at a level); a
+    /// cut-off too small to leave anything out takes the general path everywhere: the two agree, segment
+    /// for segment, and so do the lines.
+    #[test]
+    fn the_plain_segment_path_equals_the_general_one(seed in 0u64..10_000, n in 4usize..24, spacing in 0.005f64..0.3) {
+        let mesh = random_bumpy(seed, n);
+        let topo = Topology::new(&mesh);
+        let normals = vertex_normals(&mesh);
+        let plain = light(DVec3::new(0.1, -0.3, 1.5), DVec3::new(0.2, 0.1, 1.0).normalize(), DVec3::X, spacing);
+        let general = plain.with_grazing(1e-9).expect("cut-off");
+        match (extract(mesh.positions(), mesh.triangles(), &topo, &normals, &plain),
+               extract(mesh.positions(), mesh.triangles(), &topo, &normals, &general)) {
+            (Ok(a), Ok(b)) => {
+                prop_assert_eq!(b.grazing_left_out, 0);
+                prop_assert_eq!(&a.nodes, &b.nodes);
+                prop_assert_eq!(&a.segments, &b.segments);
+                prop_assert_eq!(&a.polylines, &b.polylines);
+            }
+            (a, b) => prop_assert_eq!(a.is_err(), b.is_err()),
+        }
+    }
 }
 
 #[test]

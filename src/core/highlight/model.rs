@@ -552,6 +552,33 @@ fn segments_of_triangle(
         return;
     }
     let tri_edges = topology.triangle_edges(t);
+    if field.grazing.is_none() && l.iter().all(|&[fl, ce]| fl != ce) {
+        // The common case, no corner exactly at a level and no cut-off: at each level one corner lies
+        // alone on its side, the two edges beside it carry the level's nodes at their known places, and
+        // the corner after the first of them decides the orientation (what the general case below finds
+        // by its search).
+        for m in first..=last {
+            // u > m exactly where floor(u) ≥ m (u is no integer).
+            let above = l.map(|[fl, _]| i64::from(fl) >= m);
+            let mut crossing = [(0u32, 0usize); 2];
+            let mut count = 0;
+            for k in 0..3 {
+                let k1 = (k + 1) % 3;
+                if above[k] != above[k1] && count < 2 {
+                    let (from, _) = interior_levels(l[k], l[k1], m_lo, m_hi);
+                    crossing[count] = (edge_node_start[tri_edges[k] as usize] + (m - from) as u32, k);
+                    count += 1;
+                }
+            }
+            if count != 2 {
+                continue;
+            }
+            let (p, q) = (crossing[0], crossing[1]);
+            let pair = if above[(p.1 + 1) % 3] { [q.0, p.0] } else { [p.0, q.0] };
+            segments.push(Segment { nodes: pair, triangle: t as u32, m });
+        }
+        return;
+    }
     for m in first..=last {
         // u > m exactly where ceil(u) > m, and u < m where floor(u) < m.
         let c = l.map(|[fl, ce]| (i64::from(ce) > m) as i8 - (i64::from(fl) < m) as i8);

@@ -119,7 +119,7 @@ impl Adjacency {
 /// Groups of source classes chained in parallel by [`chain`].
 const WALK_GROUPS: usize = 4;
 /// Classes one group walks at once, one step each in turn.
-const WALK_LANES: usize = 8;
+const WALK_LANES: usize = 16;
 
 /// Where a walk begins: its node, the segment it leaves by, and the line's source.
 #[derive(Debug, Clone, Copy)]
