@@ -118,6 +118,9 @@ pub struct HighlightModel {
     edge_first: Vec<i32>,
     /// The segment pass's per-block buffers (segments, highlight edges); scratch like `levels`.
     segment_blocks: Vec<(Vec<Segment>, Vec<Segment>)>,
+    /// Per block of edges, the edges that carry nodes, so that the node pass visits only those (about a
+    /// fifth of them on a dense sweep); scratch like `levels`.
+    edge_blocks: Vec<Vec<u32>>,
     /// Nodes the light's grazing cut-off left out ([`LightArray::with_grazing`]), so that the app and
     /// `sheen lines` can say how many; 0 without a cut-off.
     pub grazing_left_out: u64,
@@ -296,6 +299,7 @@ fn build(
         levels,
         edge_first,
         segment_blocks,
+        edge_blocks,
     } = model;
     let field = &*field;
     let (m_lo, m_hi) = light.index_range();
@@ -310,14 +314,19 @@ fn build(
     let plain = field.grazing.is_none();
     vertex_levels(field, levels);
     let levels = &levels[..];
+    edge_blocks.resize_with(edges.len().div_ceil(BLOCK), Vec::new);
     let (block_totals, block_left_out): (Vec<u64>, Vec<u64>) = edge_node_start[1..]
         .par_chunks_mut(BLOCK)
         .zip(edges.par_chunks(BLOCK))
-        .map(|(out, block_edges)| {
+        .zip(edge_blocks.par_iter_mut())
+        .enumerate()
+        .map(|(block, ((out, block_edges), carrying))| {
             let (mut local, mut left_out) = (0u64, 0u64);
-            for (slot, &[a, b]) in out.iter_mut().zip(block_edges) {
+            carrying.clear();
+            for (i, (slot, &[a, b])) in out.iter_mut().zip(block_edges).enumerate() {
                 let (a, b) = (a as usize, b as usize);
                 if field.edge_valid(a, b) {
+                    let before = local;
                     if plain {
                         let (first, last) = interior_levels(levels[a], levels[b], m_lo, m_hi);
                         local += (last - first + 1).max(0) as u64;
@@ -326,6 +335,9 @@ fn build(
                         let count = (i128::from(last) - i128::from(first) + 1).max(0);
                         local = local.saturating_add(u64::try_from(count).unwrap_or(u64::MAX));
                         left_out = left_out.saturating_add(u64::try_from(all - count).unwrap_or(u64::MAX));
+                    }
+                    if local != before {
+                        carrying.push((block * BLOCK + i) as u32);
                     }
                 }
                 // Clamped here; the total check below rejects anything that does not fit.
@@ -421,13 +433,12 @@ fn build(
         parts.push((b, part, first_parts.next().unwrap_or_default()));
         rest = tail;
     }
+    let edge_blocks = &edge_blocks[..];
     parts.into_par_iter().for_each(|(b, part, firsts)| {
         let mut k = 0;
         let block_start = b * BLOCK;
-        for e in block_start..((b + 1) * BLOCK).min(edges.len()) {
-            if edge_node_start[e] == edge_node_start[e + 1] {
-                continue;
-            }
+        for &e in &edge_blocks[b] {
+            let e = e as usize;
             let [a, b] = edges[e];
             let (ua, ub) = (field.u[a as usize], field.u[b as usize]);
             let (pa, pb) = (positions[a as usize], positions[b as usize]);
