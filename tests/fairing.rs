@@ -658,3 +658,40 @@ fn a_fold_the_plain_fill_undoes_keeps_the_plain_fill() {
     assert!(ratio < 0.3, "ratio {ratio}");
     assert_eq!(report.reversed_faces, 0);
 }
+
+/// Regression (session 13): three edges at one near-grazing vertex of bunny-large carried 58,000 of the
+/// region's 77,000 nodes, and the score counted them, where the independent scorer
+/// (`../shared/tools/hleval.py`) leaves out edges spanning more than 10⁴ levels: the table said 1.17 of the
+/// input where it says 2.71. Every line measure now leaves out the nodes of an edge carrying more than
+/// `MAX_MEASURED_NODES_PER_EDGE`, and nothing else.
+#[test]
+fn a_grazing_bunch_is_left_out_of_the_line_measures() {
+    use sheen::core::fairing::line_distance::MAX_MEASURED_NODES_PER_EDGE;
+    use sheen::core::highlight::{extract_field, HighlightField};
+    let mesh = shapes::height_field(12, 12, (-1.0, 1.0), (-1.0, 1.0), 0.2, 3, |x, y| 0.1 * x * y).expect("mesh");
+    let topology = Topology::new(&mesh);
+    let light = LightArray::new(DVec3::new(0.0, 0.0, 2.0), DVec3::Z, DVec3::X, 0.1, None).expect("light");
+    let plain: Vec<f64> = mesh.positions().iter().map(|p| 3.0 * p.x + 0.25).collect();
+    let field = |u: Vec<f64>| HighlightField { side: vec![1; u.len()], u, normals: Vec::new(), grazing: None };
+    let centre = (0..mesh.vertex_count())
+        .min_by(|&a, &b| mesh.positions()[a].length().total_cmp(&mesh.positions()[b].length()))
+        .expect("a vertex");
+    let mut bunched = plain.clone();
+    bunched[centre] = 2.0 * MAX_MEASURED_NODES_PER_EDGE as f64 + 0.5;
+    let lines =
+        |u: Vec<f64>| extract_field(mesh.positions(), mesh.triangles(), &topology, field(u), &light).expect("lines");
+    let (reference, grazing) = (lines(plain), lines(bunched));
+    let on_centre = |site: NodeSite| match site {
+        NodeSite::Edge(e) => topology.edges()[e as usize].contains(&(centre as u32)),
+        NodeSite::Vertex(v) => v as usize == centre,
+    };
+    let everywhere = |_: NodeSite, _: &Topology| true;
+    let d = line_deviation(&grazing, &reference, everywhere, &topology);
+    let elsewhere = grazing.nodes.iter().filter(|n| !on_centre(n.site)).count();
+    assert!(grazing.nodes.len() > elsewhere + MAX_MEASURED_NODES_PER_EDGE, "the bunch is there");
+    assert_eq!(d.count, elsewhere, "only the nodes off the bunched edges are measured");
+    assert!(d.rms < 1e-12, "they are where the reference's lines are: {}", d.rms);
+    // And a reference with the bunch draws no lines through it.
+    let back = line_deviation(&reference, &grazing, everywhere, &topology);
+    assert_eq!(back.count, reference.nodes.len(), "every reference node has a line of its index");
+}

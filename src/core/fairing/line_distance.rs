@@ -14,6 +14,20 @@ use glam::DVec3;
 use super::quality::point_segment_distance;
 use crate::core::highlight::{HighlightModel, NodeSite};
 
+/// Most nodes an edge may carry for them to count as lines in a measure. An edge crossed by more lines
+/// than this lies where the normal all but lies in the light plane: its ends' distances differ by that
+/// many spacings, and its nodes are one grazing bunch, not lines anyone can judge (on bunny-large, three
+/// edges at one vertex carried 58,000 of the region's 77,000 nodes). They are left out of every
+/// measure, as the independent scorer `../shared/tools/hleval.py` leaves out edges spanning more than 10⁴
+/// levels, so that the run's own measures and the benchmark's score judge what it judges.
+pub const MAX_MEASURED_NODES_PER_EDGE: usize = 10_000;
+
+/// Whether node `k` of `model` counts in a measure ([`MAX_MEASURED_NODES_PER_EDGE`]).
+#[inline]
+pub fn is_measured(model: &HighlightModel, k: usize) -> bool {
+    model.nodes.get(k).is_some_and(|node| model.nodes_at(node.site) <= MAX_MEASURED_NODES_PER_EDGE)
+}
+
 /// The segments of one set of lines, by index, for nearest-segment queries.
 #[derive(Debug, Clone, Default)]
 pub struct LinesByIndex {
@@ -25,6 +39,9 @@ impl LinesByIndex {
     pub fn new(model: &HighlightModel) -> Self {
         let mut by_m: HashMap<i64, Vec<(DVec3, DVec3)>> = HashMap::new();
         for s in &model.segments {
+            if !(is_measured(model, s.nodes[0] as usize) && is_measured(model, s.nodes[1] as usize)) {
+                continue;
+            }
             let a = model.nodes[s.nodes[0] as usize].position;
             let b = model.nodes[s.nodes[1] as usize].position;
             by_m.entry(s.m).or_default().push((a, b));
@@ -73,8 +90,8 @@ impl Rms {
     }
 }
 
-/// Adds, for every node of `from` whose site `select` keeps, its distance to the line of the same index in
-/// `to`, over `spacing`. Nodes whose line `to` does not have are left out, as the score leaves them out
+/// Adds, for every node of `from` whose site `select` keeps (and that [`is_measured`]), its distance to the
+/// line of the same index in `to`, over `spacing`. Nodes whose line `to` does not have are left out, as the score leaves them out
 /// (a penalty at their distance to the patch's border was tried and lost on the tune half of the real-mesh
 /// benchmark: BENCHMARKS.md, "Real meshes").
 pub fn add_distances(
@@ -84,8 +101,8 @@ pub fn add_distances(
     spacing: f64,
     mut select: impl FnMut(NodeSite) -> bool,
 ) {
-    for node in &from.nodes {
-        if !select(node.site) {
+    for (k, node) in from.nodes.iter().enumerate() {
+        if !select(node.site) || !is_measured(from, k) {
             continue;
         }
         if let Some(d) = to.distance(node.position, node.m) {

@@ -46,7 +46,8 @@ pub fn point_segment_distance(p: DVec3, a: DVec3, b: DVec3) -> f64 {
 }
 
 /// For every node of `model` selected by `select` (its site and index), the distance to the nearest segment
-/// of `reference` with the same index m. Nodes whose index has no reference line are skipped.
+/// of `reference` with the same index m. Nodes whose index has no reference line are skipped, and so are
+/// the grazing bunches of both ([`super::line_distance::MAX_MEASURED_NODES_PER_EDGE`]).
 pub fn line_deviation(
     model: &HighlightModel,
     reference: &HighlightModel,
@@ -57,8 +58,9 @@ pub fn line_deviation(
     let distances: Vec<f64> = model
         .nodes
         .iter()
-        .filter(|node| select(node.site, topology))
-        .filter_map(|node| lines.distance(node.position, node.m))
+        .enumerate()
+        .filter(|&(k, node)| select(node.site, topology) && super::line_distance::is_measured(model, k))
+        .filter_map(|(_, node)| lines.distance(node.position, node.m))
         .collect();
     Deviation::of(&distances)
 }

@@ -137,6 +137,18 @@ impl HighlightModel {
         self.grazing_left_out = 0;
     }
 
+    /// How many nodes the site carries: those strictly inside edge `e`, or 1 for a vertex node.
+    pub fn nodes_at(&self, site: NodeSite) -> usize {
+        match site {
+            NodeSite::Vertex(_) => 1,
+            NodeSite::Edge(e) => match (self.edge_node_start.get(e as usize), self.edge_node_start.get(e as usize + 1))
+            {
+                (Some(&lo), Some(&hi)) => hi.saturating_sub(lo) as usize,
+                _ => 0,
+            },
+        }
+    }
+
     /// The node of source `m` at `site`, if the model has one.
     pub fn find_node(&self, site: NodeSite, m: i64) -> Option<u32> {
         match site {
