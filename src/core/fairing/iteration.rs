@@ -452,33 +452,31 @@ fn baseline_positions(patch: &Patch, cancel: &AtomicBool) -> Result<Vec<DVec3>, 
     bilaplacian::solve_unfolding(patch, cancel)
 }
 
-/// How many of `triangles` (of the patch) are folded with the patch's vertices at `positions`: facing
-/// against the mean normal of their corners there, as [`folded_triangles`] finds them in the input.
+/// How many of `triangles` (of the patch) are folded with the patch's vertices at `positions`, by the test
+/// [`folded_triangles`] makes of the input.
 fn folded_in(patch: &Patch, positions: &[DVec3], triangles: &[usize]) -> usize {
     let all = patch.surface.mesh().triangles();
     let normals = crate::core::mesh::normals::vertex_normals_of(positions, all);
-    triangles
-        .iter()
-        .filter(|&&t| {
-            let [a, b, c] = all[t].map(|i| i as usize);
-            let n = triangle_cross(positions[a], positions[b], positions[c]);
-            n.length_squared() > 0.0 && n.dot(normals[a] + normals[b] + normals[c]) < 0.0
-        })
-        .count()
+    fold_flags(positions, all, &normals, triangles).filter(|&f| f).count()
 }
 
 /// Which of `triangles` (of the patch) the input has folded over: facing against the mean normal of their
 /// corners (the area-weighted vertex normals, which the neighbouring triangles dominate).
 pub(crate) fn folded_triangles(patch: &Patch, triangles: &[usize]) -> Vec<bool> {
     let mesh = patch.surface.mesh();
-    let p = mesh.positions();
-    let normals = patch.surface.normals();
-    triangles
-        .iter()
-        .map(|&t| {
-            let [a, b, c] = mesh.triangles()[t].map(|i| i as usize);
-            let n = triangle_cross(p[a], p[b], p[c]);
-            n.length_squared() > 0.0 && n.dot(normals[a] + normals[b] + normals[c]) < 0.0
-        })
-        .collect()
+    fold_flags(mesh.positions(), mesh.triangles(), patch.surface.normals(), triangles).collect()
+}
+
+/// For each of `triangles`, whether it faces against the sum of its corners' `normals` (at `positions`).
+fn fold_flags<'a>(
+    positions: &'a [DVec3],
+    all: &'a [[u32; 3]],
+    normals: &'a [DVec3],
+    triangles: &'a [usize],
+) -> impl Iterator<Item = bool> + 'a {
+    triangles.iter().map(move |&t| {
+        let [a, b, c] = all[t].map(|i| i as usize);
+        let n = triangle_cross(positions[a], positions[b], positions[c]);
+        n.length_squared() > 0.0 && n.dot(normals[a] + normals[b] + normals[c]) < 0.0
+    })
 }

@@ -91,9 +91,9 @@ impl Rms {
 }
 
 /// Adds, for every node of `from` whose site `select` keeps (and that [`is_measured`]), its distance to the
-/// line of the same index in `to`, over `spacing`. Nodes whose line `to` does not have are left out, as the score leaves them out
-/// (a penalty at their distance to the patch's border was tried and lost on the tune half of the real-mesh
-/// benchmark: BENCHMARKS.md, "Real meshes").
+/// line of the same index in `to`, over `spacing`. Nodes whose line `to` does not have are left out, as
+/// the score leaves them out (a penalty at their distance to the patch's border was tried and lost on the
+/// tune half of the real-mesh benchmark: BENCHMARKS.md, "Real meshes").
 pub fn add_distances(
     rms: &mut Rms,
     from: &HighlightModel,

@@ -119,7 +119,7 @@ pub struct HighlightModel {
     /// The segment pass's per-block buffers (segments, highlight edges); scratch like `levels`.
     segment_blocks: Vec<(Vec<Segment>, Vec<Segment>)>,
     /// Per block of edges, the edges that carry nodes, so that the node pass visits only those (about a
-    /// fifth of them on a dense sweep); scratch like `levels`.
+    /// quarter of them on the 1M panel's sweep); scratch like `levels`.
     edge_blocks: Vec<Vec<u32>>,
     /// Nodes the light's grazing cut-off left out ([`LightArray::with_grazing`]), so that the app and
     /// `sheen lines` can say how many; 0 without a cut-off.
