@@ -90,7 +90,7 @@ pub fn mesh_health(mesh: &Mesh, topology: &Topology) -> MeshHealth {
     MeshHealth {
         boundary_edges: topology.boundary_edge_count(),
         non_manifold_edges: topology.non_manifold_edges().len(),
-        duplicate_faces: duplicate_faces(triangles).iter().filter(|&&d| d).count(),
+        duplicate_faces: (0..triangles.len()).filter(|&t| topology.repeats_earlier_face(t)).count(),
         misoriented_edges,
         orientation_patches: consistent.count(),
         components: connected.count(),
@@ -113,7 +113,8 @@ fn runs_forward(tri: &[u32; 3], a: u32, b: u32) -> bool {
     (0..3).any(|k| tri[k] == a && tri[(k + 1) % 3] == b)
 }
 
-/// For each triangle, whether its vertex set repeats an earlier triangle's.
+/// For each triangle, whether its vertex set repeats an earlier triangle's: what
+/// [`Topology::repeats_earlier_face`] says, for a mesh whose topology is not built.
 pub fn duplicate_faces(triangles: &[[u32; 3]]) -> Vec<bool> {
     let mut seen: HashMap<[u32; 3], ()> = HashMap::with_capacity(triangles.len());
     triangles
