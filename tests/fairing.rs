@@ -695,3 +695,60 @@ fn a_grazing_bunch_is_left_out_of_the_line_measures() {
     let back = line_deviation(&reference, &grazing, everywhere, &topology);
     assert_eq!(back.count, reference.nodes.len(), "every reference node has a line of its index");
 }
+
+/// Regression (session 14): on the real hull-large case with a free border the OGH curves predicted the
+/// hidden band best (0.0008 spacings), but only 15 of the region's 453 runs had a curve: the others end
+/// inside the region, where the hull turns away from the light. The run followed the curves, left the
+/// other lines to the fairness term and gave 1.01 of the input, where CGAL's fill gives 0.11. The OGH
+/// curves are now followed only where they reach at least `MIN_COVERAGE` of the region's nodes; below
+/// that the next candidate is chosen, as if the curves had not validated.
+#[test]
+fn ogh_curves_that_reach_few_of_the_regions_lines_are_not_followed() {
+    use sheen::core::fairing::choice::{ogh_coverage, Candidate, CandidateScore, TargetChoice, MIN_COVERAGE};
+    use sheen::core::fairing::{prepare, Border};
+    let case = dent_case(50, 1.0);
+    let surface = Surface::new(case.dented.clone());
+    let prepared = prepare(&surface, &case.region, &[case.light], Border::Fixed).expect("prepared");
+    assert!(prepared.targets.len() > 5 && prepared.untargeted.is_empty());
+    let models = vec![prepared.patch.surface.highlight_lines(&case.light).expect("lines")];
+    let all = ogh_coverage(&prepared.patch, &models, &prepared.targets, &[true]).expect("nodes");
+    assert!(all > 0.95, "every run has a curve: {all}");
+    let every_other: Vec<_> = prepared.targets.iter().step_by(2).cloned().collect();
+    let some = ogh_coverage(&prepared.patch, &models, &every_other, &[true]).expect("nodes");
+    assert!((0.3..0.7).contains(&some), "every other run: {some}");
+    let none = ogh_coverage(&prepared.patch, &models, &[], &[true]).expect("nodes");
+    assert_eq!(none, 0.0);
+    assert_eq!(ogh_coverage(&prepared.patch, &models, &prepared.targets, &[false]), None, "no array with runs");
+    assert!(some < all && MIN_COVERAGE > 0.0);
+
+    // Struck out, the OGH curves give way to the best other candidate, the baseline's fill only where it
+    // wins by BASELINE_ADVANTAGE with fixed rings.
+    let scored = |candidate: Candidate, error: f64| CandidateScore {
+        candidate,
+        name: candidate.name(),
+        validation_error: Some(error),
+        samples: 100,
+    };
+    let fill = |margin: u32| Candidate::Fill { margin, anisotropic: false };
+    let mut choice = TargetChoice {
+        candidates: vec![scored(fill(0), 0.03), scored(fill(4), 0.05), scored(Candidate::Ogh, 0.001)],
+        chosen: Candidate::Ogh,
+        validation_error: 0.001,
+        change: None,
+        do_no_harm: false,
+        band_nodes: 100,
+        result_change: None,
+        result_error: None,
+        baseline_error: None,
+        fell_back_to_baseline: false,
+        ogh_coverage: Some(0.03),
+    };
+    let mut free = choice.clone();
+    assert!(choice.choose_without(Candidate::Ogh, Border::Fixed));
+    assert_eq!((choice.chosen, choice.validation_error), (fill(4), 0.05), "0.03 is not twice as good as 0.05");
+    assert!(free.choose_without(Candidate::Ogh, Border::Free));
+    assert_eq!((free.chosen, free.validation_error), (fill(0), 0.03));
+    assert!(free.choose_without(fill(0), Border::Free));
+    assert_eq!(free.chosen, fill(4));
+    assert!(!free.choose_without(fill(4), Border::Free), "nothing left to choose");
+}

@@ -203,6 +203,16 @@ pub fn run(args: FairArgs) -> Result<(), CliError> {
     }
     if let Some(choice) = outcome.report.target_choice.as_ref() {
         let (error, change) = (choice.validation_error, choice.change.unwrap_or(0.0));
+        if let Some(coverage) =
+            choice.ogh_coverage.filter(|_| choice.chosen != crate::core::fairing::choice::Candidate::Ogh)
+        {
+            eprintln!(
+                "sheen: warning: the OGH curves predicted the lines around the region best but reach only {:.0}% of \
+                 the region's lines (the others end inside it): the next best source ({}) was used",
+                100.0 * coverage,
+                choice.chosen.name()
+            );
+        }
         if choice.do_no_harm && choice.result_error.is_none() {
             eprintln!(
                 "sheen: warning: the best target source ({}) predicts the lines around the region to {error:.4} \

@@ -143,6 +143,14 @@ fn validation_ui(ui: &mut egui::Ui, choice: &crate::core::fairing::choice::Targe
                     ui.label(text);
                 }
             }
+            if let Some(coverage) =
+                choice.ogh_coverage.filter(|_| choice.chosen != crate::core::fairing::choice::Candidate::Ogh)
+            {
+                ui.label(format!(
+                    "the OGH curves validated best but reach only {:.0}% of the region's lines: not followed",
+                    100.0 * coverage
+                ));
+            }
             if let Some(change) = choice.change {
                 ui.label(format!("the chosen source moves the region's lines by {change:.4} s"));
                 ui.label(if improves(change, choice.validation_error, 0.0) {

@@ -55,8 +55,9 @@ pub const KEPT_RINGS: u32 = 2;
 pub const BASELINE_ADVANTAGE: f64 = 2.0;
 
 /// A candidate must predict at least this fraction of the band's nodes to be compared (a fill whose normals
-/// turn to the other side of the light plane there has no lines to compare).
-const MIN_COVERAGE: f64 = 0.5;
+/// turn to the other side of the light plane there has no lines to compare), and the OGH curves must reach
+/// this fraction of the region's nodes to be followed ([`ogh_coverage`]).
+pub const MIN_COVERAGE: f64 = 0.5;
 
 /// A source of targets.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
@@ -136,6 +137,27 @@ pub struct TargetChoice {
     /// The baseline's fill was kept instead of the result: its lines came closer to the chosen source's and
     /// close enough ([`improves`]), or the result's did not come close enough and the baseline's did.
     pub fell_back_to_baseline: bool,
+    /// The share of the region's nodes on runs with an OGH curve ([`ogh_coverage`]), where the OGH curves
+    /// validated best: below [`MIN_COVERAGE`] the next candidate was chosen instead.
+    pub ogh_coverage: Option<f64>,
+}
+
+impl TargetChoice {
+    /// Chooses again without `candidate` (its validation error struck out), as [`validate`] would have
+    /// chosen without it; `false` where no other candidate is left.
+    pub fn choose_without(&mut self, candidate: Candidate, border: Border) -> bool {
+        for score in self.candidates.iter_mut().filter(|s| s.candidate == candidate) {
+            score.validation_error = None;
+        }
+        match pick(&self.candidates, border == Border::Fixed) {
+            Some((error, chosen)) => {
+                self.chosen = chosen;
+                self.validation_error = error;
+                true
+            }
+            None => false,
+        }
+    }
 }
 
 /// Whether a result whose lines lie `distance` from the chosen source's lines is expected to be closer to
@@ -265,6 +287,7 @@ pub fn validate(
             result_error: None,
             baseline_error: None,
             fell_back_to_baseline: false,
+            ogh_coverage: None,
         },
         anisotropy,
     }))
@@ -451,6 +474,46 @@ pub fn lines_change(
         add_distances(&mut rms, other, &LinesByIndex::new(model), light.spacing(), inside);
     }
     rms.value().map(|(v, _)| v)
+}
+
+/// The share of the region's nodes (of the arrays in `with_runs`, and as the line measures count them) that
+/// lie on a run with an OGH curve in `targets`. The OGH curves predict nothing for the rest (lines that end
+/// inside the region, loops): where they reach few of the region's lines, their validation says nothing
+/// about what the run would do to the others, and their change cannot show that following them helps.
+pub fn ogh_coverage(
+    patch: &Patch,
+    models: &[HighlightModel],
+    targets: &[RunTarget],
+    with_runs: &[bool],
+) -> Option<f64> {
+    let topology = patch.surface.topology();
+    let all: usize = models
+        .iter()
+        .enumerate()
+        .filter(|&(k, _)| with_runs.get(k).copied().unwrap_or(false))
+        .map(|(_, model)| {
+            (0..model.nodes.len())
+                .filter(|&n| {
+                    patch.region.contains_site(model.nodes[n].site, topology)
+                        && super::line_distance::is_measured(model, n)
+                })
+                .count()
+        })
+        .sum();
+    let places: Vec<Vec<Option<(u32, u32)>>> = models.iter().map(node_places).collect();
+    let mut covered = 0usize;
+    for target in targets {
+        let Some(model) = models.get(target.light) else { continue };
+        let Some(run) = match_run(patch, model, &places[target.light], target) else { continue };
+        covered += run[1..run.len().saturating_sub(1)]
+            .iter()
+            .filter(|&&n| {
+                patch.region.contains_site(model.nodes[n as usize].site, topology)
+                    && super::line_distance::is_measured(model, n as usize)
+            })
+            .count();
+    }
+    (all > 0).then(|| covered as f64 / all as f64)
 }
 
 /// RMS distance, in spacings, from the region's nodes on the runs of `targets` to their OGH curves.

@@ -164,6 +164,15 @@ fn choose_by_validation(
     let patch = &prepared.patch;
     let models: Vec<crate::core::highlight::HighlightModel> =
         lights.iter().map(|l| patch.surface.highlight_lines(l).unwrap_or_default()).collect();
+    if choice.chosen == Candidate::Ogh {
+        // The OGH curves are followed only where they reach most of the region's lines.
+        choice.ogh_coverage = choice::ogh_coverage(patch, &models, &prepared.targets, with_runs);
+        if choice.ogh_coverage.is_none_or(|c| c < choice::MIN_COVERAGE)
+            && !choice.choose_without(Candidate::Ogh, prepared.border)
+        {
+            return Ok(None);
+        }
+    }
     let with = |k: usize| with_runs.get(k).copied().unwrap_or(false);
     let (mode, fields, lines) = match choice.chosen {
         Candidate::Ogh => (TargetSource::Ogh, Vec::new(), Vec::new()),
