@@ -8,7 +8,7 @@ use std::sync::Arc;
 
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
 use glam::DVec3;
-use sheen::app::{extract_highlights, Axis, HighlightJob, HighlightScratch, LightControls};
+use sheen::app::{extract_highlights, Axis, FeatureOptions, HighlightJob, HighlightScratch, LightControls};
 use sheen::core::highlight::{extract, extract_into, HighlightModel};
 use sheen::core::io::{load, LoadOptions};
 use sheen::core::irregularity::{find_spots, score_lines, DEFAULT_THRESHOLD};
@@ -109,6 +109,7 @@ fn bench_real(c: &mut Criterion) {
                 origin_world: center,
                 generation: 1,
                 irregularity_threshold: None,
+                features: FeatureOptions::default(),
             };
             extract_highlights(job, &mut scratch).lines.instances.len()
         })

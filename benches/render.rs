@@ -6,7 +6,9 @@
 use std::sync::Arc;
 
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion};
-use sheen::app::{extract_highlights, Axis, Camera, HighlightJob, HighlightScratch, LightControls, UpAxis};
+use sheen::app::{
+    extract_highlights, Axis, Camera, FeatureOptions, HighlightJob, HighlightScratch, LightControls, UpAxis,
+};
 use sheen::core::{testing::shapes, Surface};
 use sheen::render::{DisplaySettings, LineData, MeshData, OffscreenRenderer, SceneFrame, Stripes};
 
@@ -42,6 +44,7 @@ fn scene(name: &'static str, resolution: usize) -> Scene {
             origin_world: center,
             generation: 1,
             irregularity_threshold: None,
+            features: FeatureOptions::default(),
         },
         &mut HighlightScratch::default(),
     )

@@ -797,3 +797,64 @@ fn targets_can_be_drawn_faint_or_only_before_fair() {
     h.snapshot_options("viewport_show_before", &SnapshotOptions::new().threshold(1.0).max_failed_pixels(50));
     assert!(dark_pixels(&image, rect, 40) > 3000, "and the faired lines over them");
 }
+
+fn green_pixels(image: &image::RgbaImage, rect: egui::Rect) -> usize {
+    count_pixels(image, rect, |p| i32::from(p[1]) > i32::from(p[0]) + 60 && i32::from(p[1]) > i32::from(p[2]) + 40)
+}
+
+/// Issue 17: the design features the finder can leave out (edges sharper than the crease angle, the
+/// boundary) are drawn on request, so that the user sees what is excluded; leaving the lines near them
+/// unscored still finds the demo's defects, and the features' own line count follows the angle.
+#[test]
+fn features_are_shown_on_request_and_the_finder_can_skip_the_lines_near_them() {
+    let mut h = harness();
+    ready(&mut h);
+    let rect = h.state().viewport_rect();
+    let lines_now = |h: &Harness<'static, SheenApp>| h.state().line_instance_count();
+    let plain = lines_now(&h);
+    assert_eq!(green_pixels(&h.render().expect("render"), rect), 0, "nothing green before");
+    h.get_by_label("Show features").click();
+    wait_for(&mut h, "the lines with the features", |a| a.highlights_ready() && a.line_instance_count() != plain);
+    h.step();
+    // The demo panel's features at 45°: its boundary (4 × 60 edges at the demo's resolution or more).
+    let with_features = lines_now(&h);
+    let boundary = {
+        let doc = h.state().document().expect("document");
+        let topology = doc.surface.topology();
+        (0..topology.edges().len()).filter(|&e| topology.edge_triangles(e).len() == 1).count()
+    };
+    assert!(boundary > 100, "the demo panel has a boundary");
+    assert!(
+        with_features >= plain + boundary,
+        "{with_features} lines, {plain} without features, {boundary} on the boundary"
+    );
+    let image = h.render().expect("render");
+    assert!(green_pixels(&image, rect) > 500, "the features are drawn: {} green pixels", green_pixels(&image, rect));
+    let status = egui::Rect::from_min_max(Pos2::new(0.0, WINDOW[1] - 26.0), Pos2::new(WINDOW[0], WINDOW[1]));
+    h.mask(status);
+    h.snapshot_options("viewport_features", &SnapshotOptions::new().threshold(1.0).max_failed_pixels(50));
+
+    // The finder, skipping the lines near the features: the worst spot is still on a defect.
+    h.get_by_label("Find irregularities").click();
+    wait_for(&mut h, "the line scores", |a| a.irregularities().is_some());
+    let all = h.state().irregularities().expect("scores").clone();
+    h.get_by_label("Skip lines near features").click();
+    h.step();
+    wait_for(&mut h, "the scores without the features", |a| a.highlights_ready() && a.irregularities().is_some());
+    let skipped = h.state().irregularities().expect("scores").clone();
+    let defects = [(0.35, 0.1), (-0.7, -0.25)];
+    let near = |p: DVec3| defects.iter().any(|&(x, y)| ((p.x - x).powi(2) + (p.y - y).powi(2)).sqrt() < 0.3);
+    let worst = skipped.spots.first().or(skipped.worst.as_ref()).expect("a spot");
+    assert!(near(worst.center_world), "the worst spot at {:?} is on neither defect", worst.center_world);
+    // No listed spot within three rings of the boundary.
+    let doc = h.state().document().expect("document");
+    let mask = sheen::core::irregularity::feature_mask(
+        doc.surface.mesh(),
+        doc.surface.topology(),
+        sheen::core::irregularity::FEATURE_ANGLE_DEGREES,
+        sheen::core::irregularity::FEATURE_RINGS,
+    );
+    for spot in &skipped.spots {
+        assert!(spot.vertices.iter().any(|&v| !mask[v as usize]), "a spot lies wholly on the features");
+    }
+}

@@ -293,6 +293,12 @@ impl SheenApp {
 
     // ----- irregularity finder -----
 
+    /// How many line pieces the viewport draws for the highlight lines (with the design features, when
+    /// they are shown).
+    pub fn line_instance_count(&self) -> usize {
+        self.scene.highlight_lines.instances.len()
+    }
+
     /// Whether the highlight polylines for the current light are drawn (not an older result).
     pub fn highlights_ready(&self) -> bool {
         // A change that asks for new lines (a fix, an undo, a light move) clears `last_light` until the next
@@ -303,13 +309,14 @@ impl SheenApp {
             && self.scene.highlight_generation != 0
     }
 
-    /// What the lines on show depend on besides the mesh: the light controls, the crossed array and the
-    /// finder's threshold (when it is on).
+    /// What the lines on show depend on besides the mesh: the light controls, the crossed array, the
+    /// finder's threshold (when it is on) and its feature options.
     fn light_key(&self) -> LightKey {
         (
             self.view.light,
             self.view.crossed,
             self.inspection.find_irregularities.then(|| self.inspection.irregularity_threshold.to_bits()),
+            self.inspection.features.key(),
         )
     }
 
@@ -432,6 +439,7 @@ impl SheenApp {
                     .inspection
                     .find_irregularities
                     .then_some(self.inspection.irregularity_threshold),
+                features: self.inspection.features,
             });
             let mut instances = Vec::new();
             for (k, light) in lights.iter().enumerate() {

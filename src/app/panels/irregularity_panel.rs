@@ -21,9 +21,21 @@ pub(crate) fn irregularity_ui(
     ui.heading("Irregularities");
     ui.checkbox(&mut inspection.find_irregularities, "Find irregularities")
         .on_hover_text("Score every highlight line by how its curvature varies along it; heat map on the lines");
+    let features = &mut inspection.features;
+    ui.checkbox(&mut features.show, "Show features").on_hover_text(
+        "Draw the design features in green: edges sharper than the crease angle, the mesh boundary and \
+         non-manifold edges",
+    );
+    if features.show || (inspection.find_irregularities && features.exclude) {
+        ui.add(egui::Slider::new(&mut features.angle_degrees, 10.0..=90.0).suffix("°").text("crease angle"));
+    }
     if !inspection.find_irregularities {
         return None;
     }
+    ui.checkbox(&mut inspection.features.exclude, "Skip lines near features").on_hover_text(
+        "Leave the lines within three rings of a feature unscored, so that a line turning at a crease or \
+         ending at the boundary is not taken for a wobble (off by default: real dents often lie near features)",
+    );
     ui.add(egui::Slider::new(&mut inspection.irregularity_threshold, 0.01..=2.0).logarithmic(true).text("threshold"));
     let selected = inspection.selected_spot;
     let Some(found) = inspection.current(highlight_generation) else {

@@ -1,6 +1,6 @@
 //! The irregularity finder's part of the state: whether it runs, its threshold and what it found.
 
-use super::super::workers::scene_jobs::Irregularities;
+use super::super::workers::scene_jobs::{FeatureOptions, Irregularities};
 
 /// The irregularity finder's settings and its latest result: the Irregularities panel's part.
 pub struct Inspection {
@@ -14,6 +14,9 @@ pub struct Inspection {
     pub irregularities_generation: u64,
     /// The spot picked in the list.
     pub selected_spot: Option<usize>,
+    /// Whether the finder leaves the lines near design features unscored, at which angle, and whether the
+    /// features are drawn.
+    pub features: FeatureOptions,
 }
 
 impl Default for Inspection {
@@ -24,6 +27,7 @@ impl Default for Inspection {
             irregularities: None,
             irregularities_generation: 0,
             selected_spot: None,
+            features: FeatureOptions::default(),
         }
     }
 }

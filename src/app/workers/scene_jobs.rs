@@ -11,7 +11,9 @@ use rayon::prelude::*;
 
 use crate::core::fairing::{self, region, Region};
 use crate::core::highlight::{HighlightModel, Segment};
-use crate::core::irregularity::{default_features, find_spots, score_lines_with, LineScores, Spot};
+use crate::core::irregularity::{
+    default_features, feature_edges, feature_mask, find_spots, score_lines_with, LineScores, Spot, FEATURE_RINGS,
+};
 use crate::core::{LightArray, Surface};
 use crate::render::{LineData, LineInstance};
 
@@ -36,7 +38,38 @@ pub struct HighlightJob {
     pub generation: u64,
     /// Score the lines for irregularities with this threshold (and colour them as a heat map).
     pub irregularity_threshold: Option<f64>,
+    /// What the finder does with the mesh's design features, and whether they are drawn.
+    pub features: FeatureOptions,
 }
+
+/// How the finder treats the mesh's design features (edges sharper than an angle, the boundary,
+/// non-manifold edges), and whether the viewport draws them so that the user sees what is left out.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FeatureOptions {
+    /// Dihedral angle, degrees, above which an edge is a feature.
+    pub angle_degrees: f64,
+    /// Lines are not scored within [`crate::core::irregularity::FEATURE_RINGS`] rings of a feature (off by
+    /// default: on the real-mesh benchmark it lost defects, BENCHMARKS.md).
+    pub exclude: bool,
+    /// The features are drawn over the lines.
+    pub show: bool,
+}
+
+impl Default for FeatureOptions {
+    fn default() -> Self {
+        Self { angle_degrees: crate::core::irregularity::FEATURE_ANGLE_DEGREES, exclude: false, show: false }
+    }
+}
+
+impl FeatureOptions {
+    /// What the lines on show depend on (a key that compares exactly).
+    pub fn key(&self) -> (u64, bool, bool) {
+        (self.angle_degrees.to_bits(), self.exclude, self.show)
+    }
+}
+
+/// Colour of the design features drawn over the lines ([`FeatureOptions::show`]).
+pub const FEATURE_COLOR: [f32; 4] = [0.10, 0.62, 0.25, 1.0];
 
 /// Most spots listed.
 pub const MAX_SPOTS: usize = 12;
@@ -143,6 +176,12 @@ pub fn extract_highlights(job: HighlightJob, scratch: &mut HighlightScratch) -> 
     if models.len() < job.lights.len() {
         models.resize_with(job.lights.len(), HighlightModel::default);
     }
+    let features = if job.features.exclude && job.irregularity_threshold.is_some() {
+        let mesh = job.surface.mesh();
+        feature_mask(mesh, job.surface.topology(), job.features.angle_degrees, FEATURE_RINGS)
+    } else {
+        default_features(&job.surface)
+    };
     for (k, light) in job.lights.iter().enumerate() {
         let color = if k == 0 { HIGHLIGHT_COLOR } else { CROSSED_COLOR };
         let model = &mut models[k];
@@ -160,7 +199,6 @@ pub fn extract_highlights(job: HighlightJob, scratch: &mut HighlightScratch) -> 
         }
         let scores = job.irregularity_threshold.map(|_| {
             let mesh = job.surface.mesh();
-            let features = default_features(&job.surface);
             score_lines_with(mesh.positions(), job.surface.topology(), job.surface.normals(), model, &features)
         });
         let instance = |s: &Segment| {
@@ -180,6 +218,14 @@ pub fn extract_highlights(job: HighlightJob, scratch: &mut HighlightScratch) -> 
         if let Some(sc) = scores {
             scored.push((k, sc));
         }
+    }
+    if job.features.show {
+        let (mesh, topology) = (job.surface.mesh(), job.surface.topology());
+        let positions = mesh.positions();
+        instances.extend(feature_edges(mesh, topology, job.features.angle_degrees).into_iter().map(|e| {
+            let [a, b] = topology.edges()[e as usize];
+            LineInstance::new(positions[a as usize], positions[b as usize], job.origin_world, FEATURE_COLOR, 2.0)
+        }));
     }
     let irregularities = job.irregularity_threshold.map(|threshold| {
         let pairs: Vec<(&HighlightModel, &LineScores)> = scored.iter().map(|(k, s)| (&models[*k], s)).collect();
@@ -379,6 +425,7 @@ mod tests {
             origin_world: DVec3::ZERO,
             generation: 7,
             irregularity_threshold: threshold,
+            features: FeatureOptions::default(),
         };
         let jobs = [
             (vec![light(0.01, 0.0)], None),

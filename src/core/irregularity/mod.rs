@@ -10,7 +10,7 @@ mod suggest;
 
 pub use crossing::{crossing_array, widen_with_crossing_arrays};
 pub use score::{
-    default_features, feature_mask, score_lines, score_lines_with, LineScores, DEFAULT_THRESHOLD,
+    default_features, feature_edges, feature_mask, score_lines, score_lines_with, LineScores, DEFAULT_THRESHOLD,
     FEATURE_ANGLE_DEGREES, FEATURE_RINGS, MIN_NODES, NOISE_SCALE, WINDOWS,
 };
 pub use smoothing::{smooth, Ends};

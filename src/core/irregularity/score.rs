@@ -81,16 +81,25 @@ pub const FEATURE_ANGLE_DEGREES: f64 = 45.0;
 /// the smoothing and the windows reach this far from where a line turns or ends.
 pub const FEATURE_RINGS: u32 = 3;
 
+/// The edges of `mesh` that are features for the finder: sharper than `degrees`, on the boundary or
+/// non-manifold (what the app draws when asked to show the features, so that the user sees what the finder
+/// leaves out).
+pub fn feature_edges(mesh: &crate::core::Mesh, topology: &Topology, degrees: f64) -> Vec<u32> {
+    let sharp = crate::core::features::sharp_edges(mesh, topology, degrees);
+    (0..topology.edges().len())
+        .filter(|&e| sharp[e] || topology.edge_triangles(e).len() != 2)
+        .map(|e| e as u32)
+        .collect()
+}
+
 /// For each vertex of `mesh`, whether it lies within `rings` rings of a feature: an edge sharper than
 /// `degrees`, a boundary edge or a non-manifold edge. What [`score_lines_with`] treats as the ends of runs.
 pub fn feature_mask(mesh: &crate::core::Mesh, topology: &Topology, degrees: f64, rings: u32) -> Vec<bool> {
-    let sharp = crate::core::features::sharp_edges(mesh, topology, degrees);
     let mut near = vec![false; mesh.vertex_count()];
-    for (e, &[a, b]) in topology.edges().iter().enumerate() {
-        if sharp[e] || topology.edge_triangles(e).len() != 2 {
-            near[a as usize] = true;
-            near[b as usize] = true;
-        }
+    for e in feature_edges(mesh, topology, degrees) {
+        let [a, b] = topology.edges()[e as usize];
+        near[a as usize] = true;
+        near[b as usize] = true;
     }
     for _ in 0..rings {
         let grown: Vec<bool> =
