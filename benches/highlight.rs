@@ -109,6 +109,7 @@ fn bench_real(c: &mut Criterion) {
                 origin_world: center,
                 generation: 1,
                 irregularity_threshold: None,
+                above_zigzag: true,
                 features: FeatureOptions::default(),
             };
             extract_highlights(job, &mut scratch).lines.instances.len()

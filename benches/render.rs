@@ -44,6 +44,7 @@ fn scene(name: &'static str, resolution: usize) -> Scene {
             origin_world: center,
             generation: 1,
             irregularity_threshold: None,
+            above_zigzag: true,
             features: FeatureOptions::default(),
         },
         &mut HighlightScratch::default(),

@@ -837,7 +837,6 @@ fn features_are_shown_on_request_and_the_finder_can_skip_the_lines_near_them() {
     // The finder, skipping the lines near the features: the worst spot is still on a defect.
     h.get_by_label("Find irregularities").click();
     wait_for(&mut h, "the line scores", |a| a.irregularities().is_some());
-    let all = h.state().irregularities().expect("scores").clone();
     h.get_by_label("Skip lines near features").click();
     h.step();
     wait_for(&mut h, "the scores without the features", |a| a.highlights_ready() && a.irregularities().is_some());

@@ -300,3 +300,37 @@ fn with_the_crease_as_a_feature_the_runs_beside_it_are_scored_apart_and_the_dent
     assert!(f64::from(worst.0) > DEFAULT_THRESHOLD, "the dent scores {}", worst.0);
     assert!((worst.1 - DVec3::new(0.55, 0.0, worst.1.z)).length() < 0.3, "the worst spot is at {}", worst.1);
 }
+
+/// Issue 17 ("tessellation is not a defect"): the zigzag the triangles put into the lines is measured
+/// apart from the score. The in-house surfaces, finely and evenly tessellated, stay far below the
+/// threshold, so the default threshold decides alone there (every defect of
+/// `the_worst_spot_is_on_the_defect...` is still listed); the same part tessellated with long thin
+/// triangles, each spanning several spacings, zigzags several times more, and its spots are listed
+/// from that zigzag, not from the threshold.
+#[test]
+fn the_tessellations_zigzag_is_measured_apart_and_raises_the_threshold_only_above_it() {
+    use sheen::core::irregularity::threshold_above_zigzag;
+    let mut fine = Vec::new();
+    for case in builtin_cases().expect("cases") {
+        let (_, _, scores) = score(&case.dented, &case.lights);
+        for s in &scores {
+            assert!(s.tessellation_wiggle > 0.0, "{}: no zigzag measured", case.name);
+            fine.push((case.name.clone(), s.tessellation_wiggle));
+        }
+        assert_eq!(threshold_above_zigzag(DEFAULT_THRESHOLD, &scores), DEFAULT_THRESHOLD, "{}", case.name);
+    }
+    let finest = fine.iter().map(|(_, w)| *w).fold(0.0, f64::max);
+    assert!(finest < 0.5 * DEFAULT_THRESHOLD, "the in-house surfaces zigzag up to {finest}: {fine:?}");
+    // The demo panel's surface over a 181 × 9 grid: triangles as long as a fifth of the panel across the lines.
+    let even =
+        shapes::height_field(121, 65, (-1.5, 1.5), (-0.8, 0.8), 0.3, 7, shapes::demo_panel_height).expect("mesh");
+    let thin = shapes::height_field(181, 9, (-1.5, 1.5), (-0.8, 0.8), 0.3, 7, shapes::demo_panel_height).expect("mesh");
+    let light = app_light(&even, true);
+    let (_, _, even_scores) = score(&even, &[light]);
+    let (_, _, thin_scores) = score(&thin, &[light]);
+    let (w_even, w_thin) = (even_scores[0].tessellation_wiggle, thin_scores[0].tessellation_wiggle);
+    assert!(w_thin > 3.0 * w_even, "long thin triangles zigzag {w_thin}, even ones {w_even}");
+    let raised = threshold_above_zigzag(0.0, &thin_scores);
+    assert_eq!(raised, w_thin);
+    assert_eq!(threshold_above_zigzag(2.0 * w_thin, &thin_scores), 2.0 * w_thin, "a higher threshold stays");
+}

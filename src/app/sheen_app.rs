@@ -315,7 +315,9 @@ impl SheenApp {
         (
             self.view.light,
             self.view.crossed,
-            self.inspection.find_irregularities.then(|| self.inspection.irregularity_threshold.to_bits()),
+            self.inspection
+                .find_irregularities
+                .then(|| (self.inspection.irregularity_threshold.to_bits(), self.inspection.above_zigzag)),
             self.inspection.features.key(),
         )
     }
@@ -439,6 +441,7 @@ impl SheenApp {
                     .inspection
                     .find_irregularities
                     .then_some(self.inspection.irregularity_threshold),
+                above_zigzag: self.inspection.above_zigzag,
                 features: self.inspection.features,
             });
             let mut instances = Vec::new();

@@ -9,8 +9,8 @@ use super::{check_outputs, load_light, load_mesh, write_outputs, CliError};
 use crate::core::highlight::HighlightModel;
 use crate::core::io::OutputFile;
 use crate::core::irregularity::{
-    default_features, feature_mask, find_spots, score_lines_with, suggest_region, touching, widen_with_crossing_arrays,
-    LineScores, Spot, DEFAULT_THRESHOLD,
+    default_features, feature_mask, find_spots, score_lines_with, suggest_region, threshold_above_zigzag, touching,
+    widen_with_crossing_arrays, LineScores, Spot, DEFAULT_THRESHOLD,
 };
 use crate::core::mesh::surface::Surface;
 
@@ -25,9 +25,10 @@ pub struct InspectArgs {
     /// A light array (repeat for crossed arrays).
     #[arg(long, value_name = "LIGHT.json", required = true)]
     pub light: Vec<PathBuf>,
-    /// Spots scoring at least this are reported (the score is the wobble of a line in line spacings).
-    #[arg(long, value_name = "T", default_value_t = DEFAULT_THRESHOLD)]
-    pub threshold: f64,
+    /// Spots scoring at least this are reported (the score is the wobble of a line in line spacings). Default:
+    /// 0.1, or the mesh's own zigzag (its tessellation wiggle, printed) where that is larger.
+    #[arg(long, value_name = "T")]
+    pub threshold: Option<f64>,
     /// Write the spots as JSON here.
     #[arg(long, value_name = "SPOTS.json")]
     pub out: Option<PathBuf>,
@@ -66,13 +67,16 @@ struct SpotJson {
 struct SpotsJson {
     threshold: f64,
     max_score: f64,
+    /// The mesh's own zigzag, in the score's unit (`LineScores::tessellation_wiggle`, the largest over the
+    /// arrays): a mesh-quality figure, smoothed away before scoring.
+    tessellation_wiggle: f64,
     spots: Vec<SpotJson>,
 }
 
 /// Scores the lines, prints the worst spots, and writes what was asked for.
 pub fn run(args: InspectArgs) -> Result<(), CliError> {
-    if !(args.threshold.is_finite() && args.threshold > 0.0) {
-        return Err(CliError(format!("--threshold must be a positive number, not {}", args.threshold)));
+    if let Some(t) = args.threshold.filter(|t| !(t.is_finite() && *t > 0.0)) {
+        return Err(CliError(format!("--threshold must be a positive number, not {t}")));
     }
     let inputs: Vec<&Path> = std::iter::once(&args.mesh).chain(&args.light).map(PathBuf::as_path).collect();
     let outputs: Vec<&Path> = args.out.iter().chain(&args.suggest).map(PathBuf::as_path).collect();
@@ -105,13 +109,23 @@ pub fn run(args: InspectArgs) -> Result<(), CliError> {
         scored.push((model, scores));
     }
     let pairs: Vec<(&HighlightModel, &LineScores)> = scored.iter().map(|(m, s)| (m, s)).collect();
-    let spots = find_spots(surface.topology(), &pairs, args.threshold, MAX_SPOTS);
+    let wiggle = scored.iter().map(|(_, s)| s.tessellation_wiggle).fold(0.0, f64::max);
+    let threshold =
+        args.threshold.unwrap_or_else(|| threshold_above_zigzag(DEFAULT_THRESHOLD, scored.iter().map(|(_, s)| s)));
+    if args.threshold.is_none() && threshold > DEFAULT_THRESHOLD {
+        eprintln!(
+            "sheen: warning: the triangles put a zigzag of {wiggle:.3} into the lines (tessellation wiggle, above \
+             the default threshold {DEFAULT_THRESHOLD}): spots are listed from {threshold:.3}, a finer mesh would \
+             show wobble below that (--threshold sets it by hand)"
+        );
+    }
+    let spots = find_spots(surface.topology(), &pairs, threshold, MAX_SPOTS);
     let max_score = scored.iter().map(|(_, s)| s.max_score()).fold(0.0, f64::max);
     if scored.iter().all(|(m, _)| m.polylines.is_empty()) {
         eprintln!("sheen: warning: {}: no highlight lines to judge with these light arrays", args.mesh.display());
     }
     if spots.is_empty() {
-        println!("no spot scores {} or more (worst {max_score:.4})", args.threshold);
+        println!("no spot scores {threshold} or more (worst {max_score:.4})");
     }
     for (i, s) in spots.iter().enumerate() {
         let c = s.center_world;
@@ -130,8 +144,9 @@ pub fn run(args: InspectArgs) -> Result<(), CliError> {
     let mut files = Vec::new();
     if let Some(out) = &args.out {
         let json = SpotsJson {
-            threshold: args.threshold,
+            threshold,
             max_score,
+            tessellation_wiggle: wiggle,
             spots: spots
                 .iter()
                 .map(|s| SpotJson {
@@ -162,7 +177,7 @@ pub fn run(args: InspectArgs) -> Result<(), CliError> {
                 args.mesh.display()
             )));
         }
-        let group = widen_with_crossing_arrays(&surface, &lights, group, args.threshold, &features);
+        let group = widen_with_crossing_arrays(&surface, &lights, group, threshold, &features);
         let suggestion = suggest_region(mesh.positions(), surface.topology(), &group)
             .map_err(|e| CliError(format!("{}: {e}", args.mesh.display())))?;
         if suggestion.uncovered > 0 {

@@ -37,6 +37,10 @@ pub(crate) fn irregularity_ui(
          ending at the boundary is not taken for a wobble (off by default: real dents often lie near features)",
     );
     ui.add(egui::Slider::new(&mut inspection.irregularity_threshold, 0.01..=2.0).logarithmic(true).text("threshold"));
+    ui.checkbox(&mut inspection.above_zigzag, "Not below the mesh's zigzag").on_hover_text(
+        "List spots only from the zigzag the triangles themselves put into the lines (the tessellation wiggle), \
+         where that is above the threshold: a wobble smaller than it cannot be told from the tessellation",
+    );
     let selected = inspection.selected_spot;
     let Some(found) = inspection.current(highlight_generation) else {
         ui.horizontal(|ui| {
@@ -45,6 +49,19 @@ pub(crate) fn irregularity_ui(
         });
         return None;
     };
+    let wiggle = found.tessellation_wiggle;
+    let zigzag = format!("tessellation wiggle {wiggle:.3} (smoothed away before scoring)");
+    if wiggle > inspection.irregularity_threshold {
+        ui.colored_label(ui.visuals().warn_fg_color, zigzag).on_hover_text(
+            "The triangles put a zigzag into every line larger than the threshold: a finer mesh would show wobble \
+             below it",
+        );
+        if (found.threshold - inspection.irregularity_threshold).abs() > f64::EPSILON {
+            ui.label(format!("spots are listed from {:.3}", found.threshold));
+        }
+    } else {
+        ui.small(zigzag);
+    }
     let rows: Vec<String> = found
         .spots
         .iter()

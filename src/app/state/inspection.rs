@@ -14,6 +14,8 @@ pub struct Inspection {
     pub irregularities_generation: u64,
     /// The spot picked in the list.
     pub selected_spot: Option<usize>,
+    /// Whether spots are listed from the mesh's own zigzag where it exceeds the threshold (on by default).
+    pub above_zigzag: bool,
     /// Whether the finder leaves the lines near design features unscored, at which angle, and whether the
     /// features are drawn.
     pub features: FeatureOptions,
@@ -27,6 +29,7 @@ impl Default for Inspection {
             irregularities: None,
             irregularities_generation: 0,
             selected_spot: None,
+            above_zigzag: true,
             features: FeatureOptions::default(),
         }
     }

@@ -25,7 +25,7 @@ pub enum Derived {
 
 /// The light arrays' state a line set was requested for: the controls, the crossed array, and the
 /// document's positions (their generation).
-pub(crate) type LightKey = (LightControls, bool, Option<u64>, (u64, bool, bool));
+pub(crate) type LightKey = (LightControls, bool, Option<(u64, bool)>, (u64, bool, bool));
 
 /// The derived data the viewport draws. Panels never rebuild it themselves: they say what they changed
 /// with [`Scene::invalidate`], and the frame loop rebuilds what is out of date.

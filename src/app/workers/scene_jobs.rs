@@ -12,7 +12,8 @@ use rayon::prelude::*;
 use crate::core::fairing::{self, region, Region};
 use crate::core::highlight::{HighlightModel, Segment};
 use crate::core::irregularity::{
-    default_features, feature_edges, feature_mask, find_spots, score_lines_with, LineScores, Spot, FEATURE_RINGS,
+    default_features, feature_edges, feature_mask, find_spots, score_lines_with, threshold_above_zigzag, LineScores,
+    Spot, FEATURE_RINGS,
 };
 use crate::core::{LightArray, Surface};
 use crate::render::{LineData, LineInstance};
@@ -38,6 +39,9 @@ pub struct HighlightJob {
     pub generation: u64,
     /// Score the lines for irregularities with this threshold (and colour them as a heat map).
     pub irregularity_threshold: Option<f64>,
+    /// Whether spots are listed from the mesh's own zigzag where it exceeds the threshold
+    /// ([`crate::core::irregularity::threshold_above_zigzag`]).
+    pub above_zigzag: bool,
     /// What the finder does with the mesh's design features, and whether they are drawn.
     pub features: FeatureOptions,
 }
@@ -77,8 +81,12 @@ pub const MAX_SPOTS: usize = 12;
 /// The irregularity finder's findings for a [`HighlightJob`].
 #[derive(Debug, Clone, Default)]
 pub struct Irregularities {
-    /// The threshold they were found with.
+    /// The threshold they were found with (the one asked for, or the mesh's zigzag where that was larger and
+    /// the job asked for it).
     pub threshold: f64,
+    /// The mesh's own zigzag in the score's unit (the largest `LineScores::tessellation_wiggle` of the
+    /// arrays): a mesh-quality figure, smoothed away before scoring.
+    pub tessellation_wiggle: f64,
     /// Spots scoring at least the threshold, worst first.
     pub spots: Vec<Spot>,
     /// The worst spot whatever its score (what "Suggest region" uses when no spot reaches the threshold).
@@ -205,7 +213,8 @@ pub fn extract_highlights(job: HighlightJob, scratch: &mut HighlightScratch) -> 
             let a = model.nodes[s.nodes[0] as usize].position;
             let b = model.nodes[s.nodes[1] as usize].position;
             match (&scores, job.irregularity_threshold) {
-                (Some(sc), Some(threshold)) => {
+                (Some(sc), Some(asked)) => {
+                    let threshold = if job.above_zigzag { asked.max(sc.tessellation_wiggle) } else { asked };
                     let score = sc.node_score[s.nodes[0] as usize].max(sc.node_score[s.nodes[1] as usize]) as f64;
                     let c = heat_color(color, score, threshold);
                     let width = if c == color { 1.0 } else { 1.0 + (score / threshold).min(1.0) as f32 };
@@ -227,12 +236,14 @@ pub fn extract_highlights(job: HighlightJob, scratch: &mut HighlightScratch) -> 
             LineInstance::new(positions[a as usize], positions[b as usize], job.origin_world, FEATURE_COLOR, 2.0)
         }));
     }
-    let irregularities = job.irregularity_threshold.map(|threshold| {
+    let irregularities = job.irregularity_threshold.map(|asked| {
         let pairs: Vec<(&HighlightModel, &LineScores)> = scored.iter().map(|(k, s)| (&models[*k], s)).collect();
+        let tessellation_wiggle = threshold_above_zigzag(0.0, scored.iter().map(|(_, s)| s));
+        let threshold = if job.above_zigzag { asked.max(tessellation_wiggle) } else { asked };
         let topology = job.surface.topology();
         let spots = find_spots(topology, &pairs, threshold, MAX_SPOTS);
         let worst = spots.first().cloned().or_else(|| find_spots(topology, &pairs, 0.0, 1).into_iter().next());
-        Irregularities { threshold, spots, worst }
+        Irregularities { threshold, tessellation_wiggle, spots, worst }
     });
     let lines = Arc::new(LineData { generation: job.generation, instances });
     scratch.keep(&lines);
@@ -425,6 +436,7 @@ mod tests {
             origin_world: DVec3::ZERO,
             generation: 7,
             irregularity_threshold: threshold,
+            above_zigzag: true,
             features: FeatureOptions::default(),
         };
         let jobs = [

@@ -15,6 +15,17 @@ use crate::core::mesh::topology::Topology;
 /// worst spot.
 pub const DEFAULT_THRESHOLD: f64 = 0.1;
 
+/// The threshold the finder lists spots from by default: `threshold`, or the mesh's own zigzag where that is
+/// larger (the largest [`LineScores::tessellation_wiggle`] of `scores`). A wobble smaller than what the
+/// triangles themselves put into every line cannot be told from the tessellation: on the real-mesh
+/// benchmark the clean scans and CAD exports zigzag at 0.06–0.22 in the score's unit where the generated
+/// surfaces stay near 0.005, and most of their false spots lie below it (BENCHMARKS.md, "Irregularity
+/// finder on real meshes"). No constant: the floor is the run's own measurement, and on finely
+/// tessellated surfaces it stays below the default threshold, which then decides alone.
+pub fn threshold_above_zigzag<'a>(threshold: f64, scores: impl IntoIterator<Item = &'a LineScores>) -> f64 {
+    scores.into_iter().map(|s| s.tessellation_wiggle).filter(|w| w.is_finite()).fold(threshold, f64::max)
+}
+
 /// Smoothing of the line before it is judged, in mean edge lengths of the mesh: removes the kinks and the
 /// zigzag a piecewise linear mesh puts into highlight lines at the scale of its triangles.
 pub const NOISE_SCALE: f64 = 1.5;
@@ -51,6 +62,12 @@ pub struct LineScores {
     pub node_window: Vec<f32>,
     /// Per polyline of the model: its largest node score.
     pub polyline_score: Vec<f32>,
+    /// The tessellation's share, kept apart from the spots: how far a line strays sideways from its own
+    /// smoothing at [`NOISE_SCALE`] edge lengths (the zigzag a piecewise linear mesh, long thin triangles or
+    /// normals interpolated over few vertices put into it), RMS along each scored line, the median over the
+    /// lines (a defect's short wobble, smoothed off its few lines, does not move it), in the score's unit. The score never sees it; where it approaches the finder's threshold the
+    /// triangles are too coarse to show wobble at that level, which is a mesh-quality warning, not a spot.
+    pub tessellation_wiggle: f64,
 }
 
 impl LineScores {
@@ -147,7 +164,7 @@ pub fn score_lines_with(
             NodeSite::Edge(e) => topology.edges().get(e as usize).is_some_and(|&[a, b]| near(a) || near(b)),
         }
     };
-    let per_line: Vec<Vec<(u32, f32, f32, f32)>> = model
+    let per_line: Vec<(Vec<(u32, f32, f32, f32)>, Wiggle)> = model
         .polylines
         .par_iter()
         .map(|line| {
@@ -159,19 +176,25 @@ pub fn score_lines_with(
             let start = (0..n).find(|&j| excluded(line.nodes[j])).unwrap_or(0);
             let order: Vec<u32> =
                 if line.closed { (0..n).map(|j| line.nodes[(start + j) % n]).collect() } else { line.nodes.clone() };
-            let mut scores = Vec::new();
+            let (mut scores, mut wiggle) = (Vec::new(), Wiggle::default());
             for run in order.split(|&k| excluded(k)).filter(|r| r.len() >= MIN_NODES) {
                 let piece = Polyline { m: line.m, closed: false, nodes: run.to_vec() };
-                scores.extend(score_polyline(positions, topology, normals, model, &spacing, edge_length, &piece));
+                let (s, w) = score_polyline(positions, topology, normals, model, &spacing, edge_length, &piece);
+                scores.extend(s);
+                wiggle.add(w);
             }
-            scores
+            (scores, wiggle)
         })
         .collect();
     let mut node_score = vec![0.0f32; model.nodes.len()];
     let mut node_window = vec![0.0f32; model.nodes.len()];
     let mut node_spacing: Vec<f32> = spacing.iter().map(|&d| d as f32).collect();
     let mut polyline_score = vec![0.0f32; model.polylines.len()];
-    for (k, scores) in per_line.iter().enumerate() {
+    // The typical line's zigzag: the median over the lines, so that a defect's own short wobble, which the
+    // smoothing also takes off its few lines, does not raise it.
+    let tessellation_wiggle =
+        positive_median(per_line.iter().filter(|(_, w)| w.count > 0).map(|(_, w)| (w.sum_sq / w.count as f64).sqrt()));
+    for (k, (scores, _)) in per_line.iter().enumerate() {
         for &(n, s, w, scale) in scores {
             if s > node_score[n as usize] {
                 node_score[n as usize] = s;
@@ -183,7 +206,21 @@ pub fn score_lines_with(
             polyline_score[k] = polyline_score[k].max(s);
         }
     }
-    LineScores { node_score, node_spacing, node_window, polyline_score }
+    LineScores { node_score, node_spacing, node_window, polyline_score, tessellation_wiggle }
+}
+
+/// Sum of squares and count of the tessellation's sideways zigzag ([`LineScores::tessellation_wiggle`]).
+#[derive(Debug, Clone, Copy, Default)]
+struct Wiggle {
+    sum_sq: f64,
+    count: usize,
+}
+
+impl Wiggle {
+    fn add(&mut self, other: Wiggle) {
+        self.sum_sq += other.sum_sq;
+        self.count += other.count;
+    }
 }
 
 /// The vertex normal interpolated at a node.
@@ -242,7 +279,7 @@ fn positive_median(values: impl Iterator<Item = f64>) -> f64 {
 }
 
 /// Scores of the nodes of one polyline, as `(node, score, window length, the line's mean edge length)`,
-/// lengths in world units.
+/// lengths in world units, and the zigzag its smoothing removed.
 fn score_polyline(
     positions: &[DVec3],
     topology: &Topology,
@@ -251,10 +288,10 @@ fn score_polyline(
     spacing: &[f64],
     edge_length: f64,
     line: &Polyline,
-) -> Vec<(u32, f32, f32, f32)> {
+) -> (Vec<(u32, f32, f32, f32)>, Wiggle) {
     let n = line.nodes.len();
     if n < MIN_NODES {
-        return Vec::new();
+        return Default::default();
     }
     let points: Vec<DVec3> = line.nodes.iter().map(|&k| model.nodes[k as usize].position).collect();
     let line_edge = mean_edge_crossed(positions, topology, model, line);
@@ -275,7 +312,7 @@ fn score_polyline(
     let length = arc[segments];
     let d = positive_median(line.nodes.iter().map(|&k| spacing[k as usize]));
     if length.is_nan() || length <= 0.0 || d.is_nan() || d <= 0.0 {
-        return Vec::new();
+        return Default::default();
     }
     // Local spacing per node, never below the line's median (where the lines spread apart, around a
     // critical point of the highlight distance, a sharp turn is the field's own, not a wobble), nor below
@@ -308,11 +345,12 @@ fn score_polyline(
         qd.push(da + (db - da) * t);
     }
     if count < 5 {
-        return Vec::new();
+        return Default::default();
     }
     let ends_pos = if line.closed { Ends::Periodic } else { Ends::Odd };
     let noise_sigma = NOISE_SCALE * edge_length / step;
-    let q = smooth(&q, noise_sigma, ends_pos);
+    let raw = q;
+    let q = smooth(&raw, noise_sigma, ends_pos);
     let tangent: Vec<DVec3> = (0..count)
         .map(|i| {
             let (ia, ic) = if line.closed {
@@ -324,6 +362,14 @@ fn score_polyline(
         })
         .collect();
     let side: Vec<DVec3> = (0..count).map(|i| qn[i].cross(tangent[i]).normalize_or_zero()).collect();
+    let wiggle = (0..count).fold(Wiggle::default(), |w, i| {
+        let x = (raw[i] - q[i]).dot(side[i]) / qd[i];
+        if x.is_finite() {
+            Wiggle { sum_sq: w.sum_sq + x * x, count: w.count + 1 }
+        } else {
+            w
+        }
+    });
     // Sideways deviation from the local cubic fit, at each window, in spacings; the largest counts.
     // Signed sideways residual from the local cubic fit at each window (NaN where it cannot judge).
     let residuals: Vec<Vec<f64>> = WINDOWS
@@ -373,14 +419,16 @@ fn score_polyline(
             }
         }
     }
-    line.nodes
+    let scores = line
+        .nodes
         .iter()
         .zip(&arc)
         .map(|(&n, &s)| {
             let k = ((s / step).round() as usize).min(count - 1);
             (n, deviation[k] as f32, window_at[k] as f32, line_edge as f32)
         })
-        .collect()
+        .collect();
+    (scores, wiggle)
 }
 
 /// The mean length of the mesh edges a line crosses (its edge nodes' edges); 0 for a line through vertices
