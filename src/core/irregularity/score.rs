@@ -18,10 +18,10 @@ pub const DEFAULT_THRESHOLD: f64 = 0.1;
 /// The threshold the finder lists spots from by default: `threshold`, or the mesh's own zigzag where that is
 /// larger (the largest [`LineScores::tessellation_wiggle`] of `scores`). A wobble smaller than what the
 /// triangles themselves put into every line cannot be told from the tessellation: on the real-mesh
-/// benchmark the clean scans and CAD exports zigzag at 0.06–0.22 in the score's unit where the generated
-/// surfaces stay near 0.005, and most of their false spots lie below it (BENCHMARKS.md, "Irregularity
-/// finder on real meshes"). No constant: the floor is the run's own measurement, and on finely
-/// tessellated surfaces it stays below the default threshold, which then decides alone.
+/// benchmark the clean scans and CAD exports zigzag at 0.05–0.27 in the score's unit where the generated
+/// surfaces stay at 0.004–0.036, and a quarter of their false spots lie below it (BENCHMARKS.md,
+/// "Irregularity finder on real meshes"). No constant: the floor is the run's own measurement, and on
+/// finely tessellated surfaces it stays below the default threshold, which then decides alone.
 pub fn threshold_above_zigzag<'a>(threshold: f64, scores: impl IntoIterator<Item = &'a LineScores>) -> f64 {
     scores.into_iter().map(|s| s.tessellation_wiggle).filter(|w| w.is_finite()).fold(threshold, f64::max)
 }
