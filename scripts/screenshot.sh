@@ -39,7 +39,7 @@ xvfb-run -a -s "-screen 0 1280x800x24" bash -c '
   click 1016 61
   sleep 2
   # The Lasso tool, then a freehand loop around the dent (an ellipse on screen: the panel is seen obliquely).
-  click 1107 117
+  click 1107 140
   sleep 1
   cx=700; cy=355
   xdotool mousemove $((cx + 95)) $cy
@@ -56,7 +56,7 @@ xvfb-run -a -s "-screen 0 1280x800x24" bash -c '
   sleep 4
   import -window root "$1/screenshot-region.png"
   # The Fair button sits under the parameters once a region exists.
-  click 1027 498
+  click 1027 523
   sleep 6
   import -window root "$1/screenshot-faired.png"
   kill $app 2>/dev/null || true
