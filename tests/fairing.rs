@@ -744,11 +744,12 @@ fn ogh_curves_that_reach_few_of_the_regions_lines_are_not_followed() {
         ogh_coverage: Some(0.03),
     };
     let mut free = choice.clone();
-    assert!(choice.choose_without(Candidate::Ogh, Border::Fixed));
+    assert!(choice.choose_excluding(&[Candidate::Ogh], Border::Fixed));
     assert_eq!((choice.chosen, choice.validation_error), (fill(4), 0.05), "0.03 is not twice as good as 0.05");
-    assert!(free.choose_without(Candidate::Ogh, Border::Free));
+    assert_eq!(choice.candidates[2].validation_error, Some(0.001), "the curves' score stays in the report");
+    assert!(free.choose_excluding(&[Candidate::Ogh], Border::Free));
     assert_eq!((free.chosen, free.validation_error), (fill(0), 0.03));
-    assert!(free.choose_without(fill(0), Border::Free));
+    assert!(free.choose_excluding(&[Candidate::Ogh, fill(0)], Border::Free));
     assert_eq!(free.chosen, fill(4));
-    assert!(!free.choose_without(fill(4), Border::Free), "nothing left to choose");
+    assert!(!free.choose_excluding(&[Candidate::Ogh, fill(0), fill(4)], Border::Free), "nothing left to choose");
 }

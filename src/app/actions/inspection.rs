@@ -48,17 +48,7 @@ impl SheenApp {
         let mesh = doc.surface.mesh();
         // The crossing arrays see the parts of the defect that run along the lines (module docs of
         // `core::irregularity::crossing`); scoring them here costs about one extraction and scoring pass.
-        let options = self.inspection.features;
-        let features = if options.exclude {
-            crate::core::irregularity::feature_mask(
-                mesh,
-                doc.surface.topology(),
-                options.angle_degrees,
-                crate::core::irregularity::FEATURE_RINGS,
-            )
-        } else {
-            crate::core::irregularity::default_features(&doc.surface)
-        };
+        let features = self.inspection.features.mask(&doc.surface);
         let group = widen_with_crossing_arrays(&doc.surface, &lights, group, threshold, &features);
         match crate::core::irregularity::suggest_region(mesh.positions(), doc.surface.topology(), &group) {
             Ok(suggestion) => {

@@ -66,6 +66,16 @@ impl Default for FeatureOptions {
 }
 
 impl FeatureOptions {
+    /// Per vertex of `surface`, whether the finder leaves the lines there unscored: near a feature where
+    /// `exclude` is on, else nowhere ([`default_features`]).
+    pub fn mask(&self, surface: &Surface) -> Vec<bool> {
+        if self.exclude {
+            feature_mask(surface.mesh(), surface.topology(), self.angle_degrees, FEATURE_RINGS)
+        } else {
+            default_features(surface)
+        }
+    }
+
     /// What the lines on show depend on (a key that compares exactly).
     pub fn key(&self) -> (u64, bool, bool) {
         (self.angle_degrees.to_bits(), self.exclude, self.show)
@@ -184,12 +194,7 @@ pub fn extract_highlights(job: HighlightJob, scratch: &mut HighlightScratch) -> 
     if models.len() < job.lights.len() {
         models.resize_with(job.lights.len(), HighlightModel::default);
     }
-    let features = if job.features.exclude && job.irregularity_threshold.is_some() {
-        let mesh = job.surface.mesh();
-        feature_mask(mesh, job.surface.topology(), job.features.angle_degrees, FEATURE_RINGS)
-    } else {
-        default_features(&job.surface)
-    };
+    let features = if job.irregularity_threshold.is_some() { job.features.mask(&job.surface) } else { Vec::new() };
     for (k, light) in job.lights.iter().enumerate() {
         let color = if k == 0 { HIGHLIGHT_COLOR } else { CROSSED_COLOR };
         let model = &mut models[k];

@@ -138,18 +138,18 @@ pub struct TargetChoice {
     /// close enough ([`improves`]), or the result's did not come close enough and the baseline's did.
     pub fell_back_to_baseline: bool,
     /// The share of the region's nodes on runs with an OGH curve ([`ogh_coverage`]), where the OGH curves
-    /// validated best: below [`MIN_COVERAGE`] the next candidate was chosen instead.
+    /// validated best: below [`MIN_COVERAGE`] the next candidate was chosen instead
+    /// ([`TargetChoice::choose_excluding`]).
     pub ogh_coverage: Option<f64>,
 }
 
 impl TargetChoice {
-    /// Chooses again without `candidate` (its validation error struck out), as [`validate`] would have
-    /// chosen without it; `false` where no other candidate is left.
-    pub fn choose_without(&mut self, candidate: Candidate, border: Border) -> bool {
-        for score in self.candidates.iter_mut().filter(|s| s.candidate == candidate) {
-            score.validation_error = None;
-        }
-        match pick(&self.candidates, border == Border::Fixed) {
+    /// Chooses again among the candidates other than `excluded`, as [`validate`] would have chosen without
+    /// them (their scores stay in the report); `false` where no other candidate is left.
+    pub fn choose_excluding(&mut self, excluded: &[Candidate], border: Border) -> bool {
+        let others: Vec<CandidateScore> =
+            self.candidates.iter().filter(|s| !excluded.contains(&s.candidate)).cloned().collect();
+        match pick(&others, border == Border::Fixed) {
             Some((error, chosen)) => {
                 self.chosen = chosen;
                 self.validation_error = error;
@@ -487,31 +487,21 @@ pub fn ogh_coverage(
     with_runs: &[bool],
 ) -> Option<f64> {
     let topology = patch.surface.topology();
+    let counted = |model: &HighlightModel, n: usize| {
+        patch.region.contains_site(model.nodes[n].site, topology) && super::line_distance::is_measured(model, n)
+    };
     let all: usize = models
         .iter()
         .enumerate()
         .filter(|&(k, _)| with_runs.get(k).copied().unwrap_or(false))
-        .map(|(_, model)| {
-            (0..model.nodes.len())
-                .filter(|&n| {
-                    patch.region.contains_site(model.nodes[n].site, topology)
-                        && super::line_distance::is_measured(model, n)
-                })
-                .count()
-        })
+        .map(|(_, model)| (0..model.nodes.len()).filter(|&n| counted(model, n)).count())
         .sum();
     let places: Vec<Vec<Option<(u32, u32)>>> = models.iter().map(node_places).collect();
     let mut covered = 0usize;
     for target in targets {
         let Some(model) = models.get(target.light) else { continue };
         let Some(run) = match_run(patch, model, &places[target.light], target) else { continue };
-        covered += run[1..run.len().saturating_sub(1)]
-            .iter()
-            .filter(|&&n| {
-                patch.region.contains_site(model.nodes[n as usize].site, topology)
-                    && super::line_distance::is_measured(model, n as usize)
-            })
-            .count();
+        covered += run[1..run.len().saturating_sub(1)].iter().filter(|&&n| counted(model, n as usize)).count();
     }
     (all > 0).then(|| covered as f64 / all as f64)
 }

@@ -168,7 +168,7 @@ fn choose_by_validation(
         // The OGH curves are followed only where they reach most of the region's lines.
         choice.ogh_coverage = choice::ogh_coverage(patch, &models, &prepared.targets, with_runs);
         if choice.ogh_coverage.is_none_or(|c| c < choice::MIN_COVERAGE)
-            && !choice.choose_without(Candidate::Ogh, prepared.border)
+            && !choice.choose_excluding(&[Candidate::Ogh], prepared.border)
         {
             return Ok(None);
         }
