@@ -157,11 +157,43 @@ pub struct HighlightScratch {
     models: Vec<HighlightModel>,
     /// The last few results' segments: one the window and the renderer have let go of is refilled.
     recent: Vec<Arc<LineData>>,
+    /// The design features of the last surface and angle asked for: they do not change when the light
+    /// moves, so a sweep with the features shown or skipped does not find them again every frame.
+    features: Option<FeatureCache>,
+}
+
+/// [`HighlightScratch::features`]: a surface's features at one angle.
+struct FeatureCache {
+    /// The surface they were found on (weak, so the cache keeps no mesh alive, and a new surface never
+    /// matches an old one's address).
+    surface: std::sync::Weak<Surface>,
+    /// The angle, as bits.
+    angle: u64,
+    /// The feature edges ([`feature_edges`]).
+    edges: Vec<u32>,
+    /// Per vertex, whether it lies near one ([`feature_mask`]), once asked for.
+    mask: Option<Vec<bool>>,
 }
 
 impl HighlightScratch {
     /// Results kept for their buffers (the window holds the newest, the renderer perhaps one more).
     const RECENT: usize = 3;
+
+    /// The features of `surface` at `angle_degrees`, found once per surface and angle.
+    fn features(&mut self, surface: &Arc<Surface>, angle_degrees: f64) -> &mut FeatureCache {
+        let current = self.features.as_ref().is_some_and(|c| {
+            c.angle == angle_degrees.to_bits() && std::sync::Weak::ptr_eq(&c.surface, &Arc::downgrade(surface))
+        });
+        if !current {
+            self.features = None;
+        }
+        self.features.get_or_insert_with(|| FeatureCache {
+            surface: Arc::downgrade(surface),
+            angle: angle_degrees.to_bits(),
+            edges: feature_edges(surface.mesh(), surface.topology(), angle_degrees),
+            mask: None,
+        })
+    }
 
     /// An empty segment list with the capacity of a result nobody holds any more, if there is one.
     fn recycled_instances(&mut self) -> Vec<LineInstance> {
@@ -187,6 +219,18 @@ impl HighlightScratch {
 pub fn extract_highlights(job: HighlightJob, scratch: &mut HighlightScratch) -> HighlightResult {
     let t = Instant::now();
     let mut instances = scratch.recycled_instances();
+    let features = match (job.irregularity_threshold, job.features.exclude) {
+        (Some(_), true) => {
+            let cache = scratch.features(&job.surface, job.features.angle_degrees);
+            cache.mask.get_or_insert_with(|| job.features.mask(&job.surface)).clone()
+        }
+        _ => default_features(&job.surface),
+    };
+    let feature_lines = if job.features.show {
+        scratch.features(&job.surface, job.features.angle_degrees).edges.clone()
+    } else {
+        Vec::new()
+    };
     let models = &mut scratch.models;
     let mut stats = HighlightStats::default();
     let mut error = None;
@@ -194,7 +238,6 @@ pub fn extract_highlights(job: HighlightJob, scratch: &mut HighlightScratch) -> 
     if models.len() < job.lights.len() {
         models.resize_with(job.lights.len(), HighlightModel::default);
     }
-    let features = if job.irregularity_threshold.is_some() { job.features.mask(&job.surface) } else { Vec::new() };
     for (k, light) in job.lights.iter().enumerate() {
         let color = if k == 0 { HIGHLIGHT_COLOR } else { CROSSED_COLOR };
         let model = &mut models[k];
@@ -214,12 +257,16 @@ pub fn extract_highlights(job: HighlightJob, scratch: &mut HighlightScratch) -> 
             let mesh = job.surface.mesh();
             score_lines_with(mesh.positions(), job.surface.topology(), job.surface.normals(), model, &features)
         });
+        // This array's lines are coloured against the threshold its spots would be listed from.
+        let threshold = match (&scores, job.irregularity_threshold) {
+            (Some(sc), Some(asked)) if job.above_zigzag => Some(asked.max(sc.tessellation_wiggle)),
+            (_, asked) => asked,
+        };
         let instance = |s: &Segment| {
             let a = model.nodes[s.nodes[0] as usize].position;
             let b = model.nodes[s.nodes[1] as usize].position;
-            match (&scores, job.irregularity_threshold) {
-                (Some(sc), Some(asked)) => {
-                    let threshold = if job.above_zigzag { asked.max(sc.tessellation_wiggle) } else { asked };
+            match (&scores, threshold) {
+                (Some(sc), Some(threshold)) => {
                     let score = sc.node_score[s.nodes[0] as usize].max(sc.node_score[s.nodes[1] as usize]) as f64;
                     let c = heat_color(color, score, threshold);
                     let width = if c == color { 1.0 } else { 1.0 + (score / threshold).min(1.0) as f32 };
@@ -233,10 +280,9 @@ pub fn extract_highlights(job: HighlightJob, scratch: &mut HighlightScratch) -> 
             scored.push((k, sc));
         }
     }
-    if job.features.show {
-        let (mesh, topology) = (job.surface.mesh(), job.surface.topology());
-        let positions = mesh.positions();
-        instances.extend(feature_edges(mesh, topology, job.features.angle_degrees).into_iter().map(|e| {
+    if !feature_lines.is_empty() {
+        let (positions, topology) = (job.surface.mesh().positions(), job.surface.topology());
+        instances.extend(feature_lines.into_iter().map(|e| {
             let [a, b] = topology.edges()[e as usize];
             LineInstance::new(positions[a as usize], positions[b as usize], job.origin_world, FEATURE_COLOR, 2.0)
         }));
@@ -424,6 +470,41 @@ mod tests {
     use super::*;
     use crate::core::fairing::quality::point_segment_distance;
     use crate::core::fairing::TargetSource;
+
+    /// The features drawn on request are those of the job's surface and angle, although the worker keeps
+    /// them between jobs: a crease of about 53° is drawn at 45° and not at 60°, and a new surface (with no
+    /// crease) gets its own.
+    #[test]
+    fn shown_features_follow_the_surface_and_the_angle_across_kept_jobs() {
+        use crate::core::testing::shapes::height_field;
+        let ridge = Arc::new(Surface::new(
+            height_field(21, 21, (-1.0, 1.0), (-1.0, 1.0), 0.0, 0, |x, _| 0.5 * x.abs()).expect("mesh"),
+        ));
+        let flat =
+            Arc::new(Surface::new(height_field(21, 21, (-1.0, 1.0), (-1.0, 1.0), 0.0, 0, |_, _| 0.0).expect("mesh")));
+        let light = LightArray::new(DVec3::new(0.0, 0.0, 2.0), DVec3::Z, DVec3::Y, 0.1, None).expect("light");
+        let job = |surface: &Arc<Surface>, angle_degrees: f64| HighlightJob {
+            surface: Arc::clone(surface),
+            lights: vec![light],
+            origin_world: DVec3::ZERO,
+            generation: 1,
+            irregularity_threshold: None,
+            above_zigzag: true,
+            features: FeatureOptions { angle_degrees, exclude: false, show: true },
+        };
+        let green = |r: &HighlightResult| r.lines.instances.iter().filter(|i| i.color == FEATURE_COLOR).count();
+        let mut kept = HighlightScratch::default();
+        let at_45 = green(&extract_highlights(job(&ridge, 45.0), &mut kept));
+        let at_60 = green(&extract_highlights(job(&ridge, 60.0), &mut kept));
+        let again = green(&extract_highlights(job(&ridge, 45.0), &mut kept));
+        let flat_45 = green(&extract_highlights(job(&flat, 45.0), &mut kept));
+        let boundary = 4 * 20;
+        assert_eq!(at_60, boundary, "only the boundary at 60°");
+        assert_eq!(at_45, boundary + 20, "the boundary and the crease's 20 edges at 45°");
+        assert_eq!(again, at_45);
+        assert_eq!(flat_45, boundary, "the flat surface's own features");
+        assert_eq!(green(&extract_highlights(job(&ridge, 45.0), &mut HighlightScratch::default())), at_45);
+    }
 
     /// The line worker refills the buffers of models and segment lists it kept: a sweep (a finer array,
     /// then a coarser one, with the finder on, then a crossed pair) draws exactly what fresh buffers draw,
