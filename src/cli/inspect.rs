@@ -109,7 +109,7 @@ pub fn run(args: InspectArgs) -> Result<(), CliError> {
         scored.push((model, scores));
     }
     let pairs: Vec<(&HighlightModel, &LineScores)> = scored.iter().map(|(m, s)| (m, s)).collect();
-    let wiggle = scored.iter().map(|(_, s)| s.tessellation_wiggle).fold(0.0, f64::max);
+    let wiggle = threshold_above_zigzag(0.0, scored.iter().map(|(_, s)| s));
     let threshold =
         args.threshold.unwrap_or_else(|| threshold_above_zigzag(DEFAULT_THRESHOLD, scored.iter().map(|(_, s)| s)));
     if args.threshold.is_none() && threshold > DEFAULT_THRESHOLD {
