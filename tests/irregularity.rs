@@ -305,8 +305,9 @@ fn with_the_crease_as_a_feature_the_runs_beside_it_are_scored_apart_and_the_dent
 /// apart from the score. The in-house surfaces, finely and evenly tessellated, stay far below the
 /// threshold, so the default threshold decides alone there (every defect of
 /// `the_worst_spot_is_on_the_defect...` is still listed); the same part tessellated with long thin
-/// triangles, each spanning several spacings, zigzags several times more, and its spots are listed
-/// from that zigzag, not from the threshold.
+/// triangles, each spanning several spacings, zigzags several times more, its spots are listed from that
+/// zigzag, not from the threshold, and its lines, zigzagging more than the threshold, are judged in units
+/// of their own zigzag: the clean part lists no spot either way.
 #[test]
 fn the_tessellations_zigzag_is_measured_apart_and_raises_the_threshold_only_above_it() {
     use sheen::core::irregularity::threshold_above_zigzag;
@@ -332,5 +333,10 @@ fn the_tessellations_zigzag_is_measured_apart_and_raises_the_threshold_only_abov
     assert!(w_thin > 3.0 * w_even, "long thin triangles zigzag {w_thin}, even ones {w_even}");
     let raised = threshold_above_zigzag(0.0, &thin_scores);
     assert_eq!(raised, w_thin);
+    // The clean part lists no spot however it is tessellated: its thin triangles' zigzag is above the
+    // threshold, and its lines are judged in units of it.
+    let listed_from = threshold_above_zigzag(DEFAULT_THRESHOLD, &thin_scores);
+    assert!(thin_scores[0].max_score() < listed_from, "thin: {} ≥ {listed_from}", thin_scores[0].max_score());
+    assert!(even_scores[0].max_score() < DEFAULT_THRESHOLD, "even: {}", even_scores[0].max_score());
     assert_eq!(threshold_above_zigzag(2.0 * w_thin, &thin_scores), 2.0 * w_thin, "a higher threshold stays");
 }

@@ -85,7 +85,10 @@ impl LineScores {
 /// defect's stops growing once the window spans it); the largest excess over the windows counts. Where the
 /// lines are denser than the triangles, the windows and the unit are the mean length of the edges the line
 /// crosses instead of the spacing (whichever is larger): a wiggle smaller than a triangle is the
-/// tessellation's. It has no unit and does not change when the model is scaled or remeshed finer.
+/// tessellation's. On a line whose own zigzag at the triangles' scale (see
+/// [`LineScores::tessellation_wiggle`]) exceeds [`DEFAULT_THRESHOLD`], the score is in units of that zigzag
+/// instead (times the threshold): its wobble counts as far as it stands out of what its triangles put into
+/// it. It has no unit and does not change when the model is scaled or remeshed finer.
 pub fn score_lines(positions: &[DVec3], topology: &Topology, normals: &[DVec3], model: &HighlightModel) -> LineScores {
     score_lines_with(positions, topology, normals, model, &[])
 }
@@ -194,8 +197,13 @@ pub fn score_lines_with(
     // smoothing also takes off its few lines, does not raise it.
     let tessellation_wiggle =
         positive_median(per_line.iter().filter(|(_, w)| w.count > 0).map(|(_, w)| (w.sum_sq / w.count as f64).sqrt()));
-    for (k, (scores, _)) in per_line.iter().enumerate() {
+    for (k, (scores, wiggle)) in per_line.iter().enumerate() {
+        // A line that zigzags more than the threshold at the triangles' scale is judged in units of its own
+        // zigzag: its wobble counts as far as it stands out of what its triangles put into it.
+        let own = if wiggle.count > 0 { (wiggle.sum_sq / wiggle.count as f64).sqrt() } else { 0.0 };
+        let factor = (DEFAULT_THRESHOLD / own.max(DEFAULT_THRESHOLD)) as f32;
         for &(n, s, w, scale) in scores {
+            let s = s * factor;
             if s > node_score[n as usize] {
                 node_score[n as usize] = s;
                 node_window[n as usize] = w;
