@@ -65,8 +65,9 @@ pub struct LineScores {
     /// The tessellation's share, kept apart from the spots: how far a line strays sideways from its own
     /// smoothing at [`NOISE_SCALE`] edge lengths (the zigzag a piecewise linear mesh, long thin triangles or
     /// normals interpolated over few vertices put into it), RMS along each scored line, the median over the
-    /// lines (a defect's short wobble, smoothed off its few lines, does not move it), in the score's unit. The score never sees it; where it approaches the finder's threshold the
-    /// triangles are too coarse to show wobble at that level, which is a mesh-quality warning, not a spot.
+    /// lines (a defect's short wobble, smoothed off its few lines, does not move it), in the score's unit.
+    /// The score never sees it; where it approaches the finder's threshold the triangles are too coarse to
+    /// show wobble at that level, which is a mesh-quality warning, not a spot.
     pub tessellation_wiggle: f64,
 }
 
@@ -195,13 +196,11 @@ pub fn score_lines_with(
     let mut polyline_score = vec![0.0f32; model.polylines.len()];
     // The typical line's zigzag: the median over the lines, so that a defect's own short wobble, which the
     // smoothing also takes off its few lines, does not raise it.
-    let tessellation_wiggle =
-        positive_median(per_line.iter().filter(|(_, w)| w.count > 0).map(|(_, w)| (w.sum_sq / w.count as f64).sqrt()));
+    let tessellation_wiggle = positive_median(per_line.iter().filter_map(|(_, w)| w.rms()));
     for (k, (scores, wiggle)) in per_line.iter().enumerate() {
         // A line that zigzags more than the threshold at the triangles' scale is judged in units of its own
         // zigzag: its wobble counts as far as it stands out of what its triangles put into it.
-        let own = if wiggle.count > 0 { (wiggle.sum_sq / wiggle.count as f64).sqrt() } else { 0.0 };
-        let factor = (DEFAULT_THRESHOLD / own.max(DEFAULT_THRESHOLD)) as f32;
+        let factor = (DEFAULT_THRESHOLD / wiggle.rms().unwrap_or(0.0).max(DEFAULT_THRESHOLD)) as f32;
         for &(n, s, w, scale) in scores {
             let s = s * factor;
             if s > node_score[n as usize] {
@@ -228,6 +227,11 @@ impl Wiggle {
     fn add(&mut self, other: Wiggle) {
         self.sum_sq += other.sum_sq;
         self.count += other.count;
+    }
+
+    /// The RMS, where anything was measured.
+    fn rms(&self) -> Option<f64> {
+        (self.count > 0).then(|| (self.sum_sq / self.count as f64).sqrt())
     }
 }
 
