@@ -12,8 +12,8 @@ use rayon::prelude::*;
 use crate::core::fairing::{self, region, Region};
 use crate::core::highlight::{HighlightModel, Segment};
 use crate::core::irregularity::{
-    default_features, feature_edges, feature_mask, find_spots, score_lines_with, threshold_above_zigzag, LineScores,
-    Spot, FEATURE_RINGS,
+    default_features, feature_edges, feature_mask, find_spots, mask_around, score_lines_with, threshold_above_zigzag,
+    LineScores, Spot, FEATURE_RINGS,
 };
 use crate::core::{LightArray, Surface};
 use crate::render::{LineData, LineInstance};
@@ -222,7 +222,8 @@ pub fn extract_highlights(job: HighlightJob, scratch: &mut HighlightScratch) -> 
     let features = match (job.irregularity_threshold, job.features.exclude) {
         (Some(_), true) => {
             let cache = scratch.features(&job.surface, job.features.angle_degrees);
-            cache.mask.get_or_insert_with(|| job.features.mask(&job.surface)).clone()
+            let edges = &cache.edges;
+            cache.mask.get_or_insert_with(|| mask_around(job.surface.topology(), edges, FEATURE_RINGS)).clone()
         }
         _ => default_features(&job.surface),
     };
@@ -504,6 +505,24 @@ mod tests {
         assert_eq!(again, at_45);
         assert_eq!(flat_45, boundary, "the flat surface's own features");
         assert_eq!(green(&extract_highlights(job(&ridge, 45.0), &mut HighlightScratch::default())), at_45);
+        // Skipping the lines near the features, the kept mask scores as a fresh one does.
+        let fine = Arc::new(Surface::new(
+            height_field(61, 61, (-1.0, 1.0), (-1.0, 1.0), 0.2, 3, |x, y| 0.5 * x.abs() + 0.05 * (3.0 * y).sin())
+                .expect("mesh"),
+        ));
+        let skipping = |angle: f64| HighlightJob {
+            irregularity_threshold: Some(0.1),
+            features: FeatureOptions { angle_degrees: angle, exclude: true, show: false },
+            ..job(&fine, angle)
+        };
+        let _ = extract_highlights(skipping(60.0), &mut kept);
+        let kept_run = extract_highlights(skipping(45.0), &mut kept);
+        let fresh_run = extract_highlights(skipping(45.0), &mut HighlightScratch::default());
+        let colours = |r: &HighlightResult| r.lines.instances.iter().map(|i| i.color).collect::<Vec<_>>();
+        assert_eq!(colours(&kept_run), colours(&fresh_run));
+        let worst = |r: &HighlightResult| r.irregularities.as_ref().and_then(|i| i.worst.as_ref().map(|s| s.score));
+        assert_eq!(worst(&kept_run), worst(&fresh_run));
+        assert!(worst(&kept_run).is_some(), "the ridge's lines are scored away from the crease");
     }
 
     /// The line worker refills the buffers of models and segment lists it kept: a sweep (a finer array,

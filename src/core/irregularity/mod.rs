@@ -10,8 +10,8 @@ mod suggest;
 
 pub use crossing::{crossing_array, widen_with_crossing_arrays};
 pub use score::{
-    default_features, feature_edges, feature_mask, score_lines, score_lines_with, threshold_above_zigzag, LineScores,
-    DEFAULT_THRESHOLD, FEATURE_ANGLE_DEGREES, FEATURE_RINGS, MIN_NODES, NOISE_SCALE, WINDOWS,
+    default_features, feature_edges, feature_mask, mask_around, score_lines, score_lines_with, threshold_above_zigzag,
+    LineScores, DEFAULT_THRESHOLD, FEATURE_ANGLE_DEGREES, FEATURE_RINGS, MIN_NODES, NOISE_SCALE, WINDOWS,
 };
 pub use smoothing::{smooth, Ends};
 pub use spot::{find_spots, touching, Spot};

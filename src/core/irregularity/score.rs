@@ -116,8 +116,14 @@ pub fn feature_edges(mesh: &crate::core::Mesh, topology: &Topology, degrees: f64
 /// For each vertex of `mesh`, whether it lies within `rings` rings of a feature: an edge sharper than
 /// `degrees`, a boundary edge or a non-manifold edge. What [`score_lines_with`] treats as the ends of runs.
 pub fn feature_mask(mesh: &crate::core::Mesh, topology: &Topology, degrees: f64, rings: u32) -> Vec<bool> {
-    let mut near = vec![false; mesh.vertex_count()];
-    for e in feature_edges(mesh, topology, degrees) {
+    mask_around(topology, &feature_edges(mesh, topology, degrees), rings)
+}
+
+/// For each vertex, whether it lies within `rings` rings of one of `edges` ([`feature_mask`] of edges
+/// already found).
+pub fn mask_around(topology: &Topology, edges: &[u32], rings: u32) -> Vec<bool> {
+    let mut near = vec![false; topology.vertex_count()];
+    for &e in edges {
         let [a, b] = topology.edges()[e as usize];
         near[a as usize] = true;
         near[b as usize] = true;
