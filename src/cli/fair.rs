@@ -262,6 +262,13 @@ pub fn run(args: FairArgs) -> Result<(), CliError> {
         eprintln!("sheen: warning: {}: {w}", args.out.display());
     }
     let r = &outcome.report;
+    if r.reversed_faces > 0 {
+        eprintln!(
+            "sheen: warning: {} faces of the result face against the input's orientation (where the input was \
+             folded over there, that is the fold undone; elsewhere a fold the fairing made: try a larger region)",
+            r.reversed_faces
+        );
+    }
     if !r.converged {
         eprintln!(
             "sheen: warning: not converged after {} iterations (max|x|/ē = {:.3e} > ε = {}); result written",

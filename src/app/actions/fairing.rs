@@ -160,6 +160,16 @@ impl SheenApp {
                 if let Some(reason) = &report.lines_unavailable {
                     self.notify(format!("{reason}: the region was left as it is; try the bi-Laplacian"), false);
                 }
+                if report.reversed_faces > 0 {
+                    self.notify(
+                        format!(
+                            "{} faces now face against the mesh's orientation: a fold undone where the input was \
+                             folded over, else a fold the fairing made (undo, and try a larger region)",
+                            report.reversed_faces
+                        ),
+                        false,
+                    );
+                }
                 if report.crease_edges > 0 {
                     self.notify(
                         format!("the region spans a crease ({} sharp edges): it was smoothed too", report.crease_edges),

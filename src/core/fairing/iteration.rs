@@ -105,6 +105,11 @@ pub fn fair(
             result_guard(&mut prepared, lights, local, &mut report, cancel)?
         }
     };
+    // The result's folds, counted alike whichever way it was made (the highlight iterations, the baseline, a
+    // fallback to it, the region left as it is).
+    let (folded_input, reversed) = orientation_against_input(&prepared.patch, &final_local);
+    report.folded_input_faces = folded_input;
+    report.reversed_faces = reversed;
     let mut positions = surface.mesh().positions().to_vec();
     let before = positions.clone();
     for (&v, &g) in prepared.patch.movable.iter().zip(&movable_global) {
@@ -359,16 +364,30 @@ fn run_highlight(
             break;
         }
     }
-    let p = &eval.positions;
-    report.reversed_faces = moving_triangles
+    Ok(eval.positions)
+}
+
+/// Of the triangles with a movable corner, how many the input has folded over ([`folded_triangles`]), and
+/// how many of the others `positions` (the patch's, after the run) turn against the input's orientation: a
+/// fold the run made, or one the input hid from the fold test (a fold deep enough to turn its corners'
+/// normals with it) that the run undid. Triangles the input leaves degenerate have no orientation to keep.
+fn orientation_against_input(patch: &Patch, positions: &[DVec3]) -> (usize, usize) {
+    let triangles = patch.surface.mesh().triangles();
+    let input = patch.surface.mesh().positions();
+    let moving: Vec<usize> =
+        (0..triangles.len()).filter(|&t| triangles[t].iter().any(|&v| patch.is_movable(v))).collect();
+    let folded = folded_triangles(patch, &moving);
+    let reversed = moving
         .iter()
-        .zip(&reference)
-        .filter(|(&t, r)| {
+        .zip(&folded)
+        .filter(|(&t, &f)| {
             let [a, b, c] = triangles[t].map(|i| i as usize);
-            r.dot(triangle_cross(p[a], p[b], p[c])) <= 0.0
+            let before = triangle_cross(input[a], input[b], input[c]);
+            !f && before.length_squared() > 0.0
+                && before.dot(triangle_cross(positions[a], positions[b], positions[c])) <= 0.0
         })
         .count();
-    Ok(eval.positions)
+    (folded.iter().filter(|&&f| f).count(), reversed)
 }
 
 /// The last line of defence of [`TargetSource::Auto`]: of the result and the baseline's fill, the one
@@ -479,4 +498,70 @@ fn fold_flags<'a>(
         let n = triangle_cross(positions[a], positions[b], positions[c]);
         n.length_squared() > 0.0 && n.dot(normals[a] + normals[b] + normals[c]) < 0.0
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::core::fairing::region::movable_vertices;
+    use crate::core::testing::shapes;
+    use crate::core::Mesh;
+
+    fn patch_of(surface: &Surface, region: &Region) -> Patch {
+        let movable = movable_vertices(region, surface.topology()).expect("movable");
+        Patch::new(surface.mesh(), surface.topology(), region, &movable, super::super::patch::PATCH_RINGS)
+            .expect("patch")
+    }
+
+    /// Regression (session 15): the report counted reversed faces only after the highlight iterations, so a
+    /// baseline (the default where nothing can be validated, or a fallback to it) that turned long thin
+    /// triangles over on the real anchor-thin-triangles case reported 0 where the output had 3 (and 6 with a
+    /// free border). The count is now taken from the result, whichever way it was made: here a movable
+    /// vertex pushed across its neighbours turns its star over, and the count says how many; the input
+    /// itself reverses nothing, and a fold of the input undone is not a reversal.
+    #[test]
+    fn reversed_faces_are_counted_from_the_result_whichever_way_it_was_made() {
+        let mesh = shapes::height_field(21, 21, (-1.0, 1.0), (-1.0, 1.0), 0.0, 1, |_, _| 0.0).expect("mesh");
+        let surface = Surface::new(mesh.clone());
+        let region = Region::from_sphere(mesh.positions(), DVec3::ZERO, 0.5).expect("region");
+        let patch = patch_of(&surface, &region);
+        let input = patch.surface.mesh().positions().to_vec();
+        assert_eq!(orientation_against_input(&patch, &input), (0, 0));
+        // The movable vertex nearest the centre, pushed 1.6 edge lengths sideways: part of its star folds.
+        let centre = patch
+            .movable
+            .iter()
+            .copied()
+            .min_by(|&a, &b| input[a as usize].length().total_cmp(&input[b as usize].length()))
+            .expect("a movable vertex") as usize;
+        let mut pushed = input.clone();
+        pushed[centre].x += 1.6 * 0.1;
+        let triangles = patch.surface.mesh().triangles();
+        let expected = triangles
+            .iter()
+            .filter(|t| {
+                let [a, b, c] = t.map(|i| i as usize);
+                triangle_cross(input[a], input[b], input[c]).dot(triangle_cross(pushed[a], pushed[b], pushed[c])) <= 0.0
+            })
+            .count();
+        assert!(expected > 0, "the push folds part of the star");
+        assert_eq!(orientation_against_input(&patch, &pushed), (0, expected));
+        // The same fold as the input: its folded triangles are seen, and the flat plane undoes them without
+        // a reversal.
+        let folded = Surface::new(
+            Mesh::new(
+                mesh.positions()
+                    .iter()
+                    .enumerate()
+                    .map(|(v, &p)| if patch.local(v as u32) == Some(centre as u32) { pushed[centre] } else { p })
+                    .collect(),
+                mesh.triangles().to_vec(),
+            )
+            .expect("mesh"),
+        );
+        let folded_patch = patch_of(&folded, &region);
+        let (seen, reversed) = orientation_against_input(&folded_patch, &input);
+        assert!(seen > 0, "the fold test sees the input's fold");
+        assert_eq!(reversed, expected - seen, "only the folded triangles the test missed count as reversed");
+    }
 }

@@ -87,8 +87,10 @@ pub struct FairingReport {
     /// Triangles touching a movable vertex that face against their neighbours in the input (folded by the
     /// defect); the run starts from the baseline's fill then, which unfolds them.
     pub folded_input_faces: usize,
-    /// Triangles touching a movable vertex that face against the input's orientation after the run (the
-    /// reverse of it where the input was folded); 0 unless a fold could not be undone.
+    /// Triangles touching a movable vertex, other than those `folded_input_faces` counts, that the result
+    /// turns against the input's orientation, whichever way the result was made: a fold the run made, or
+    /// one the input hid from the fold test (folded deep enough to turn its corners' normals with it) that
+    /// it undid. The CLI and the app say so where it is not 0.
     pub reversed_faces: usize,
     /// Why the highlight lines could not be drawn around the region (they graze the surface there and would
     /// exceed the node budget), where that happened: the automatic choice then left the region as it is
