@@ -13,6 +13,7 @@ use std::path::PathBuf;
 use std::sync::atomic::AtomicBool;
 
 use sheen::core::fairing::quality::line_deviation;
+use sheen::core::fairing::region::rings_from;
 use sheen::core::fairing::{fair, Border, FairingParams, Region};
 use sheen::core::highlight::NodeSite;
 use sheen::core::io::{load, LoadOptions};
@@ -51,21 +52,7 @@ fn dented(dir: &std::path::Path, name: &str, site: usize, rings: u32, amplitude:
     let normals = surface.normals();
     let p = clean.positions();
     let site = site % p.len();
-    let mut ring = vec![u32::MAX; p.len()];
-    ring[site] = 0;
-    let mut frontier = vec![site];
-    for r in 1..=rings {
-        let mut next = Vec::new();
-        for &v in &frontier {
-            for &w in topology.neighbors(v) {
-                if ring[w as usize] == u32::MAX {
-                    ring[w as usize] = r;
-                    next.push(w as usize);
-                }
-            }
-        }
-        frontier = next;
-    }
+    let ring = rings_from(topology, vec![site as u32], rings);
     let inside: Vec<u32> = (0..p.len() as u32).filter(|&v| ring[v as usize] != u32::MAX).collect();
     let edges = topology.edges();
     let mean_edge = edges.iter().map(|&[a, b]| p[a as usize].distance(p[b as usize])).sum::<f64>() / edges.len() as f64;

@@ -192,8 +192,7 @@ fn run_highlight(
     let topology = patch.surface.topology();
     // Triangles that can change: those with a movable corner, checked for flips after every step against
     // their orientation in the input, or its reverse where the defect folded them (`folded`).
-    let moving_triangles: Vec<usize> =
-        (0..triangles.len()).filter(|&t| triangles[t].iter().any(|&v| patch.is_movable(v))).collect();
+    let moving_triangles: Vec<usize> = patch.moving_triangles();
     let input = patch.surface.mesh().positions();
     let folded = folded_triangles(patch, &moving_triangles);
     let reference: Vec<DVec3> = moving_triangles
@@ -374,8 +373,7 @@ fn run_highlight(
 fn orientation_against_input(patch: &Patch, positions: &[DVec3]) -> (usize, usize) {
     let triangles = patch.surface.mesh().triangles();
     let input = patch.surface.mesh().positions();
-    let moving: Vec<usize> =
-        (0..triangles.len()).filter(|&t| triangles[t].iter().any(|&v| patch.is_movable(v))).collect();
+    let moving: Vec<usize> = patch.moving_triangles();
     let folded = folded_triangles(patch, &moving);
     let reversed = moving
         .iter()
@@ -461,9 +459,7 @@ fn result_guard(
 /// survives it (a folded triangle's cotangent weights can hold the fold in), the fill with non-negative
 /// weights, [`bilaplacian::solve_unfolding`].
 fn baseline_positions(patch: &Patch, cancel: &AtomicBool) -> Result<Vec<DVec3>, FairingError> {
-    let triangles = patch.surface.mesh().triangles();
-    let moving: Vec<usize> =
-        (0..triangles.len()).filter(|&t| triangles[t].iter().any(|&v| patch.is_movable(v))).collect();
+    let moving = patch.moving_triangles();
     let plain = bilaplacian::solve(patch, cancel)?;
     if !folded_triangles(patch, &moving).into_iter().any(|f| f) || folded_in(patch, &plain, &moving) == 0 {
         return Ok(plain);

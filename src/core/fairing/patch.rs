@@ -146,6 +146,12 @@ impl Patch {
         self.variable[v as usize] != u32::MAX
     }
 
+    /// The patch's triangles with a movable corner: those a fairing can turn, whose orientation it keeps.
+    pub fn moving_triangles(&self) -> Vec<usize> {
+        let triangles = self.surface.mesh().triangles();
+        (0..triangles.len()).filter(|&t| triangles[t].iter().any(|&v| self.is_movable(v))).collect()
+    }
+
     /// Writes the patch's current positions of the movable vertices into full-mesh positions; nothing else
     /// is touched, so every vertex outside the movable set stays bit-identical.
     pub fn write_back(&self, full_positions: &mut [DVec3]) {

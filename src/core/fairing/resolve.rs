@@ -197,11 +197,7 @@ fn choose_by_validation(
         _ => choice::lines_change(patch, &models, &lines, lights),
     };
     // A fold is a defect whatever the lines say: it is always undone.
-    let moving: Vec<usize> = {
-        let triangles = patch.surface.mesh().triangles();
-        (0..triangles.len()).filter(|&t| triangles[t].iter().any(|&v| patch.is_movable(v))).collect()
-    };
-    let folded = folded_triangles(patch, &moving).into_iter().any(|f| f);
+    let folded = folded_triangles(patch, &patch.moving_triangles()).into_iter().any(|f| f);
     choice.do_no_harm = !folded && choice.change.is_some_and(|c| !choice::improves(c, choice.validation_error, 0.0));
     let (mode, fields) = if choice.do_no_harm && mode != TargetSource::Baseline {
         // The baseline's fill, for the preview: it is what the run will do.
