@@ -4,8 +4,8 @@
 //! and no face folds that the defect had not folded.
 //!
 //! The meshes are those `scripts/fetch_real_meshes.sh` takes out of Debian packages (libcgal-demo,
-//! openfoam-examples, gmsh-doc), read from `$SHEEN_REAL_MESHES` or else `target/realmeshes`; `.ci/run` fetches them.
-//! Where they are absent (a machine without the packages' archive) the tests say so and pass: they cannot
+//! openfoam-examples, gmsh-doc), read from `$SHEEN_REAL_MESHES` or else `target/realmeshes`; `.ci/run`
+//! fetches them. Where they are absent (a machine without the packages' archive) the tests say so and pass: they cannot
 //! be generated here. The dents are made here, from the clean mesh: a smooth bump along the vertex normals
 //! over a ring-distance ball around a site, under a light array above it, its plane tilted off the normal.
 
@@ -168,9 +168,10 @@ fn a_part_with_long_thin_triangles_is_never_made_worse() {
 }
 
 /// One dent on each other kind of real part: a projectile, a CAD flange, a mechanical part with holes, a
-/// thin propeller tip, a container ship's hull (58k vertices), and three scans (a blood vessel with cut
-/// ends, the bunny, the armadillo). The Wigley hull is not here: with a free border this site's region
-/// grows onto one of its four non-manifold edges, which the fairing refuses with a clear error.
+/// thin propeller tip, a container ship's hull (58k vertices), the Wigley hull, and three scans (a blood
+/// vessel with cut ends, the bunny, the armadillo). Regression (session 15): with a free border the Wigley
+/// site's working region grew onto one of the hull's four non-manifold edges, two rings past the user's
+/// region, and the fairing refused it; the border rings now stop short of non-manifold edges.
 #[test]
 fn real_parts_of_every_kind_are_never_made_worse() {
     let Some(dir) = mesh_dir() else { return };
@@ -180,6 +181,7 @@ fn real_parts_of_every_kind_are_never_made_worse() {
         ("mech-holes-shark.off", 2000, 5, 0.3),
         ("propeller-tip.obj", 6000, 6, 0.3),
         ("dtc-hull.stl", 20000, 6, 0.3),
+        ("wigley-hull.stl", 3000, 6, 0.3),
         ("aneurysm.stl", 4000, 6, 0.3),
         ("bunny.off", 9000, 7, 0.3),
         ("armadillo.off", 12000, 6, 0.3),

@@ -358,9 +358,20 @@ pub fn working_region(
             if enclosed > 0 {
                 return Err(RegionError::NoFixedBorder { vertices: enclosed });
             }
-            let mut grown = region.clone();
-            grown.grow(topology);
-            grown.grow(topology);
+            // Grown by two rings, but not onto a non-manifold edge: the fairing refuses a region that
+            // touches one, and a user's region clear of it should not fail for the border rings around it.
+            let mut on_non_manifold = vec![false; topology.vertex_count()];
+            for &e in topology.non_manifold_edges() {
+                for v in topology.edges()[e as usize] {
+                    on_non_manifold[v as usize] = true;
+                }
+            }
+            let seeds: Vec<u32> = (0..topology.vertex_count() as u32).filter(|&v| region.contains(v)).collect();
+            let ring = rings_from_blocked(topology, seeds, 2, &on_non_manifold);
+            let kept: Vec<u32> = (0..topology.vertex_count() as u32)
+                .filter(|&v| ring[v as usize] == 0 || (ring[v as usize] <= 2 && !on_non_manifold[v as usize]))
+                .collect();
+            let grown = Region::from_vertices(topology.vertex_count(), &kept)?;
             let movable: Vec<u32> =
                 movable_off_features(&grown, topology, sharp)?.into_iter().filter(|&v| region.contains(v)).collect();
             if movable.is_empty() {
