@@ -552,10 +552,13 @@ fn a_dent_within_the_surface_roughness_is_left_as_it_is() {
     assert!(out.positions == mesh.positions(), "the region was changed");
 }
 
-/// A region that reaches to two rings of the mesh's border all round leaves no band to validate on: the automatic choice
-/// is then the baseline, exactly as `--method bilaplacian` computes it.
+/// A region that reaches to two rings of the mesh's border all round leaves no band to validate on: the
+/// automatic choice then leaves the region as it is and says so (`unvalidated`); the baseline still runs
+/// where asked for (`--method bilaplacian`, the app's "Use the baseline"). Until session 15 Auto ran the
+/// baseline here; on dents made in real parts (`tests/real_meshes.rs`) that unchecked baseline made 6 of
+/// the 10 regions without a band worse than the input, as it happens not on this panel.
 #[test]
-fn auto_without_a_band_to_validate_on_is_the_baseline() {
+fn auto_without_a_band_to_validate_on_leaves_the_region_as_it_is() {
     let case = dent_case(30, 1.0);
     let surface = Surface::new(case.dented.clone());
     // Everything but the mesh's outer two rings: the held band would need rings the mesh does not have.
@@ -567,11 +570,12 @@ fn auto_without_a_band_to_validate_on_is_the_baseline() {
     let region = Region::from_vertices(case.dented.vertex_count(), &inner).expect("region");
     let cancel = AtomicBool::new(false);
     let auto = fair(&surface, &region, &[case.light], &FairingParams::default(), &mut |_| {}, &cancel).expect("fair");
+    assert!(auto.report.target_choice.is_none());
+    assert!(auto.report.unvalidated);
+    assert!(auto.positions == case.dented.positions(), "the region was changed");
     let baseline = FairingParams { method: Method::Bilaplacian, ..FairingParams::default() };
     let base = fair(&surface, &region, &[case.light], &baseline, &mut |_| {}, &cancel).expect("fair");
-    assert!(auto.report.target_choice.is_none());
-    assert_eq!(auto.report.params.target_source, sheen::core::fairing::TargetSource::Baseline);
-    assert!(auto.positions == base.positions, "the automatic choice is not the baseline");
+    assert!(!base.report.unvalidated);
     let faired = Mesh::new(base.positions.clone(), case.dented.triangles().to_vec()).expect("mesh");
     assert!(deviation_over_s(&faired, &case) < deviation_over_s(&case.dented, &case));
 }

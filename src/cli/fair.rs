@@ -201,6 +201,13 @@ pub fn run(args: FairArgs) -> Result<(), CliError> {
             );
         }
     }
+    if outcome.report.unvalidated {
+        eprintln!(
+            "sheen: warning: no band of known lines around the region to check a target source on (the region \
+             reaches the mesh's border or non-manifold edges all round, or no line crosses its surroundings), \
+             so it was left as it is; try --method bilaplacian or a larger region"
+        );
+    }
     if let Some(choice) = outcome.report.target_choice.as_ref() {
         let (error, change) = (choice.validation_error, choice.change.unwrap_or(0.0));
         if let Some(coverage) =

@@ -160,6 +160,13 @@ impl SheenApp {
                 if let Some(reason) = &report.lines_unavailable {
                     self.notify(format!("{reason}: the region was left as it is; try the bi-Laplacian"), false);
                 }
+                if report.unvalidated {
+                    self.notify(
+                        "nothing around the region to check a target source on: it was left as it is; use the \
+                         baseline or grow the region",
+                        false,
+                    );
+                }
                 if report.reversed_faces > 0 {
                     self.notify(
                         format!(

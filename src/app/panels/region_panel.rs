@@ -74,6 +74,18 @@ pub(crate) fn region_ui(
                              from further out; the one that lands closest to the known lines is used.",
                     );
                 }
+                if p.unvalidated {
+                    ui.colored_label(
+                        Color32::YELLOW,
+                        "No band of known lines around the region to check a target source on (it reaches the \
+                         mesh's border or non-manifold edges all round, or no line crosses its surroundings): \
+                         Fair leaves the region as it is. Use the baseline, or grow the region.",
+                    );
+                    ui.horizontal(|ui| {
+                        use_baseline = ui.button("Use the baseline").clicked();
+                        grow = ui.button("Grow the region").clicked();
+                    });
+                }
                 if let Some(choice) = p.choice.clone() {
                     validation_ui(ui, &choice);
                     let just_faired =
@@ -187,6 +199,6 @@ fn target_source_label(
         TargetSource::Ogh => format!("targets: OGH curves{spread}"),
         TargetSource::Field => "targets: filled field".to_string(),
         TargetSource::Auto => "targets: automatic".to_string(),
-        TargetSource::Baseline => "targets: none, the baseline (no band around the region to validate on)".to_string(),
+        TargetSource::Baseline => "targets: none, left as it is (no band around the region to validate on)".to_string(),
     }
 }

@@ -359,6 +359,8 @@ pub struct PreviewResult {
     pub prediction: Option<fairing::PredictionReport>,
     /// How the automatic choice scored every target source on the band around the region.
     pub choice: Option<fairing::choice::TargetChoice>,
+    /// The automatic choice found nothing to validate a source on: Fair will leave the region as it is.
+    pub unvalidated: bool,
     /// Blue curves and movable marks to draw.
     pub lines: Arc<LineData>,
     /// Why the targets could not be built (the movable set may still exist).
@@ -382,6 +384,7 @@ impl PreviewResult {
             target_source: None,
             prediction: None,
             choice: None,
+            unvalidated: false,
             lines: Arc::new(LineData { generation, instances: Vec::new() }),
             error: None,
         }
@@ -428,6 +431,7 @@ pub fn preview_region(job: PreviewJob, cancel: &AtomicBool) -> PreviewResult {
                 result.target_source = Some(mode);
                 result.prediction = prediction;
                 result.choice = prepared.choice.clone();
+                result.unvalidated = prepared.unvalidated;
                 for u in &prepared.untargeted {
                     let r = fairing::UntargetedRunReport::from(u);
                     result.untargeted.push(format!("array {} line {}: {}", r.light + 1, r.m, r.reason));

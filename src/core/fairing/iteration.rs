@@ -84,6 +84,7 @@ pub fn fair(
         folded_input_faces: 0,
         reversed_faces: 0,
         lines_unavailable,
+        unvalidated: false,
     };
     let movable_global: Vec<u32> =
         prepared.patch.movable.iter().map(|&v| prepared.patch.global_of_local[v as usize]).collect();
@@ -154,10 +155,11 @@ fn run_highlight(
     report.prediction = prediction;
     report.params.target_source = mode;
     report.target_choice = prepared.choice.clone();
-    if prepared.choice.as_ref().is_some_and(|c| c.do_no_harm) {
-        // No candidate can tell the defect from its surroundings: writing a prediction could only make the
-        // region worse. It is left as it is (the report and the app say so and propose the baseline or a
-        // larger region).
+    report.unvalidated = prepared.unvalidated;
+    if prepared.unvalidated || prepared.choice.as_ref().is_some_and(|c| c.do_no_harm) {
+        // No candidate can tell the defect from its surroundings, or nothing can be checked around the
+        // region: writing a prediction could only make the region worse. It is left as it is (the report
+        // and the app say so and propose the baseline or a larger region).
         report.converged = true;
         return Ok(prepared.patch.surface.mesh().positions().to_vec());
     }

@@ -47,6 +47,9 @@ pub struct Prepared {
     /// The lines of the chosen source inside the region (per array; empty where the source is the OGH
     /// curves or was not chosen by validation), against which the result is checked.
     pub source_lines: Vec<Option<crate::core::highlight::HighlightModel>>,
+    /// [`TargetSource::Auto`] found nothing to validate a source on ([`resolve_targets`]): the run leaves
+    /// the region as it is.
+    pub unvalidated: bool,
     /// Time spent.
     pub times: PhaseTimes,
 }
@@ -159,6 +162,7 @@ pub fn prepare(
         fields: Vec::new(),
         choice: None,
         source_lines: Vec::new(),
+        unvalidated: false,
         times,
     })
 }

@@ -96,6 +96,11 @@ pub struct FairingReport {
     /// exceed the node budget), where that happened: the automatic choice then left the region as it is
     /// (the baseline, which needs no lines, still runs).
     pub lines_unavailable: Option<String>,
+    /// [`TargetSource::Auto`] found no band of known lines around the region to validate a source on (the
+    /// region and its band reach the mesh's border all round, touch non-manifold edges, or the band holds
+    /// no line), so it left the region as it is rather than run a source nothing checked, the baseline
+    /// included (on dents made in real parts that baseline made 6 of 10 regions worse).
+    pub unvalidated: bool,
 }
 
 /// How the predicted targets were made and how far the two predictions agreed ([`predict::Prediction`]).

@@ -70,6 +70,7 @@ pub fn resolve_targets(
 ) -> Result<(TargetSource, Option<PredictionReport>), FairingError> {
     prepared.fields.clear();
     prepared.choice = None;
+    prepared.unvalidated = false;
     // The arrays with runs through the region (with a target or not).
     let with_runs: Vec<bool> = (0..lights.len())
         .map(|k| prepared.targets.iter().any(|t| t.light == k) || prepared.untargeted.iter().any(|u| u.light == k))
@@ -81,8 +82,9 @@ pub fn resolve_targets(
             }
         }
         // Nothing to validate on (the band around the region cannot be hidden or holds no line, or the
-        // winner's targets cannot be built): no source can show it beats the baseline, so the run is the
-        // baseline. Its fill's lines are the preview.
+        // winner's targets cannot be built): no source, the baseline included, can show that it improves
+        // the region, so the run leaves it as it is (do no harm). The baseline's fill is the preview: what
+        // the app's "Use the baseline" would do.
         let baseline = predict::fill_targets(
             surface,
             &prepared.region,
@@ -94,6 +96,7 @@ pub fn resolve_targets(
             cancel,
         )?;
         prepared.fields = baseline.map(|(fields, _)| fields).unwrap_or_default();
+        prepared.unvalidated = true;
         return Ok((TargetSource::Baseline, None));
     }
     let prediction = if requested == TargetSource::Predicted && !lights.is_empty() {
