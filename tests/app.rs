@@ -857,3 +857,50 @@ fn features_are_shown_on_request_and_the_finder_can_skip_the_lines_near_them() {
         assert!(spot.vertices.iter().any(|&v| !mask[v as usize]), "a spot lies wholly on the features");
     }
 }
+
+/// A region that reaches the demo panel's border all round leaves no band of known lines to check a target
+/// source on: the region panel says so and offers the baseline and a larger region, Fair leaves the mesh as
+/// it is with a notice, and "Use the baseline" then fairs it with the bi-Laplacian (session 15: Auto used
+/// to run that baseline unasked, which on dents in real parts made most such regions worse).
+#[test]
+fn a_region_with_nothing_around_it_to_validate_on_is_left_as_it_is_until_the_baseline_is_asked_for() {
+    let mut h = harness();
+    ready(&mut h);
+    lasso_around_dent(&mut h, 0.3, Modifiers::NONE);
+    wait_for_preview(&mut h);
+    // Grown until the band around it would need rings the mesh does not have.
+    let vertex_count = h.state().document().expect("doc").surface.mesh().vertex_count();
+    while h.state().region().len() < vertex_count * 3 / 4 {
+        h.get_by_label("Grow").click();
+        h.step();
+    }
+    loop {
+        wait_for_preview(&mut h);
+        if h.state().preview().is_some_and(|p| p.unvalidated) {
+            break;
+        }
+        assert!(h.state().region().len() < vertex_count, "the whole mesh was taken before the band ran out");
+        h.get_by_label("Grow").click();
+        h.step();
+    }
+    h.step();
+    h.get_by_label("Use the baseline");
+    let before = positions(h.state());
+    h.state_mut().start_fair();
+    wait_for(&mut h, "the fairing", |a| !a.is_fairing());
+    assert_eq!(positions(h.state()), before, "the region was changed");
+    assert!(
+        h.state().notices().iter().any(|n| n.text.contains("nothing around the region")),
+        "{:?}",
+        h.state().notices()
+    );
+    wait_for(&mut h, "the preview after Fair", |a| a.preview().is_some_and(|p| p.unvalidated));
+    h.step();
+    h.get_by_label("Use the baseline").click();
+    h.step();
+    assert_eq!(h.state_mut().params_mut().method, sheen::core::fairing::Method::Bilaplacian);
+    wait_for_preview(&mut h);
+    h.state_mut().start_fair();
+    wait_for(&mut h, "the baseline", |a| !a.is_fairing());
+    assert_ne!(positions(h.state()), before, "the baseline did not run");
+}
