@@ -81,10 +81,7 @@ pub(crate) fn region_ui(
                          mesh's border or non-manifold edges all round, or no line crosses its surroundings): \
                          Fair leaves the region as it is. Use the baseline, or grow the region.",
                     );
-                    ui.horizontal(|ui| {
-                        use_baseline = ui.button("Use the baseline").clicked();
-                        grow = ui.button("Grow the region").clicked();
-                    });
+                    (use_baseline, grow) = baseline_or_larger_region(ui);
                 }
                 if let Some(choice) = p.choice.clone() {
                     validation_ui(ui, &choice);
@@ -103,10 +100,7 @@ pub(crate) fn region_ui(
                                  them: Fair leaves the region as it is rather than make it worse. Use the \
                                  baseline, or grow the region if the defect reaches past it.",
                         );
-                        ui.horizontal(|ui| {
-                            use_baseline = ui.button("Use the baseline").clicked();
-                            grow = ui.button("Grow the region").clicked();
-                        });
+                        (use_baseline, grow) = baseline_or_larger_region(ui);
                     }
                 }
                 if !p.untargeted.is_empty() {
@@ -136,6 +130,12 @@ pub(crate) fn region_ui(
         action = Some(RegionAction::Grow);
     }
     action
+}
+
+/// What the panel proposes where Fair would leave the region as it is: the baseline, or a larger region.
+/// Returns which of the two was clicked.
+fn baseline_or_larger_region(ui: &mut egui::Ui) -> (bool, bool) {
+    ui.horizontal(|ui| (ui.button("Use the baseline").clicked(), ui.button("Grow the region").clicked())).inner
 }
 
 /// Every candidate's validation error on the band around the region, the chosen one marked.
