@@ -555,8 +555,8 @@ fn a_dent_within_the_surface_roughness_is_left_as_it_is() {
 /// A region that reaches to two rings of the mesh's border all round leaves no band to validate on: the
 /// automatic choice then leaves the region as it is and says so (`unvalidated`); the baseline still runs
 /// where asked for (`--method bilaplacian`, the app's "Use the baseline"). Until session 15 Auto ran the
-/// baseline here; on dents made in real parts (`tests/real_meshes.rs`) that unchecked baseline made 6 of
-/// the 10 regions without a band worse than the input, as it happens not on this panel.
+/// baseline here; on dents made in real parts (`tests/real_meshes.rs`) that unchecked baseline made 7 of
+/// the 14 regions without a band worse than the input, as it happens not on this panel.
 #[test]
 fn auto_without_a_band_to_validate_on_leaves_the_region_as_it_is() {
     let case = dent_case(30, 1.0);

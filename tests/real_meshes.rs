@@ -100,34 +100,57 @@ fn new_folds(mesh: &Mesh, case: &Case) -> usize {
         .count()
 }
 
-/// Fairs `case` with the defaults and with a free border and checks the three guarantees on each.
-fn check(label: &str, case: &Case) {
+/// What one run broke of the three guarantees, if anything: `Err` with why.
+type Verdict = Result<(), String>;
+
+/// Fairs `case` with the defaults and with a free border and judges each run by the three guarantees.
+/// Panics where the dent does not move the lines or the fairing fails with an error.
+fn judge(label: &str, case: &Case) -> Vec<(Border, Verdict)> {
     let before = deviation(&case.dented, case);
     assert!(before > 0.01, "{label}: the dent moves the lines ({before:.4} spacings)");
     let surface = Surface::new(case.dented.clone());
+    let mut verdicts = Vec::new();
     for border in [Border::Fixed, Border::Free] {
         let params = FairingParams { border, ..FairingParams::default() };
         let out = fair(&surface, &case.region, &[case.light], &params, &mut |_| {}, &AtomicBool::new(false))
             .unwrap_or_else(|e| panic!("{label} {border:?}: {e}"));
-        for (v, (q, p)) in out.positions.iter().zip(case.dented.positions()).enumerate() {
-            assert!(
-                case.region.contains(v as u32) || q == p,
-                "{label} {border:?}: vertex {v} outside the region moved"
-            );
-        }
         let faired = Mesh::new(out.positions.clone(), case.dented.triangles().to_vec()).expect("mesh");
         let ratio = deviation(&faired, case) / before;
         let folds = new_folds(&faired, case);
         println!(
             "{label} {border:?}: {:?}, ratio {ratio:.4} of {before:.4} spacings, new folds {folds}, reversed {}, \
-             movable {}: {:?}",
+             movable {}, validated {}",
             out.report.params.target_source,
             out.report.reversed_faces,
             out.report.movable_vertices,
-            out.report.target_choice
+            out.report.target_choice.is_some()
         );
-        assert!(ratio <= 1.0 + 1e-9, "{label} {border:?}: the lines end {ratio:.4} of the input's deviation");
-        assert_eq!(folds, 0, "{label} {border:?}: faces folded that the input had not");
+        let moved = out
+            .positions
+            .iter()
+            .zip(case.dented.positions())
+            .enumerate()
+            .find(|(v, (q, p))| !case.region.contains(*v as u32) && q != p);
+        let verdict = if let Some((v, _)) = moved {
+            Err(format!("{label} {border:?}: vertex {v} outside the region moved"))
+        } else if ratio > 1.0 + 1e-9 {
+            Err(format!("{label} {border:?}: the lines end {ratio:.4} of the input's deviation"))
+        } else if folds > 0 {
+            Err(format!("{label} {border:?}: {folds} faces folded that the input had not"))
+        } else {
+            Ok(())
+        };
+        verdicts.push((border, verdict));
+    }
+    verdicts
+}
+
+/// [`judge`], failing on any broken guarantee.
+fn check(label: &str, case: &Case) {
+    for (_, verdict) in judge(label, case) {
+        if let Err(why) = verdict {
+            panic!("{why}");
+        }
     }
 }
 
@@ -188,4 +211,50 @@ fn real_parts_of_every_kind_are_never_made_worse() {
     ] {
         check(name, &dented(&dir, name, site, rings, amplitude));
     }
+}
+
+/// The sweep that decided session 15's rule for regions with nothing to validate on (BENCHMARKS.md, Real
+/// meshes, "Session 15"): 100 dents, 10 meshes × 5 seeded sites × 2 sizes, both borders (196 runs where the
+/// dent moves the lines). It is a study, run
+/// on request (`cargo test --release --test real_meshes -- --ignored --nocapture sweep`, a few minutes),
+/// and it holds the known failures to their count at that commit: a change that breaks a guarantee on more
+/// of these runs fails it.
+#[test]
+#[ignore = "a study of 200 fairing runs on real parts; run on request"]
+fn sweep_of_dents_in_real_parts_breaks_no_more_guarantees_than_known() {
+    let Some(dir) = mesh_dir() else { return };
+    let meshes = [
+        "fandisk.off",
+        "anchor.off",
+        "blade.off",
+        "mech-holes-shark.off",
+        "bullet.stl",
+        "flange.stl",
+        "helmet.obj",
+        "propeller-tip.obj",
+        "wigley-hull.stl",
+        "aneurysm.stl",
+    ];
+    let (mut runs, mut broken) = (0, Vec::new());
+    for name in meshes {
+        for k in 0..5usize {
+            let site = 7919 * 13 * (k + 1);
+            for (rings, amplitude) in [(5, 0.4), (9, 0.8)] {
+                let label = format!("{name} site {site}, {rings} rings, amplitude {amplitude}");
+                let verdicts = std::panic::catch_unwind(|| judge(&label, &dented(&dir, name, site, rings, amplitude)));
+                let Ok(verdicts) = verdicts else {
+                    // A dent too shallow to move the lines, or a fairing error (reported above).
+                    continue;
+                };
+                runs += verdicts.len();
+                broken.extend(verdicts.into_iter().filter_map(|(_, v)| v.err()));
+            }
+        }
+    }
+    println!("{runs} runs, {} broke a guarantee:", broken.len());
+    for why in &broken {
+        println!("  {why}");
+    }
+    assert!(runs >= 180, "only {runs} runs ran");
+    assert!(broken.len() <= 23, "{} runs broke a guarantee (23 at session 15)", broken.len());
 }

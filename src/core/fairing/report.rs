@@ -99,7 +99,7 @@ pub struct FairingReport {
     /// [`TargetSource::Auto`] found no band of known lines around the region to validate a source on (the
     /// region and its band reach the mesh's border all round, touch non-manifold edges, or the band holds
     /// no line), so it left the region as it is rather than run a source nothing checked, the baseline
-    /// included (on dents made in real parts that baseline made 6 of 10 regions worse).
+    /// included (on dents made in real parts that baseline made 7 of 14 regions worse).
     pub unvalidated: bool,
 }
 
