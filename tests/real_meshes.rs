@@ -175,7 +175,8 @@ fn a_smooth_open_part_is_never_made_worse() {
 /// the result guard takes as closer to the truth than the input (0.746² + 2·0.137² < 0.808²). It is not:
 /// the baseline leaves the lines 1.153 of the input's deviation from the clean blade's. A worst-case guard
 /// (d + 2e < c) leaves this region as it is, but changed no goal on the real-mesh benchmark's tune half
-/// and cost two on its check half (docs/experiments.md, session 15), so it was not kept.
+/// and on its check half lost two goals for one gained (docs/experiments.md, session 15), so it was not
+/// kept.
 #[test]
 #[ignore = "known failure: the result guard keeps a baseline that is worse than the input (docs/experiments.md)"]
 fn a_thin_blade_is_never_made_worse() {
