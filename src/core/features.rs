@@ -35,13 +35,15 @@ pub fn sharp_edges(mesh: &Mesh, topology: &Topology, degrees: f64) -> Vec<bool> 
             cross.normalize_or_zero()
         }
     };
+    // Each triangle's normal once, not once per edge.
+    let normals: Vec<glam::DVec3> = (0..mesh.triangles().len() as u32).map(normal).collect();
     (0..topology.edges().len())
         .map(|e| {
             let tris = topology.edge_triangles(e);
             if tris.len() != 2 {
                 return false;
             }
-            let (n0, n1) = (normal(tris[0]), normal(tris[1]));
+            let (n0, n1) = (normals[tris[0] as usize], normals[tris[1] as usize]);
             n0 != glam::DVec3::ZERO && n1 != glam::DVec3::ZERO && n0.dot(n1) < cos_limit
         })
         .collect()

@@ -29,9 +29,96 @@ pub fn is_measured(model: &HighlightModel, k: usize) -> bool {
 }
 
 /// The segments of one set of lines, by index, for nearest-segment queries.
+///
+/// Every measure asks, for each of thousands of nodes, for the nearest segment of its line, and a line
+/// over a 10k-vertex region has hundreds of segments: scanning them all was a tenth of a whole fairing.
+/// Each line's segments are kept in spatially coherent chunks with their bounding boxes, and a query
+/// reads only the chunks whose box is nearer than the best segment found so far. The answer is the same
+/// minimum over the same distances, to the bit.
 #[derive(Debug, Clone, Default)]
 pub struct LinesByIndex {
-    by_m: HashMap<i64, Vec<(DVec3, DVec3)>>,
+    by_m: HashMap<i64, Line>,
+}
+
+/// One line's segments, in chunks of at most [`CHUNK`] with their bounding boxes.
+#[derive(Debug, Clone, Default)]
+struct Line {
+    segments: Vec<(DVec3, DVec3)>,
+    /// Per chunk: the box's corners and the chunk's first segment (the next chunk's first ends it).
+    chunks: Vec<(DVec3, DVec3, usize)>,
+}
+
+/// Segments per chunk of a [`Line`].
+const CHUNK: usize = 8;
+
+impl Line {
+    /// Sorts the segments along a Morton curve of their midpoints, so that each chunk is compact, and
+    /// boxes the chunks.
+    fn build(mut segments: Vec<(DVec3, DVec3)>) -> Self {
+        let (lo, hi) = segments
+            .iter()
+            .fold((DVec3::INFINITY, DVec3::NEG_INFINITY), |(lo, hi), &(a, b)| (lo.min(a).min(b), hi.max(a).max(b)));
+        let scale = (hi - lo).max(DVec3::splat(f64::MIN_POSITIVE));
+        let key = |&(a, b): &(DVec3, DVec3)| {
+            let q = (((a + b) * 0.5 - lo) / scale * 1023.0).clamp(DVec3::ZERO, DVec3::splat(1023.0));
+            morton(q.x as u32, q.y as u32, q.z as u32)
+        };
+        segments.sort_by_cached_key(key);
+        let chunks = segments
+            .chunks(CHUNK)
+            .enumerate()
+            .map(|(c, chunk)| {
+                let (lo, hi) = chunk.iter().fold((DVec3::INFINITY, DVec3::NEG_INFINITY), |(lo, hi), &(a, b)| {
+                    (lo.min(a).min(b), hi.max(a).max(b))
+                });
+                (lo, hi, c * CHUNK)
+            })
+            .collect();
+        Self { segments, chunks }
+    }
+
+    /// The nearest of chunk `c`'s segments to `p`.
+    fn chunk_distance(&self, c: usize, p: DVec3) -> f64 {
+        let start = self.chunks[c].2;
+        let end = (start + CHUNK).min(self.segments.len());
+        self.segments[start..end].iter().map(|&(a, b)| point_segment_distance(p, a, b)).fold(f64::INFINITY, f64::min)
+    }
+
+    /// A lower bound of chunk `c`'s distance to `p`: the distance to its box, shrunk by a hair so that
+    /// rounding can never prune the chunk holding the minimum.
+    fn chunk_bound(&self, c: usize, p: DVec3) -> f64 {
+        let (lo, hi, _) = self.chunks[c];
+        let outside = (lo - p).max(p - hi).max(DVec3::ZERO);
+        outside.length() * (1.0 - 1e-9)
+    }
+
+    /// The distance from `p` to the nearest segment.
+    fn distance(&self, p: DVec3) -> f64 {
+        let Some(first) =
+            (0..self.chunks.len()).min_by(|&a, &b| self.chunk_bound(a, p).total_cmp(&self.chunk_bound(b, p)))
+        else {
+            return f64::INFINITY;
+        };
+        let mut best = self.chunk_distance(first, p);
+        for c in 0..self.chunks.len() {
+            if c != first && self.chunk_bound(c, p) <= best {
+                best = best.min(self.chunk_distance(c, p));
+            }
+        }
+        best
+    }
+}
+
+/// The Morton code of a point on a 1024³ grid.
+fn morton(x: u32, y: u32, z: u32) -> u32 {
+    let spread = |v: u32| {
+        let mut v = v & 0x3ff;
+        v = (v | (v << 16)) & 0x030000ff;
+        v = (v | (v << 8)) & 0x0300f00f;
+        v = (v | (v << 4)) & 0x030c30c3;
+        (v | (v << 2)) & 0x09249249
+    };
+    spread(x) | (spread(y) << 1) | (spread(z) << 2)
 }
 
 impl LinesByIndex {
@@ -46,13 +133,12 @@ impl LinesByIndex {
             let b = model.nodes[s.nodes[1] as usize].position;
             by_m.entry(s.m).or_default().push((a, b));
         }
-        Self { by_m }
+        Self { by_m: by_m.into_iter().map(|(m, segments)| (m, Line::build(segments))).collect() }
     }
 
     /// Distance from `p` to the nearest segment of line `m`; `None` where there is no line `m`.
     pub fn distance(&self, p: DVec3, m: i64) -> Option<f64> {
-        let segments = self.by_m.get(&m)?;
-        let d = segments.iter().map(|&(a, b)| point_segment_distance(p, a, b)).fold(f64::INFINITY, f64::min);
+        let d = self.by_m.get(&m)?.distance(p);
         d.is_finite().then_some(d)
     }
 }
@@ -143,5 +229,38 @@ mod tests {
         assert!(small > 1e-4, "{small}");
         assert!(large > 2.0 * small, "{large} against {small}");
         assert_eq!(index.distance(DVec3::ZERO, i64::MAX), None);
+    }
+
+    /// The chunked search answers what scanning every segment answers, to the bit: on wandering lines of
+    /// a few to a few thousand segments, for points near them, far from them and on them.
+    #[test]
+    fn the_chunked_search_finds_the_same_nearest_segment_as_a_full_scan() {
+        let mut rng = shapes::SplitMix(17);
+        for (lines, length) in [(1usize, 1usize), (3, 7), (5, 60), (2, 3000)] {
+            let mut by_m: HashMap<i64, Vec<(DVec3, DVec3)>> = HashMap::new();
+            for m in 0..lines as i64 {
+                let mut at = DVec3::new(rng.next_f64(), rng.next_f64(), rng.next_f64());
+                for _ in 0..length {
+                    let step = DVec3::new(rng.next_f64() - 0.5, rng.next_f64() - 0.5, 0.1 * (rng.next_f64() - 0.5));
+                    let next = at + step * 0.05;
+                    by_m.entry(m).or_default().push((at, next));
+                    at = next;
+                }
+            }
+            let index = LinesByIndex { by_m: by_m.iter().map(|(&m, s)| (m, Line::build(s.clone()))).collect() };
+            for q in 0..400 {
+                let m = (q % lines) as i64;
+                let segments = &by_m[&m];
+                let p = match q % 3 {
+                    // On a segment's end, near the lines, or far off.
+                    0 => segments[q % segments.len()].1,
+                    1 => DVec3::new(rng.next_f64(), rng.next_f64(), rng.next_f64()),
+                    _ => DVec3::new(rng.next_f64(), rng.next_f64(), rng.next_f64()) * 50.0 - DVec3::splat(25.0),
+                };
+                let scan = segments.iter().map(|&(a, b)| point_segment_distance(p, a, b)).fold(f64::INFINITY, f64::min);
+                let found = index.distance(p, m).expect("a line");
+                assert_eq!(found.to_bits(), scan.to_bits(), "line {m} of {length} segments, point {p:?}");
+            }
+        }
     }
 }
