@@ -288,8 +288,8 @@ fn auto_targets_predict_on_smooth_panels_and_along_the_fender_ridge() {
         let (mode, choice, auto_error) = chosen(name, TargetSource::Auto, Method::Highlight);
         assert_eq!(mode, TargetSource::Predicted, "{name}: {choice:?}");
         let choice = choice.expect("a validated choice");
-        // Every candidate was scored on the hidden band, and the chosen one scored best but for the baseline's
-        // handicap (it must win by a factor, see choice::BASELINE_ADVANTAGE).
+        // Every candidate was scored on the hidden band, and the chosen one scored best, or second to the
+        // baseline's fill where the defect reaches the fixed rings it rests on (choice::tail_of_baseline).
         assert!(choice.candidates.len() >= 5, "{name}: {choice:?}");
         assert!(
             !choice.do_no_harm && choice.change.is_some_and(|c| c > 3.0 * choice.validation_error),
@@ -725,8 +725,7 @@ fn ogh_curves_that_reach_few_of_the_regions_lines_are_not_followed() {
     assert_eq!(ogh_coverage(&prepared.patch, &models, &prepared.targets, &[false]), None, "no array with runs");
     assert!(some < all && MIN_COVERAGE > 0.0);
 
-    // Struck out, the OGH curves give way to the best other candidate, the baseline's fill only where it
-    // wins by BASELINE_ADVANTAGE with fixed rings.
+    // Struck out, the OGH curves give way to the best other candidate.
     let scored = |candidate: Candidate, error: f64| CandidateScore {
         candidate,
         name: candidate.name(),
@@ -746,14 +745,40 @@ fn ogh_curves_that_reach_few_of_the_regions_lines_are_not_followed() {
         baseline_error: None,
         fell_back_to_baseline: false,
         ogh_coverage: Some(0.03),
+        tail: None,
     };
-    let mut free = choice.clone();
-    assert!(choice.choose_excluding(&[Candidate::Ogh], Border::Fixed));
-    assert_eq!((choice.chosen, choice.validation_error), (fill(4), 0.05), "0.03 is not twice as good as 0.05");
+    assert!(choice.choose_excluding(&[Candidate::Ogh]));
+    assert_eq!((choice.chosen, choice.validation_error), (fill(0), 0.03));
     assert_eq!(choice.candidates[2].validation_error, Some(0.001), "the curves' score stays in the report");
-    assert!(free.choose_excluding(&[Candidate::Ogh], Border::Free));
-    assert_eq!((free.chosen, free.validation_error), (fill(0), 0.03));
-    assert!(free.choose_excluding(&[Candidate::Ogh, fill(0)], Border::Free));
-    assert_eq!(free.chosen, fill(4));
-    assert!(!free.choose_excluding(&[Candidate::Ogh, fill(0), fill(4)], Border::Free), "nothing left to choose");
+    assert!(choice.choose_excluding(&[Candidate::Ogh, fill(0)]));
+    assert_eq!(choice.chosen, fill(4));
+    assert!(!choice.choose_excluding(&[Candidate::Ogh, fill(0), fill(4)]), "nothing left to choose");
+}
+
+/// Regression (session 16): with the region's outer rings fixed, the baseline's fill rests on them, and
+/// where the defect reaches into them the validation cannot tell: every candidate predicts the hidden band
+/// from clean rings. On the built-in panel the baseline's fill validates best and fills the region at 0.25
+/// of the input, three times the margin fill's error; a factor of 2 the baseline had to win by (set on
+/// these panels) kept it out. Now the best fill from a margin is measured on the fixed rings: it moves their
+/// lines by more than its error explains, so the dent reaches them, and the baseline is not chosen. On
+/// fresh coarse panels that no constant was set on (BENCHMARKS.md, session 16) the factor had let the
+/// baseline through at 0.19–0.22 of the input, where the margin fill gives 0.08.
+#[test]
+fn the_baseline_is_not_chosen_where_the_defect_reaches_the_fixed_rings_it_rests_on() {
+    use sheen::core::fairing::choice::Candidate;
+    let (ratio, report) = builtin_ratio("panel-gauss", &FairingParams::default());
+    let choice = report.target_choice.expect("validated");
+    let best = choice
+        .candidates
+        .iter()
+        .filter_map(|s| s.validation_error.map(|e| (e, s.candidate)))
+        .min_by(|a, b| a.0.total_cmp(&b.0))
+        .expect("scores");
+    assert!(best.1.is_baseline(), "the baseline's fill validated best: {choice:?}");
+    let (tail, error) = choice.tail.expect("the fixed rings were measured");
+    assert!(tail * tail > 2.0 * error * error, "tail {tail} against error {error}");
+    assert!(matches!(choice.chosen, Candidate::Fill { margin, .. } if margin > 0), "{choice:?}");
+    let baseline = FairingParams { method: Method::Bilaplacian, ..FairingParams::default() };
+    let (baseline_ratio, _) = builtin_ratio("panel-gauss", &baseline);
+    assert!(ratio < 0.5 * baseline_ratio, "{ratio} against the baseline's {baseline_ratio}");
 }

@@ -220,6 +220,16 @@ pub fn run(args: FairArgs) -> Result<(), CliError> {
                 choice.chosen.name()
             );
         }
+        if let Some((tail, tail_error)) =
+            choice.tail.filter(|&(t, e)| crate::core::fairing::choice::improves(t, e, 0.0))
+        {
+            eprintln!(
+                "sheen: the baseline's fill predicted the lines around the region best, but the defect reaches the \
+                 region's fixed outer rings that it rests on (the best fill from a margin moves their lines by \
+                 {tail:.4} spacings, its error {tail_error:.4}): {} was used",
+                choice.chosen.name()
+            );
+        }
         if choice.do_no_harm && choice.result_error.is_none() {
             eprintln!(
                 "sheen: warning: the best target source ({}) predicts the lines around the region to {error:.4} \

@@ -163,6 +163,16 @@ fn validation_ui(ui: &mut egui::Ui, choice: &crate::core::fairing::choice::Targe
                     100.0 * coverage
                 ));
             }
+            if let Some((tail, error)) = choice.tail {
+                ui.label(format!(
+                    "the best fill from a margin moves the fixed rings' lines by {tail:.4} s (its validation {error:.4} s)"
+                ));
+                ui.label(if improves(tail, error, 0.0) {
+                    "the defect reaches the fixed rings the baseline's fill rests on: the baseline was not chosen"
+                } else {
+                    "the fixed rings the baseline's fill rests on look clean"
+                });
+            }
             if let Some(change) = choice.change {
                 ui.label(format!("the chosen source moves the region's lines by {change:.4} s"));
                 ui.label(if improves(change, choice.validation_error, 0.0) {

@@ -31,7 +31,7 @@ use super::energy::TargetSource;
 use super::line_distance::{add_distances, LinesByIndex, Rms};
 use super::patch::{target_rings, Patch, PATCH_RINGS};
 use super::predict::{band_anisotropy, grow_rings_for, predicted_positions};
-use super::region::{distance_to_outside, movable_off_features, rings_from, Border, Region};
+use super::region::{distance_to_outside, movable_off_features, rings_from, Region};
 use super::targets::{build_targets, match_run, node_places, RunTarget};
 use super::FairingError;
 use crate::core::highlight::{extract, extract_field, HighlightField, HighlightModel, NodeSite};
@@ -45,14 +45,6 @@ pub const HIDDEN_RINGS: u32 = 2;
 /// Rings beyond the band hidden as well: every fill keeps the outer two rings of what it fills fixed
 /// (method.md §2), so hiding them too lets the band itself be predicted, by every candidate alike.
 pub const KEPT_RINGS: u32 = 2;
-
-/// How many times better than every other candidate the baseline's own fill must predict the band to be
-/// chosen when the region's outer rings stay fixed. The validation cannot see one of the baseline's
-/// weaknesses there: its data are the region's own outer rings, where a defect's tail still lies, while the
-/// band is predicted from clean rings further out for every candidate. Fills from a margin skip the tail; so
-/// where they predict about as well, they win. With a free border the baseline's data lie outside the
-/// region, like every other candidate's, and the plain smallest error decides.
-pub const BASELINE_ADVANTAGE: f64 = 2.0;
 
 /// A candidate must predict at least this fraction of the band's nodes to be compared (a fill whose normals
 /// turn to the other side of the light plane there has no lines to compare), and the OGH curves must reach
@@ -141,15 +133,20 @@ pub struct TargetChoice {
     /// validated best: below [`MIN_COVERAGE`] the next candidate was chosen instead
     /// ([`TargetChoice::choose_excluding`]).
     pub ogh_coverage: Option<f64>,
+    /// With fixed rings, where the baseline's fill validated best: how far the best fill from a margin
+    /// moves the lines of the region's fixed outer rings, the baseline's own data ([`tail_of_baseline`]),
+    /// and that fill's validation error, in spacings. Where the change exceeds √2 times the error
+    /// ([`improves`]), the defect reaches into those rings, and the baseline was not chosen.
+    pub tail: Option<(f64, f64)>,
 }
 
 impl TargetChoice {
     /// Chooses again among the candidates other than `excluded`, as [`validate`] would have chosen without
     /// them (their scores stay in the report); `false` where no other candidate is left.
-    pub fn choose_excluding(&mut self, excluded: &[Candidate], border: Border) -> bool {
+    pub fn choose_excluding(&mut self, excluded: &[Candidate]) -> bool {
         let others: Vec<CandidateScore> =
             self.candidates.iter().filter(|s| !excluded.contains(&s.candidate)).cloned().collect();
-        match pick(&others, border == Border::Fixed) {
+        match pick(&others) {
             Some((error, chosen)) => {
                 self.chosen = chosen;
                 self.validation_error = error;
@@ -182,7 +179,6 @@ pub fn validate(
     lights: &[LightArray],
     with_runs: &[bool],
     mean_edge_length: f64,
-    border: Border,
     cancel: &AtomicBool,
 ) -> Result<Option<Validation>, FairingError> {
     let topology = surface.topology();
@@ -274,7 +270,7 @@ pub fn validate(
     if cancel.load(std::sync::atomic::Ordering::Relaxed) {
         return Err(FairingError::Cancelled);
     }
-    let Some((validation_error, chosen)) = pick(&scores, border == Border::Fixed) else { return Ok(None) };
+    let Some((validation_error, chosen)) = pick(&scores) else { return Ok(None) };
     Ok(Some(Validation {
         choice: TargetChoice {
             candidates: scores,
@@ -288,6 +284,7 @@ pub fn validate(
             baseline_error: None,
             fell_back_to_baseline: false,
             ogh_coverage: None,
+            tail: None,
         },
         anisotropy,
     }))
@@ -303,22 +300,47 @@ pub struct Validation {
     pub anisotropy: Anisotropy,
 }
 
-/// The candidate with the smallest validation error, except that the baseline's fill must predict the band
-/// [`BASELINE_ADVANTAGE`] times better than the best other candidate to be chosen (`fixed_border`).
-fn pick(scores: &[CandidateScore], fixed_border: bool) -> Option<(f64, Candidate)> {
-    let advantage = if fixed_border { BASELINE_ADVANTAGE } else { 1.0 };
-    let best = |baseline: bool| {
-        scores
-            .iter()
-            .filter(|s| s.candidate.is_baseline() == baseline)
-            .filter_map(|s| s.validation_error.map(|e| (e, s.candidate)))
-            .min_by(|a, b| a.0.total_cmp(&b.0))
-    };
-    match (best(false), best(true)) {
-        (Some(other), Some(base)) if base.0 * advantage < other.0 => Some(base),
-        (Some(other), _) => Some(other),
-        (None, base) => base,
-    }
+/// The candidate with the smallest validation error.
+fn pick(scores: &[CandidateScore]) -> Option<(f64, Candidate)> {
+    scores.iter().filter_map(|s| s.validation_error.map(|e| (e, s.candidate))).min_by(|a, b| a.0.total_cmp(&b.0))
+}
+
+/// Where the baseline's fill validated best with the region's outer rings fixed: how far the best fill
+/// from a margin moves the lines of those rings ([`tail_change`]), and that fill's validation error; `None`
+/// where no fill from a margin validated or could be made.
+///
+/// The validation cannot see the baseline's one weakness there: its data are the region's own fixed outer
+/// rings, where a defect's tail may lie, while in the validation every candidate predicts the band from
+/// clean rings further out. A fill from a margin predicts the fixed rings like the rest of the region; where
+/// it moves their lines by more than its own error can explain, the defect reaches into the baseline's data.
+/// This replaced a factor by which the baseline had to validate better than the other candidates (2,
+/// set on the built-in panels), with the same choices on every benchmark case.
+#[allow(clippy::too_many_arguments)]
+pub fn tail_of_baseline(
+    surface: &Surface,
+    region: &Region,
+    patch: &Patch,
+    choice: &TargetChoice,
+    anisotropy: Anisotropy,
+    models: &[HighlightModel],
+    lights: &[LightArray],
+    with_runs: &[bool],
+    cancel: &AtomicBool,
+) -> Result<Option<(f64, f64)>, FairingError> {
+    let best_margin = choice
+        .candidates
+        .iter()
+        .filter_map(|s| match (s.candidate, s.validation_error) {
+            (Candidate::Fill { margin, anisotropic }, Some(e)) if margin > 0 => Some((e, margin, anisotropic)),
+            _ => None,
+        })
+        .min_by(|a, b| a.0.total_cmp(&b.0));
+    let Some((error, margin, anisotropic)) = best_margin else { return Ok(None) };
+    let a = if anisotropic { anisotropy } else { Anisotropy::ISOTROPIC };
+    let Some(predicted) = predicted_positions(surface, region, patch, margin, a, cancel)? else { return Ok(None) };
+    let with = |k: usize| with_runs.get(k).copied().unwrap_or(false);
+    let lines = surface_lines(patch, &predicted, lights, with);
+    Ok(tail_change(patch, models, &lines, lights).map(|tail| (tail, error)))
 }
 
 fn score(candidate: Candidate, error: Option<(f64, usize)>, total: usize) -> CandidateScore {
@@ -466,7 +488,37 @@ pub fn lines_change(
 ) -> Option<f64> {
     let topology = patch.surface.topology();
     let region = &patch.region;
-    let inside = |site: NodeSite| region.contains_site(site, topology);
+    lines_change_where(models, lines, lights, |site| region.contains_site(site, topology))
+}
+
+/// [`lines_change`] over the nodes of the region's fixed outer rings only: those on an edge of the
+/// region with an end that does not move. With fixed rings these are the baseline's data; a fill from a
+/// margin predicts them like the rest, so its change there shows whether the defect reaches into them.
+pub fn tail_change(
+    patch: &Patch,
+    models: &[HighlightModel],
+    lines: &[Option<HighlightModel>],
+    lights: &[LightArray],
+) -> Option<f64> {
+    let topology = patch.surface.topology();
+    let region = &patch.region;
+    let fixed = |v: u32| region.contains(v) && !patch.is_movable(v);
+    lines_change_where(models, lines, lights, |site| {
+        region.contains_site(site, topology)
+            && match site {
+                NodeSite::Vertex(v) => fixed(v),
+                NodeSite::Edge(e) => topology.edges()[e as usize].iter().any(|&v| fixed(v)),
+            }
+    })
+}
+
+/// RMS distance, both ways, between `models` and `lines` over the nodes `select` keeps.
+fn lines_change_where(
+    models: &[HighlightModel],
+    lines: &[Option<HighlightModel>],
+    lights: &[LightArray],
+    inside: impl Fn(NodeSite) -> bool + Copy,
+) -> Option<f64> {
     let mut rms = Rms::default();
     for (k, light) in lights.iter().enumerate() {
         let (Some(model), Some(Some(other))) = (models.get(k), lines.get(k)) else { continue };

@@ -157,7 +157,6 @@ fn choose_by_validation(
         lights,
         with_runs,
         prepared.mean_edge_length,
-        prepared.border,
         cancel,
     )?
     else {
@@ -167,12 +166,27 @@ fn choose_by_validation(
     let patch = &prepared.patch;
     let models: Vec<crate::core::highlight::HighlightModel> =
         lights.iter().map(|l| patch.surface.highlight_lines(l).unwrap_or_default()).collect();
+    if prepared.border == region::Border::Fixed && choice.chosen.is_baseline() {
+        // The baseline's data are the region's own fixed rings, which the validation cannot judge.
+        choice.tail = choice::tail_of_baseline(
+            surface,
+            &prepared.region,
+            patch,
+            &choice,
+            validation.anisotropy,
+            &models,
+            lights,
+            with_runs,
+            cancel,
+        )?;
+        if choice.tail.is_some_and(|(tail, error)| choice::improves(tail, error, 0.0)) {
+            choice.choose_excluding(&[choice.chosen]);
+        }
+    }
     if choice.chosen == Candidate::Ogh {
         // The OGH curves are followed only where they reach most of the region's lines.
         choice.ogh_coverage = choice::ogh_coverage(patch, &models, &prepared.targets, with_runs);
-        if choice.ogh_coverage.is_none_or(|c| c < choice::MIN_COVERAGE)
-            && !choice.choose_excluding(&[Candidate::Ogh], prepared.border)
-        {
+        if choice.ogh_coverage.is_none_or(|c| c < choice::MIN_COVERAGE) && !choice.choose_excluding(&[Candidate::Ogh]) {
             return Ok(None);
         }
     }
