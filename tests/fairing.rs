@@ -753,15 +753,24 @@ fn ogh_curves_that_reach_few_of_the_regions_lines_are_not_followed() {
     assert!(choice.choose_excluding(&[Candidate::Ogh, fill(0)]));
     assert_eq!(choice.chosen, fill(4));
     assert!(!choice.choose_excluding(&[Candidate::Ogh, fill(0), fill(4)]), "nothing left to choose");
+
+    // Regression (session 17): on a small part no margin can be grown, the fills from a margin are the
+    // baseline's own fill and validate to the same bit; the first listed, the baseline's, is named (the
+    // factor the baseline had to win by gave such ties to the margin fill: on the real
+    // anchor-thin-triangles case with a free border that run ended at 2.3 of the input, where the
+    // baseline's change is within its error and the region is left as it is).
+    choice.candidates = vec![scored(fill(0), 0.27), scored(fill(4), 0.27), scored(Candidate::Ogh, 0.5)];
+    assert!(choice.choose_excluding(&[]));
+    assert_eq!(choice.chosen, fill(0), "an exact tie goes to the first listed");
 }
 
-/// Regression (session 16): with the region's outer rings fixed, the baseline's fill rests on them, and
+/// Regression (session 17): with the region's outer rings fixed, the baseline's fill rests on them, and
 /// where the defect reaches into them the validation cannot tell: every candidate predicts the hidden band
 /// from clean rings. On the built-in panel the baseline's fill validates best and fills the region at 0.25
 /// of the input, three times the margin fill's error; a factor of 2 the baseline had to win by (set on
 /// these panels) kept it out. Now the best fill from a margin is measured on the fixed rings: it moves their
 /// lines by more than its error explains, so the dent reaches them, and the baseline is not chosen. On
-/// fresh coarse panels that no constant was set on (BENCHMARKS.md, session 16) the factor had let the
+/// fresh coarse panels that no constant was set on (BENCHMARKS.md, session 17) the factor had let the
 /// baseline through at 0.19–0.22 of the input, where the margin fill gives 0.08.
 #[test]
 fn the_baseline_is_not_chosen_where_the_defect_reaches_the_fixed_rings_it_rests_on() {

@@ -106,7 +106,9 @@ pub struct CandidateScore {
 pub struct TargetChoice {
     /// Every candidate, in the order tried.
     pub candidates: Vec<CandidateScore>,
-    /// The candidate with the smallest validation error.
+    /// The candidate with the smallest validation error; of candidates that tie exactly, the first listed
+    /// (the baseline's fill comes first: where no margin can be grown around the region, as on a small part,
+    /// the fills from a margin are the baseline's own fill, and the simplest source is the one named).
     pub chosen: Candidate,
     /// Its validation error (spacings).
     pub validation_error: f64,
@@ -314,7 +316,7 @@ fn pick(scores: &[CandidateScore]) -> Option<(f64, Candidate)> {
 /// clean rings further out. A fill from a margin predicts the fixed rings like the rest of the region; where
 /// it moves their lines by more than its own error can explain, the defect reaches into the baseline's data.
 /// This replaced a factor by which the baseline had to validate better than the other candidates (2,
-/// set on the built-in panels), with the same choices on every benchmark case.
+/// set on the built-in panels); BENCHMARKS.md (Real meshes, Session 17) compares the two.
 #[allow(clippy::too_many_arguments)]
 pub fn tail_of_baseline(
     surface: &Surface,
