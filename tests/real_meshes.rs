@@ -218,8 +218,9 @@ fn real_parts_of_every_kind_are_never_made_worse() {
 /// meshes, "Session 15"): 100 dents, 10 meshes × 5 seeded sites × 2 sizes, both borders (196 runs where the
 /// dent moves the lines). It is a study, run
 /// on request (`cargo test --release --test real_meshes -- --ignored --nocapture sweep`, a few minutes),
-/// and it holds the known failures to their count at that commit: a change that breaks a guarantee on more
-/// of these runs fails it.
+/// and it holds the known failures to their count at the last change that lowered it (session 17's choice
+/// of the baseline by its fixed rings: 23 → 20): a change that breaks a guarantee on more of these runs
+/// fails it.
 #[test]
 #[ignore = "a study of 200 fairing runs on real parts; run on request"]
 fn sweep_of_dents_in_real_parts_breaks_no_more_guarantees_than_known() {
@@ -257,5 +258,5 @@ fn sweep_of_dents_in_real_parts_breaks_no_more_guarantees_than_known() {
         println!("  {why}");
     }
     assert!(runs >= 180, "only {runs} runs ran");
-    assert!(broken.len() <= 23, "{} runs broke a guarantee (23 at session 15)", broken.len());
+    assert!(broken.len() <= 20, "{} runs broke a guarantee (23 at session 15, 20 at session 17)", broken.len());
 }
