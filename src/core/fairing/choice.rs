@@ -514,7 +514,7 @@ pub fn tail_change(
     })
 }
 
-/// RMS distance, both ways, between `models` and `lines` over the nodes `select` keeps.
+/// RMS distance, both ways, between `models` and `lines` over the nodes `inside` keeps.
 fn lines_change_where(
     models: &[HighlightModel],
     lines: &[Option<HighlightModel>],
