@@ -73,6 +73,44 @@ CASES = [
     ('wigley-deep', 'wigley-hull.stl', 'check', 132, 'smooth', 10, 'gauss', 1.0, 10),
 ]
 
+# Each case's amplitude, as the measurement below gave it on 2026-12-18 (session 17; numpy 2.4.6, scipy 1.17.1,
+# ../shared/tools/hleval.py of that day). The measurement depends on hleval.py's numerics: regenerated on
+# another machine, 9 of the 31 cases came out with another amplitude than earlier sessions' had. The cases
+# of BENCHMARKS.md from session 17 on are these; --remeasure scales them afresh.
+AMPLITUDES = {
+    'anchor-crease': 0.002519590129478436,
+    'anchor-thin-triangles': 0.017814130442376917,
+    'aneurysm-end': 0.16204136070131214,
+    'aneurysm-vessel': 0.014248822010794299,
+    'armadillo-leg': 0.024289434349572005,
+    'blade-edge': 0.0034407522976902553,
+    'blade-face': 0.013267215884062128,
+    'blade-scratch': 0.005335671505683344,
+    'bullet-body': 0.0008122595387498044,
+    'bullet-nose': 0.002522557005769125,
+    'bullet-scratch': 0.0005595423056605519,
+    'bunny-back': 0.0017570319797488708,
+    'bunny-large': 0.000373168834185495,
+    'fandisk-crease': 0.004045681365979884,
+    'fandisk-face': 0.004857410998089803,
+    'fandisk-shallow': 0.0007522468164698303,
+    'flange-crease': 0.00036395969697782606,
+    'flange-face': 0.0001522990049452605,
+    'helmet-cap': 3.136550042938435e-05,
+    'helmet-deep': 0.0002096955563077619,
+    'helmet-rim': 9.779485138030779e-05,
+    'hull-bow': 0.014210566331952217,
+    'hull-large': 0.1437706313416362,
+    'hull-shallow': 0.0038127945980629316,
+    'hull-side': 0.004802343062224918,
+    'propeller-face': 0.00025363717558380387,
+    'propeller-shallow': 2.011665132775693e-06,
+    'shark-face': 0.15942792452488153,
+    'shark-hole': 0.0013390870709623394,
+    'wigley-deep': 0.004561478192530203,
+    'wigley-side': 0.006600857271905176,
+}
+
 SHARP_DEGREES = 40.0
 # Lines of the light array across a region.
 LINES_ACROSS = 12.0
@@ -213,7 +251,7 @@ def pick_site(V, F, G, mean_edge, kind, radius, rng, N):
     return int(rng.choice(cand))
 
 
-def make_case(spec, mesh_dir, out_dir, sources):
+def make_case(spec, mesh_dir, out_dir, sources, remeasure=False):
     name, mesh_name, split, seed, kind, radius, defect, target_rms, tilt = spec
     rng = np.random.default_rng(seed)
     V, F = load(os.path.join(mesh_dir, mesh_name))
@@ -276,19 +314,23 @@ def make_case(spec, mesh_dir, out_dir, sources):
         json.dump(light, fh)
     # Amplitude: measured at a small first guess, where the line displacement is linear in it, and scaled
     # to target_rms (one evaluation per case; `measured_rms_spacings` is the figure at the small guess,
-    # scaled the same way, so it is an estimate; the benchmark reports the defective input's own value).
-    amplitude = 0.002 * reach
-    write_obj(os.path.join(case_dir, 'dented.obj'), V + (amplitude * profile)[:, None] * N, F)
-    measured = input_rms(case_dir)
-    if measured:
-        amplitude *= target_rms / measured
-        measured = target_rms
+    # scaled the same way, so it is an estimate; the benchmark reports the defective input's own value), or
+    # taken from AMPLITUDES, so that a regeneration gives the same cases.
+    if name in AMPLITUDES and not remeasure:
+        amplitude, measured, amplitude_source = AMPLITUDES[name], target_rms, 'pinned'
+    else:
+        amplitude, amplitude_source = 0.002 * reach, 'measured'
         write_obj(os.path.join(case_dir, 'dented.obj'), V + (amplitude * profile)[:, None] * N, F)
+        measured = input_rms(case_dir)
+        if measured:
+            amplitude *= target_rms / measured
+            measured = target_rms
+    write_obj(os.path.join(case_dir, 'dented.obj'), V + (amplitude * profile)[:, None] * N, F)
     src = sources.get(mesh_name, {})
     meta = {'case': name, 'mesh': mesh_name, 'package': src.get('package'), 'version': src.get('version'),
             'path_in_package': src.get('path'), 'split': split, 'seed': seed, 'site_kind': kind, 'site': site,
             'region_radius_edges': radius, 'region_vertices': int(len(region)), 'defect': defect,
-            'amplitude': amplitude, 'target_rms_spacings': target_rms, 'measured_rms_spacings': measured,
+            'amplitude': amplitude, 'amplitude_source': amplitude_source, 'target_rms_spacings': target_rms, 'measured_rms_spacings': measured,
             'tilt_degrees': tilt, 'vertices': int(len(V)), 'triangles': int(len(F)), 'mean_edge': mean_edge}
     with open(os.path.join(case_dir, 'meta.json'), 'w') as fh:
         json.dump(meta, fh, indent=1)
@@ -317,6 +359,8 @@ def main():
     ap.add_argument('mesh_dir')
     ap.add_argument('out_dir')
     ap.add_argument('--only', nargs='*')
+    ap.add_argument('--remeasure', action='store_true',
+                    help="scale each defect afresh with hleval.py instead of using the pinned AMPLITUDES")
     args = ap.parse_args()
     sources = {}
     tsv = os.path.join(args.mesh_dir, 'SOURCES.tsv')
@@ -329,7 +373,7 @@ def main():
     for spec in CASES:
         if args.only and spec[0] not in args.only:
             continue
-        make_case(spec, args.mesh_dir, args.out_dir, sources)
+        make_case(spec, args.mesh_dir, args.out_dir, sources, args.remeasure)
 
 
 if __name__ == '__main__':
