@@ -307,6 +307,21 @@ fn pick(scores: &[CandidateScore]) -> Option<(f64, Candidate)> {
     scores.iter().filter_map(|s| s.validation_error.map(|e| (e, s.candidate))).min_by(|a, b| a.0.total_cmp(&b.0))
 }
 
+/// What [`tail_of_baseline`] measured, with the fill it made, so that a run that then chooses that fill
+/// need not make it again.
+pub struct BaselineTail {
+    /// How far the fill moves the lines of the region's fixed outer rings ([`tail_change`]), in spacings.
+    pub change: f64,
+    /// The fill's validation error, in spacings.
+    pub error: f64,
+    /// The fill measured: the best fill from a margin.
+    pub fill: Candidate,
+    /// The patch's positions on that fill.
+    pub predicted: Vec<DVec3>,
+    /// Its lines, as [`surface_lines`] draws them for the arrays with runs.
+    pub lines: Vec<Option<HighlightModel>>,
+}
+
 /// Where the baseline's fill validated best with the region's outer rings fixed: how far the best fill
 /// from a margin moves the lines of those rings ([`tail_change`]), and that fill's validation error; `None`
 /// where no fill from a margin validated or could be made.
@@ -328,7 +343,7 @@ pub fn tail_of_baseline(
     lights: &[LightArray],
     with_runs: &[bool],
     cancel: &AtomicBool,
-) -> Result<Option<(f64, f64)>, FairingError> {
+) -> Result<Option<BaselineTail>, FairingError> {
     let best_margin = choice
         .candidates
         .iter()
@@ -342,7 +357,8 @@ pub fn tail_of_baseline(
     let Some(predicted) = predicted_positions(surface, region, patch, margin, a, cancel)? else { return Ok(None) };
     let with = |k: usize| with_runs.get(k).copied().unwrap_or(false);
     let lines = surface_lines(patch, &predicted, lights, with);
-    Ok(tail_change(patch, models, &lines, lights).map(|tail| (tail, error)))
+    let fill = Candidate::Fill { margin, anisotropic };
+    Ok(tail_change(patch, models, &lines, lights).map(|change| BaselineTail { change, error, fill, predicted, lines }))
 }
 
 fn score(candidate: Candidate, error: Option<(f64, usize)>, total: usize) -> CandidateScore {

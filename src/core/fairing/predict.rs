@@ -207,6 +207,19 @@ pub fn fill_targets(
     let Some(predicted) = predicted_positions(surface, region, patch, grow_rings, anisotropy, cancel)? else {
         return Ok(None);
     };
+    let fields = fields_of_predicted(patch, lights, with_runs, &predicted);
+    Ok((!fields.is_empty()).then_some((fields, predicted)))
+}
+
+/// The field targets of [`fill_targets`] from a fill already made (`predicted`, the patch's positions on
+/// it): the predicted highlight distance at the region's movable vertices where it keeps their side of the
+/// light plane, for each array in `with_runs`; arrays with no such vertex get none.
+pub fn fields_of_predicted(
+    patch: &Patch,
+    lights: &[LightArray],
+    with_runs: &[bool],
+    predicted: &[DVec3],
+) -> Vec<FieldTarget> {
     let depth = distance_to_outside(&patch.region, patch.surface.topology());
     let positions = patch.surface.mesh().positions();
     let normals = patch.surface.normals();
@@ -216,7 +229,7 @@ pub fn fill_targets(
             continue;
         }
         let now = HighlightField::new(positions, normals, light);
-        let field = read_predicted_field(patch, &predicted, light);
+        let field = read_predicted_field(patch, predicted, light);
         let vertices: Vec<u32> = (0..depth.len() as u32)
             .filter(|&v| {
                 let v = v as usize;
@@ -229,7 +242,7 @@ pub fn fill_targets(
         let target = vertices.iter().map(|&v| field.u[v as usize]).collect();
         fields.push(FieldTarget { light: k, vertices, target });
     }
-    Ok((!fields.is_empty()).then_some((fields, predicted)))
+    fields
 }
 
 /// The positions of the vertices of `patch` (the fairing's patch around `region`) on the predicted

@@ -166,9 +166,11 @@ fn choose_by_validation(
     let patch = &prepared.patch;
     let models: Vec<crate::core::highlight::HighlightModel> =
         lights.iter().map(|l| patch.surface.highlight_lines(l).unwrap_or_default()).collect();
+    // The fill the tail test made, kept in case it is the one chosen.
+    let mut made: Option<choice::BaselineTail> = None;
     if prepared.border == region::Border::Fixed && choice.chosen.is_baseline() {
         // The baseline's data are the region's own fixed rings, which the validation cannot judge.
-        choice.tail = choice::tail_of_baseline(
+        made = choice::tail_of_baseline(
             surface,
             &prepared.region,
             patch,
@@ -179,6 +181,7 @@ fn choose_by_validation(
             with_runs,
             cancel,
         )?;
+        choice.tail = made.as_ref().map(|t| (t.change, t.error));
         if choice.tail.is_some_and(|(tail, error)| choice::improves(tail, error, 0.0)) {
             choice.choose_excluding(&[choice.chosen]);
         }
@@ -199,13 +202,23 @@ fn choose_by_validation(
             (TargetSource::Field, fields, lines)
         }
         Candidate::Fill { margin, anisotropic } => {
-            let a = if anisotropic { validation.anisotropy } else { anisotropy::Anisotropy::ISOTROPIC };
-            match predict::fill_targets(surface, &prepared.region, patch, lights, with_runs, margin, a, cancel)? {
-                Some((fields, predicted)) => {
-                    let lines = choice::surface_lines(patch, &predicted, lights, with);
-                    (if margin > 0 { TargetSource::Predicted } else { TargetSource::Baseline }, fields, lines)
+            let mode = if margin > 0 { TargetSource::Predicted } else { TargetSource::Baseline };
+            match made.filter(|t| t.fill == choice.chosen) {
+                // The tail test's fill, made once: the same fields and lines as a fresh one.
+                Some(t) => match predict::fields_of_predicted(patch, lights, with_runs, &t.predicted) {
+                    fields if fields.is_empty() => return Ok(None),
+                    fields => (mode, fields, t.lines),
+                },
+                None => {
+                    let a = if anisotropic { validation.anisotropy } else { anisotropy::Anisotropy::ISOTROPIC };
+                    match predict::fill_targets(surface, &prepared.region, patch, lights, with_runs, margin, a, cancel)?
+                    {
+                        Some((fields, predicted)) => {
+                            (mode, fields, choice::surface_lines(patch, &predicted, lights, with))
+                        }
+                        None => return Ok(None),
+                    }
                 }
-                None => return Ok(None),
             }
         }
     };
