@@ -737,6 +737,7 @@ fn ogh_curves_that_reach_few_of_the_regions_lines_are_not_followed() {
         candidates: vec![scored(fill(0), 0.03), scored(fill(4), 0.05), scored(Candidate::Ogh, 0.001)],
         chosen: Candidate::Ogh,
         validation_error: 0.001,
+        change_coverage: None,
         change: None,
         do_no_harm: false,
         band_nodes: 100,
@@ -746,6 +747,7 @@ fn ogh_curves_that_reach_few_of_the_regions_lines_are_not_followed() {
         fell_back_to_baseline: false,
         ogh_coverage: Some(0.03),
         tail: None,
+        uncomparable: Vec::new(),
     };
     assert!(choice.choose_excluding(&[Candidate::Ogh]));
     assert_eq!((choice.chosen, choice.validation_error), (fill(0), 0.03));

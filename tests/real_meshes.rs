@@ -214,6 +214,77 @@ fn real_parts_of_every_kind_are_never_made_worse() {
     }
 }
 
+/// Regression (session 18): on the real flange-face case (`scripts/make_real_cases.py`, tune half) the
+/// default followed a 4-ring fill whose lines inside the region ran to indices up to 1,574 where the
+/// region's own run from −119 to 99: 4,425 of its 5,996 nodes there had no line of their index among the
+/// present ones, so the change by which it was judged skipped them, and the result ended at 4.07 of the
+/// input's deviation (CGAL 0.49). Such a source is no longer followed (`TargetChoice::uncomparable`); here
+/// the region is left as it is. The case's region, clean and dented, is kept in
+/// `tests/regressions/flange-face.json`; the rest of the mesh is flange.stl as fetched.
+#[test]
+fn a_fill_that_draws_lines_the_region_does_not_have_is_not_followed() {
+    let Some(dir) = mesh_dir() else { return };
+    let kept: serde_json::Value = serde_json::from_str(
+        &std::fs::read_to_string(PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("tests/regressions/flange-face.json"))
+            .expect("the kept case"),
+    )
+    .expect("json");
+    let points = |key: &str| -> Vec<glam::DVec3> {
+        kept[key]
+            .as_array()
+            .expect("points")
+            .iter()
+            .map(|p| {
+                let c: Vec<f64> = p.as_array().expect("xyz").iter().map(|c| c.as_f64().expect("number")).collect();
+                glam::DVec3::new(c[0], c[1], c[2])
+            })
+            .collect()
+    };
+    let clean = load(&dir.join("flange.stl"), LoadOptions::default()).expect("the mesh loads").into_mesh();
+    let by_position: std::collections::HashMap<[u64; 3], u32> = clean
+        .positions()
+        .iter()
+        .enumerate()
+        .map(|(v, p)| ([p.x.to_bits(), p.y.to_bits(), p.z.to_bits()], v as u32))
+        .collect();
+    let region_vertices: Vec<u32> =
+        points("region_clean").iter().map(|p| by_position[&[p.x.to_bits(), p.y.to_bits(), p.z.to_bits()]]).collect();
+    let mut q = clean.positions().to_vec();
+    for (&v, p) in region_vertices.iter().zip(points("region_dented")) {
+        q[v as usize] = p;
+    }
+    let l = &kept["light"];
+    let v3 = |key: &str| {
+        let c: Vec<f64> = l[key].as_array().expect("xyz").iter().map(|c| c.as_f64().expect("number")).collect();
+        glam::DVec3::new(c[0], c[1], c[2])
+    };
+    let light = LightArray::new(
+        v3("origin"),
+        v3("plane_normal"),
+        v3("direction"),
+        l["spacing"].as_f64().expect("spacing"),
+        None,
+    )
+    .expect("light");
+    let case = Case {
+        dented: Mesh::new(q, clean.triangles().to_vec()).expect("mesh"),
+        region: Region::from_vertices(clean.vertex_count(), &region_vertices).expect("region"),
+        clean,
+        light,
+    };
+    let surface = Surface::new(case.dented.clone());
+    let out =
+        fair(&surface, &case.region, &[case.light], &FairingParams::default(), &mut |_| {}, &AtomicBool::new(false))
+            .expect("fairs");
+    let choice = out.report.target_choice.as_ref().expect("validated");
+    assert!(
+        choice.uncomparable.iter().any(|&(_, coverage)| coverage < 0.5),
+        "the 4-ring fill is struck out: {:?}",
+        choice.uncomparable
+    );
+    check("flange-face", &case);
+}
+
 /// The sweep that decided session 15's rule for regions with nothing to validate on (BENCHMARKS.md, Real
 /// meshes, "Session 15"): 100 dents, 10 meshes × 5 seeded sites × 2 sizes, both borders (196 runs where the
 /// dent moves the lines). It is a study, run

@@ -230,7 +230,22 @@ pub fn run(args: FairArgs) -> Result<(), CliError> {
                 choice.chosen.name()
             );
         }
-        if choice.do_no_harm && choice.result_error.is_none() {
+        for (source, coverage) in &choice.uncomparable {
+            eprintln!(
+                "sheen: warning: {} draws lines the region does not have (only {:.0}% of its and the region's \
+                 nodes have a line of their index in the other), so it cannot show that it improves the region: \
+                 not followed",
+                source.name(),
+                100.0 * coverage
+            );
+        }
+        let nothing_comparable = choice.uncomparable.last().is_some_and(|&(c, _)| c == choice.chosen);
+        if choice.do_no_harm && nothing_comparable {
+            eprintln!(
+                "sheen: warning: no target source draws lines the region's can be compared with: the region was \
+                 left as it is; try --method bilaplacian or a larger region"
+            );
+        } else if choice.do_no_harm && choice.result_error.is_none() {
             eprintln!(
                 "sheen: warning: the best target source ({}) predicts the lines around the region to {error:.4} \
                  spacings, too close to how far it would move the region's lines ({change:.4}) to tell the defect \
@@ -255,8 +270,8 @@ pub fn run(args: FairArgs) -> Result<(), CliError> {
             );
         }
     }
-    for r in &outcome.report.runs_without_target {
-        eprintln!("sheen: warning: light {} line m={} has no target inside the region ({})", r.light, r.m, r.reason);
+    for warning in untargeted_warnings(&outcome.report.runs_without_target, args.report.is_some()) {
+        eprintln!("{warning}");
     }
     // The topology and normals are not needed for saving: let them go before the save's own buffers exist.
     let mut faired = surface.into_mesh();
@@ -305,4 +320,66 @@ pub fn run(args: FairArgs) -> Result<(), CliError> {
         args.out.display()
     );
     Ok(())
+}
+
+/// At most this many runs without a target are named one by one; the rest are counted.
+const NAMED_UNTARGETED_RUNS: usize = 8;
+
+/// The warnings for the runs left without a target: one per run where there are few, otherwise the first
+/// few and a count per light and reason. A scanned or noisy part can break its lines into thousands of
+/// fragments that end inside the region (24,379 on the real bunny-large case), and a warning per fragment
+/// buries every other message.
+fn untargeted_warnings(runs: &[crate::core::fairing::UntargetedRunReport], with_report: bool) -> Vec<String> {
+    let mut out: Vec<String> = runs
+        .iter()
+        .take(NAMED_UNTARGETED_RUNS)
+        .map(|r| {
+            format!("sheen: warning: light {} line m={} has no target inside the region ({})", r.light, r.m, r.reason)
+        })
+        .collect();
+    if runs.len() <= NAMED_UNTARGETED_RUNS {
+        return out;
+    }
+    let mut groups: std::collections::BTreeMap<(usize, &str), (usize, i64, i64)> = Default::default();
+    for r in &runs[NAMED_UNTARGETED_RUNS..] {
+        let g = groups.entry((r.light, r.reason.as_str())).or_insert((0, r.m, r.m));
+        *g = (g.0 + 1, g.1.min(r.m), g.2.max(r.m));
+    }
+    for ((light, reason), (count, low, high)) in groups {
+        out.push(format!(
+            "sheen: warning: light {light}: {count} more lines (m={low}..{high}) have no target inside the region ({reason})"
+        ));
+    }
+    if !with_report {
+        out.push("sheen: every run without a target is listed in the --report file".to_string());
+    }
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::core::fairing::UntargetedRunReport;
+
+    fn run(light: usize, m: i64, reason: &str) -> UntargetedRunReport {
+        UntargetedRunReport { light, m, inside_nodes: 2, reason: reason.to_string() }
+    }
+
+    /// Regression (session 18): `sheen fair` on the real bunny-large case printed 24,379 warning lines, one
+    /// per line fragment ending inside the region. A few runs are still named one by one; many are named up
+    /// to a handful and counted per light and reason, and the count adds up.
+    #[test]
+    fn many_runs_without_target_are_counted_not_listed() {
+        let few: Vec<_> = (0..3).map(|m| run(0, m, "line ends inside the region")).collect();
+        assert_eq!(untargeted_warnings(&few, false).len(), 3);
+        let mut many: Vec<_> = (-500..20_000).map(|m| run(0, m, "line ends inside the region")).collect();
+        many.extend((0..40).map(|m| run(1, m, "closed loop")));
+        let lines = untargeted_warnings(&many, false);
+        assert_eq!(lines.len(), NAMED_UNTARGETED_RUNS + 3, "{lines:#?}");
+        let counted = lines.iter().filter_map(|l| l.split(": ").nth(3)?.split(' ').next()?.parse::<usize>().ok());
+        assert_eq!(counted.sum::<usize>() + NAMED_UNTARGETED_RUNS, many.len());
+        assert!(lines[NAMED_UNTARGETED_RUNS].contains("m=-492..19999"), "{}", lines[NAMED_UNTARGETED_RUNS]);
+        assert!(lines.last().is_some_and(|l| l.contains("--report")));
+        assert!(!untargeted_warnings(&many, true).iter().any(|l| l.contains("--report")));
+    }
 }

@@ -173,6 +173,14 @@ fn validation_ui(ui: &mut egui::Ui, choice: &crate::core::fairing::choice::Targe
                     "the fixed rings the baseline's fill rests on look clean"
                 });
             }
+            for (source, coverage) in &choice.uncomparable {
+                ui.label(format!(
+                    "{}: only {:.0}% of its and the region's nodes have a line of their index in the other: it \
+                     draws lines the region does not have, not followed",
+                    source.name(),
+                    100.0 * coverage
+                ));
+            }
             if let Some(change) = choice.change {
                 ui.label(format!("the chosen source moves the region's lines by {change:.4} s"));
                 ui.label(if improves(change, choice.validation_error, 0.0) {

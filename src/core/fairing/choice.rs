@@ -28,7 +28,7 @@ use super::anisotropy::Anisotropy;
 use super::energy::FieldTarget;
 #[cfg(doc)]
 use super::energy::TargetSource;
-use super::line_distance::{add_distances, LinesByIndex, Rms};
+use super::line_distance::{add_distances, count_matched, LinesByIndex, Rms};
 use super::patch::{target_rings, Patch, PATCH_RINGS};
 use super::predict::{band_anisotropy, grow_rings_for, predicted_positions};
 use super::region::{distance_to_outside, movable_off_features, rings_from, Region};
@@ -47,8 +47,10 @@ pub const HIDDEN_RINGS: u32 = 2;
 pub const KEPT_RINGS: u32 = 2;
 
 /// A candidate must predict at least this fraction of the band's nodes to be compared (a fill whose normals
-/// turn to the other side of the light plane there has no lines to compare), and the OGH curves must reach
-/// this fraction of the region's nodes to be followed ([`ogh_coverage`]).
+/// turn to the other side of the light plane there has no lines to compare), the OGH curves must reach
+/// this fraction of the region's nodes to be followed ([`ogh_coverage`]), and a source's lines and the
+/// region's present lines must have a line of their index in the other at this fraction of their nodes
+/// ([`lines_coverage`]).
 pub const MIN_COVERAGE: f64 = 0.5;
 
 /// A source of targets.
@@ -112,6 +114,9 @@ pub struct TargetChoice {
     pub chosen: Candidate,
     /// Its validation error (spacings).
     pub validation_error: f64,
+    /// The share of the region's nodes, the present lines' and the chosen source's, that have a line of
+    /// their index in the other ([`lines_coverage`]), where measured.
+    pub change_coverage: Option<f64>,
     /// RMS distance, across the lines, by which the chosen candidate would move the region's lines
     /// (spacings); `None` where it could not be measured.
     pub change: Option<f64>,
@@ -140,6 +145,10 @@ pub struct TargetChoice {
     /// and that fill's validation error, in spacings. Where the change exceeds √2 times the error
     /// ([`improves`]), the defect reaches into those rings, and the baseline was not chosen.
     pub tail: Option<(f64, f64)>,
+    /// The sources struck out, in the order tried, because the region's lines cannot be compared with
+    /// theirs: the share of the nodes with a line of their index in the other ([`lines_coverage`]) was
+    /// below [`MIN_COVERAGE`]. Where every candidate was, the region is left as it is.
+    pub uncomparable: Vec<(Candidate, f64)>,
 }
 
 impl TargetChoice {
@@ -278,6 +287,7 @@ pub fn validate(
             candidates: scores,
             chosen,
             validation_error,
+            change_coverage: None,
             change: None,
             do_no_harm: false,
             band_nodes,
@@ -287,6 +297,7 @@ pub fn validate(
             fell_back_to_baseline: false,
             ogh_coverage: None,
             tail: None,
+            uncomparable: Vec::new(),
         },
         anisotropy,
     }))
@@ -528,6 +539,32 @@ pub fn tail_change(
                 NodeSite::Edge(e) => topology.edges()[e as usize].iter().any(|&v| fixed(v)),
             }
     })
+}
+
+/// The share of the region's nodes, of `models` and of `lines` together, that have a line of their index
+/// in the other ([`count_matched`]): how much of the two sets of lines [`lines_change`] can compare at all.
+/// `None` where the region holds no node of either.
+pub fn lines_coverage(
+    patch: &Patch,
+    models: &[HighlightModel],
+    lines: &[Option<HighlightModel>],
+    lights: &[LightArray],
+) -> Option<f64> {
+    let topology = patch.surface.topology();
+    let region = &patch.region;
+    let inside = |site: NodeSite| region.contains_site(site, topology);
+    let (mut matched, mut total) = (0, 0);
+    for k in 0..lights.len() {
+        let (Some(model), Some(Some(other))) = (models.get(k), lines.get(k)) else { continue };
+        for (m, t) in [
+            count_matched(model, &LinesByIndex::new(other), inside),
+            count_matched(other, &LinesByIndex::new(model), inside),
+        ] {
+            matched += m;
+            total += t;
+        }
+    }
+    (total > 0).then(|| matched as f64 / total as f64)
 }
 
 /// RMS distance, both ways, between `models` and `lines` over the nodes `inside` keeps.

@@ -136,6 +136,11 @@ impl LinesByIndex {
         Self { by_m: by_m.into_iter().map(|(m, segments)| (m, Line::build(segments))).collect() }
     }
 
+    /// Whether there is a line `m`.
+    pub fn has(&self, m: i64) -> bool {
+        self.by_m.contains_key(&m)
+    }
+
     /// Distance from `p` to the nearest segment of line `m`; `None` where there is no line `m`.
     pub fn distance(&self, p: DVec3, m: i64) -> Option<f64> {
         let d = self.by_m.get(&m)?.distance(p);
@@ -195,6 +200,24 @@ pub fn add_distances(
             rms.add(d / spacing);
         }
     }
+}
+
+/// Of the nodes of `from` that `select` keeps (and that [`is_measured`]), how many have a line of their index
+/// in `to`, and how many there are: the share [`add_distances`] can measure at all.
+pub fn count_matched(
+    from: &HighlightModel,
+    to: &LinesByIndex,
+    mut select: impl FnMut(NodeSite) -> bool,
+) -> (usize, usize) {
+    let (mut matched, mut total) = (0, 0);
+    for (k, node) in from.nodes.iter().enumerate() {
+        if !select(node.site) || !is_measured(from, k) {
+            continue;
+        }
+        total += 1;
+        matched += usize::from(to.has(node.m));
+    }
+    (matched, total)
 }
 
 #[cfg(test)]

@@ -182,53 +182,93 @@ fn choose_by_validation(
             cancel,
         )?;
         choice.tail = made.as_ref().map(|t| (t.change, t.error));
-        if choice.tail.is_some_and(|(tail, error)| choice::improves(tail, error, 0.0)) {
-            choice.choose_excluding(&[choice.chosen]);
-        }
     }
-    if choice.chosen == Candidate::Ogh {
-        // The OGH curves are followed only where they reach most of the region's lines.
-        choice.ogh_coverage = choice::ogh_coverage(patch, &models, &prepared.targets, with_runs);
-        if choice.ogh_coverage.is_none_or(|c| c < choice::MIN_COVERAGE) && !choice.choose_excluding(&[Candidate::Ogh]) {
-            return Ok(None);
+    // Struck out so far: the baseline where its tail showed, then any source that cannot be compared with
+    // the region's lines.
+    let mut excluded: Vec<Candidate> = Vec::new();
+    if choice.tail.is_some_and(|(tail, error)| choice::improves(tail, error, 0.0)) {
+        excluded.push(choice.chosen);
+        if !choice.choose_excluding(&excluded) {
+            // No other candidate validated: the baseline stays.
+            excluded.clear();
         }
     }
     let with = |k: usize| with_runs.get(k).copied().unwrap_or(false);
-    let (mode, fields, lines) = match choice.chosen {
-        Candidate::Ogh => (TargetSource::Ogh, Vec::new(), Vec::new()),
-        Candidate::Field => {
-            let fields = field_targets(patch, lights, cancel)?;
-            let lines = choice::target_lines(patch, &models, &fields, lights);
-            (TargetSource::Field, fields, lines)
+    let (mode, fields, lines) = loop {
+        if choice.chosen == Candidate::Ogh {
+            // The OGH curves are followed only where they reach most of the region's lines.
+            choice.ogh_coverage = choice::ogh_coverage(patch, &models, &prepared.targets, with_runs);
+            if choice.ogh_coverage.is_none_or(|c| c < choice::MIN_COVERAGE) {
+                excluded.push(Candidate::Ogh);
+                if !choice.choose_excluding(&excluded) {
+                    return Ok(None);
+                }
+                continue;
+            }
+            break (TargetSource::Ogh, Vec::new(), Vec::new());
         }
-        Candidate::Fill { margin, anisotropic } => {
-            let mode = if margin > 0 { TargetSource::Predicted } else { TargetSource::Baseline };
-            match made.filter(|t| t.fill == choice.chosen) {
-                // The tail test's fill, made once: the same fields and lines as a fresh one.
-                Some(t) => match predict::fields_of_predicted(patch, lights, with_runs, &t.predicted) {
-                    fields if fields.is_empty() => return Ok(None),
-                    fields => (mode, fields, t.lines),
-                },
-                None => {
-                    let a = if anisotropic { validation.anisotropy } else { anisotropy::Anisotropy::ISOTROPIC };
-                    match predict::fill_targets(surface, &prepared.region, patch, lights, with_runs, margin, a, cancel)?
-                    {
-                        Some((fields, predicted)) => {
-                            (mode, fields, choice::surface_lines(patch, &predicted, lights, with))
+        let (mode, fields, lines) = match choice.chosen {
+            Candidate::Ogh => unreachable!("the OGH curves are handled above"),
+            Candidate::Field => {
+                let fields = field_targets(patch, lights, cancel)?;
+                let lines = choice::target_lines(patch, &models, &fields, lights);
+                (TargetSource::Field, fields, lines)
+            }
+            Candidate::Fill { margin, anisotropic } => {
+                let mode = if margin > 0 { TargetSource::Predicted } else { TargetSource::Baseline };
+                match made.take().filter(|t| t.fill == choice.chosen) {
+                    // The tail test's fill, made once: the same fields and lines as a fresh one.
+                    Some(t) => match predict::fields_of_predicted(patch, lights, with_runs, &t.predicted) {
+                        fields if fields.is_empty() => return Ok(None),
+                        fields => (mode, fields, t.lines),
+                    },
+                    None => {
+                        let a = if anisotropic { validation.anisotropy } else { anisotropy::Anisotropy::ISOTROPIC };
+                        match predict::fill_targets(
+                            surface,
+                            &prepared.region,
+                            patch,
+                            lights,
+                            with_runs,
+                            margin,
+                            a,
+                            cancel,
+                        )? {
+                            Some((fields, predicted)) => {
+                                (mode, fields, choice::surface_lines(patch, &predicted, lights, with))
+                            }
+                            None => return Ok(None),
                         }
-                        None => return Ok(None),
                     }
                 }
             }
+        };
+        // A source whose lines in the region mostly have no line of their index among the present ones (or
+        // the other way round) draws lines the region does not have: its change cannot be measured on most
+        // of them, so it cannot show that it improves the region. The next candidate is tried.
+        let coverage = choice::lines_coverage(patch, &models, &lines, lights);
+        if let Some(c) = coverage.filter(|&c| c < choice::MIN_COVERAGE) {
+            choice.uncomparable.push((choice.chosen, c));
+            excluded.push(choice.chosen);
+            if !choice.choose_excluding(&excluded) {
+                // No source left that the region's lines can be compared with.
+                break (TargetSource::Baseline, Vec::new(), Vec::new());
+            }
+            continue;
         }
+        choice.change_coverage = coverage;
+        break (mode, fields, lines);
     };
+    let comparable = choice.uncomparable.last().is_none_or(|&(c, _)| c != choice.chosen);
     choice.change = match choice.chosen {
+        _ if !comparable => None,
         Candidate::Ogh => choice::ogh_change(patch, &models, &prepared.targets, lights),
         _ => choice::lines_change(patch, &models, &lines, lights),
     };
     // A fold is a defect whatever the lines say: it is always undone.
     let folded = folded_triangles(patch, &patch.moving_triangles()).into_iter().any(|f| f);
-    choice.do_no_harm = !folded && choice.change.is_some_and(|c| !choice::improves(c, choice.validation_error, 0.0));
+    choice.do_no_harm =
+        !folded && (!comparable || choice.change.is_some_and(|c| !choice::improves(c, choice.validation_error, 0.0)));
     let (mode, fields) = if choice.do_no_harm && mode != TargetSource::Baseline {
         // The baseline's fill, for the preview: it is what the run will do.
         let baseline = predict::fill_targets(
