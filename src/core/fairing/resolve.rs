@@ -195,20 +195,19 @@ fn choose_by_validation(
     }
     let with = |k: usize| with_runs.get(k).copied().unwrap_or(false);
     let (mode, fields, lines) = loop {
-        if choice.chosen == Candidate::Ogh {
-            // The OGH curves are followed only where they reach most of the region's lines.
-            choice.ogh_coverage = choice::ogh_coverage(patch, &models, &prepared.targets, with_runs);
-            if choice.ogh_coverage.is_none_or(|c| c < choice::MIN_COVERAGE) {
+        let (mode, fields, lines) = match choice.chosen {
+            Candidate::Ogh => {
+                // The OGH curves are followed only where they reach most of the region's lines.
+                choice.ogh_coverage = choice::ogh_coverage(patch, &models, &prepared.targets, with_runs);
+                if choice.ogh_coverage.is_some_and(|c| c >= choice::MIN_COVERAGE) {
+                    break (TargetSource::Ogh, Vec::new(), Vec::new());
+                }
                 excluded.push(Candidate::Ogh);
                 if !choice.choose_excluding(&excluded) {
                     return Ok(None);
                 }
                 continue;
             }
-            break (TargetSource::Ogh, Vec::new(), Vec::new());
-        }
-        let (mode, fields, lines) = match choice.chosen {
-            Candidate::Ogh => unreachable!("the OGH curves are handled above"),
             Candidate::Field => {
                 let fields = field_targets(patch, lights, cancel)?;
                 let lines = choice::target_lines(patch, &models, &fields, lights);
@@ -269,7 +268,7 @@ fn choose_by_validation(
     let folded = folded_triangles(patch, &patch.moving_triangles()).into_iter().any(|f| f);
     choice.do_no_harm =
         !folded && (!comparable || choice.change.is_some_and(|c| !choice::improves(c, choice.validation_error, 0.0)));
-    let (mode, fields) = if choice.do_no_harm && mode != TargetSource::Baseline {
+    let (mode, fields) = if choice.do_no_harm && (mode != TargetSource::Baseline || !comparable) {
         // The baseline's fill, for the preview: it is what the run will do.
         let baseline = predict::fill_targets(
             surface,
