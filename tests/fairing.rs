@@ -744,6 +744,8 @@ fn ogh_curves_that_reach_few_of_the_regions_lines_are_not_followed() {
         result_change: None,
         result_error: None,
         baseline_error: None,
+        result_coverage: None,
+        baseline_coverage: None,
         fell_back_to_baseline: false,
         ogh_coverage: Some(0.03),
         tail: None,

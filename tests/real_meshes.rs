@@ -14,7 +14,7 @@ use std::sync::atomic::AtomicBool;
 
 use sheen::core::fairing::quality::line_deviation;
 use sheen::core::fairing::region::rings_from;
-use sheen::core::fairing::{fair, Border, FairingParams, Region};
+use sheen::core::fairing::{fair, Border, FairingParams, Method, Region};
 use sheen::core::highlight::NodeSite;
 use sheen::core::io::{load, LoadOptions};
 use sheen::core::mesh::normals::triangle_cross;
@@ -214,33 +214,20 @@ fn real_parts_of_every_kind_are_never_made_worse() {
     }
 }
 
-/// Regression (session 18): on the real flange-face case (`scripts/make_real_cases.py`, tune half) the
-/// default followed a 4-ring fill whose lines inside the region ran to indices up to 1,574 where the
-/// region's own run from −119 to 99: 4,425 of its 5,996 nodes there had no line of their index among the
-/// present ones, so the change by which it was judged skipped them, and the result ended at 4.07 of the
-/// input's deviation (CGAL 0.49). Such a source is no longer followed (`TargetChoice::uncomparable`); here
-/// the region is left as it is. The case's region, clean and dented, is kept in
-/// `tests/regressions/flange-face.json`; the rest of the mesh is flange.stl as fetched.
-#[test]
-fn a_fill_that_draws_lines_the_region_does_not_have_is_not_followed() {
-    let Some(dir) = mesh_dir() else { return };
-    let kept: serde_json::Value = serde_json::from_str(
-        &std::fs::read_to_string(PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("tests/regressions/flange-face.json"))
-            .expect("the kept case"),
-    )
-    .expect("json");
-    let points = |key: &str| -> Vec<glam::DVec3> {
-        kept[key]
-            .as_array()
-            .expect("points")
-            .iter()
-            .map(|p| {
-                let c: Vec<f64> = p.as_array().expect("xyz").iter().map(|c| c.as_f64().expect("number")).collect();
-                glam::DVec3::new(c[0], c[1], c[2])
-            })
-            .collect()
+/// A real-mesh case of `scripts/make_real_cases.py` kept in `tests/regressions/NAME.json`: the region's
+/// vertices on the clean mesh and on the dented one, matched by position to the fetched mesh (every other
+/// vertex is the clean mesh's), and the light.
+fn kept_case(dir: &std::path::Path, name: &str) -> Case {
+    let path = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join(format!("tests/regressions/{name}.json"));
+    let kept: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(path).expect("the kept case")).expect("json");
+    let v3 = |value: &serde_json::Value| {
+        let c: Vec<f64> = value.as_array().expect("xyz").iter().map(|c| c.as_f64().expect("number")).collect();
+        glam::DVec3::new(c[0], c[1], c[2])
     };
-    let clean = load(&dir.join("flange.stl"), LoadOptions::default()).expect("the mesh loads").into_mesh();
+    let points = |key: &str| -> Vec<glam::DVec3> { kept[key].as_array().expect("points").iter().map(v3).collect() };
+    let mesh = kept["mesh"].as_str().expect("mesh name");
+    let clean = load(&dir.join(mesh), LoadOptions::default()).expect("the mesh loads").into_mesh();
     let by_position: std::collections::HashMap<[u64; 3], u32> = clean
         .positions()
         .iter()
@@ -254,24 +241,32 @@ fn a_fill_that_draws_lines_the_region_does_not_have_is_not_followed() {
         q[v as usize] = p;
     }
     let l = &kept["light"];
-    let v3 = |key: &str| {
-        let c: Vec<f64> = l[key].as_array().expect("xyz").iter().map(|c| c.as_f64().expect("number")).collect();
-        glam::DVec3::new(c[0], c[1], c[2])
-    };
     let light = LightArray::new(
-        v3("origin"),
-        v3("plane_normal"),
-        v3("direction"),
+        v3(&l["origin"]),
+        v3(&l["plane_normal"]),
+        v3(&l["direction"]),
         l["spacing"].as_f64().expect("spacing"),
         None,
     )
     .expect("light");
-    let case = Case {
+    Case {
         dented: Mesh::new(q, clean.triangles().to_vec()).expect("mesh"),
         region: Region::from_vertices(clean.vertex_count(), &region_vertices).expect("region"),
         clean,
         light,
-    };
+    }
+}
+
+/// Regression (session 18): on the real flange-face case (`scripts/make_real_cases.py`, tune half) the
+/// default followed a 4-ring fill whose lines inside the region ran to indices up to 1,574 where the
+/// region's own run from −119 to 99: 4,425 of its 5,996 nodes there had no line of their index among the
+/// present ones, so the change by which it was judged skipped them, and the result ended at 4.07 of the
+/// input's deviation (CGAL 0.49). Such a source is no longer followed (`TargetChoice::uncomparable`); here
+/// the region is left as it is.
+#[test]
+fn a_fill_that_draws_lines_the_region_does_not_have_is_not_followed() {
+    let Some(dir) = mesh_dir() else { return };
+    let case = kept_case(&dir, "flange-face");
     let surface = Surface::new(case.dented.clone());
     let out =
         fair(&surface, &case.region, &[case.light], &FairingParams::default(), &mut |_| {}, &AtomicBool::new(false))
@@ -283,6 +278,37 @@ fn a_fill_that_draws_lines_the_region_does_not_have_is_not_followed() {
         choice.uncomparable
     );
     check("flange-face", &case);
+}
+
+/// Regression (session 18): on the real shark-face case (check half) the defect folds faces, so the region
+/// cannot be left as it is, and the guard kept the highlight iterations' result, which drew lines the
+/// source it followed does not have (fewer than half of the two sets' nodes had a line of their index in
+/// the other): 1.93 of the input's deviation, where the baseline's fill, which also undoes the fold, ends
+/// at 1.76. A result that cannot be compared with its source is not kept (`result_coverage`).
+#[test]
+fn a_result_that_draws_lines_the_source_does_not_have_is_not_kept() {
+    let Some(dir) = mesh_dir() else { return };
+    let case = kept_case(&dir, "shark-face");
+    let surface = Surface::new(case.dented.clone());
+    let run = |method: Method| {
+        let params = FairingParams { method, ..FairingParams::default() };
+        fair(&surface, &case.region, &[case.light], &params, &mut |_| {}, &AtomicBool::new(false)).expect("fairs")
+    };
+    let default = run(Method::Highlight);
+    assert!(default.report.folded_input_faces > 0, "the input is folded");
+    let choice = default.report.target_choice.as_ref().expect("validated");
+    assert!(choice.result_coverage.is_some_and(|c| c < 0.5), "{:?}", choice.result_coverage);
+    assert!(choice.fell_back_to_baseline);
+    let ratio = |positions: &[glam::DVec3]| {
+        let mesh = Mesh::new(positions.to_vec(), case.dented.triangles().to_vec()).expect("mesh");
+        deviation(&mesh, &case) / deviation(&case.dented, &case)
+    };
+    let baseline = run(Method::Bilaplacian);
+    assert!(ratio(&default.positions) <= ratio(&baseline.positions) + 1e-9);
+    assert_eq!(
+        new_folds(&Mesh::new(default.positions.clone(), case.dented.triangles().to_vec()).expect("mesh"), &case),
+        0
+    );
 }
 
 /// The sweep that decided session 15's rule for regions with nothing to validate on (BENCHMARKS.md, Real

@@ -260,6 +260,15 @@ pub fn run(args: FairArgs) -> Result<(), CliError> {
                 choice.result_error.unwrap_or(f64::NAN),
                 choice.chosen.name()
             );
+        } else if choice.fell_back_to_baseline
+            && choice.result_coverage.is_some_and(|c| c < crate::core::fairing::choice::MIN_COVERAGE)
+        {
+            eprintln!(
+                "sheen: warning: the result draws lines the targets ({}) do not have (only {:.0}% of its and their \
+                 nodes have a line of their index in the other): the bi-Laplacian baseline was kept instead",
+                choice.chosen.name(),
+                100.0 * choice.result_coverage.unwrap_or(0.0)
+            );
         } else if choice.fell_back_to_baseline {
             eprintln!(
                 "sheen: warning: the result stayed {:.4} spacings from the targets' lines ({}): the bi-Laplacian \

@@ -133,6 +133,12 @@ pub struct TargetChoice {
     pub result_error: Option<f64>,
     /// The same for the baseline's fill, measured beside every result of a source other than the baseline.
     pub baseline_error: Option<f64>,
+    /// The share of the result's and the source's nodes in the region that have a line of their index in
+    /// the other ([`lines_coverage`]), where measured: below [`MIN_COVERAGE`] the result draws lines the
+    /// source does not, and is not kept.
+    pub result_coverage: Option<f64>,
+    /// The same for the baseline's fill, where it was measured beside the result.
+    pub baseline_coverage: Option<f64>,
     /// The baseline's fill was kept instead of the result: its lines came closer to the chosen source's and
     /// close enough ([`improves`]), or the result's did not come close enough and the baseline's did.
     pub fell_back_to_baseline: bool,
@@ -294,6 +300,8 @@ pub fn validate(
             result_change: None,
             result_error: None,
             baseline_error: None,
+            result_coverage: None,
+            baseline_coverage: None,
             fell_back_to_baseline: false,
             ogh_coverage: None,
             tail: None,

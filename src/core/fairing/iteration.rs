@@ -413,35 +413,45 @@ fn result_guard(
     let models: Vec<HighlightModel> =
         lights.iter().map(|l| patch.surface.highlight_lines(l).unwrap_or_default()).collect();
     let error = choice.validation_error;
+    // How far a result's lines land from the chosen source's, how far they moved from the present ones, and
+    // the share of its and the source's nodes that have a line of their index in the other: below
+    // MIN_COVERAGE it draws lines the source does not, and its distance says nothing of them.
     let distance_to_source = |positions: &[DVec3]| {
         let lines: Vec<HighlightModel> = choice::surface_lines(patch, positions, lights, |_| true)
             .into_iter()
             .map(Option::unwrap_or_default)
             .collect();
-        let distance = match choice.chosen {
-            Candidate::Ogh => choice::ogh_change(patch, &lines, &prepared.targets, lights),
-            _ => choice::lines_change(patch, &lines, &prepared.source_lines, lights),
+        let (distance, coverage) = match choice.chosen {
+            Candidate::Ogh => (choice::ogh_change(patch, &lines, &prepared.targets, lights), None),
+            _ => (
+                choice::lines_change(patch, &lines, &prepared.source_lines, lights),
+                choice::lines_coverage(patch, &lines, &prepared.source_lines, lights),
+            ),
         };
         let moved = choice::lines_change(patch, &models, &lines.into_iter().map(Some).collect::<Vec<_>>(), lights);
-        (distance, moved)
+        (distance, moved, coverage)
     };
-    let (distance, moved) = distance_to_source(&result);
+    let comparable = |coverage: Option<f64>| coverage.is_none_or(|c| c >= choice::MIN_COVERAGE);
+    let (distance, moved, coverage) = distance_to_source(&result);
     choice.result_error = distance;
     choice.result_change = moved;
+    choice.result_coverage = coverage;
     // The baseline's fill is measured against the same source: the result of following a source is the
     // one that lands closest to it, whichever of the two that is (a free border can leave the highlight
     // iterations short of a source that the plain fill of the region meets).
     let mut baseline = None;
     if report.params.target_source != TargetSource::Baseline {
         let positions = baseline_positions(patch, cancel)?;
-        let (baseline_distance, baseline_moved) = distance_to_source(&positions);
+        let (baseline_distance, baseline_moved, baseline_coverage) = distance_to_source(&positions);
         choice.baseline_error = baseline_distance;
-        baseline = Some((positions, baseline_distance, baseline_moved));
+        choice.baseline_coverage = baseline_coverage;
+        baseline = Some((positions, baseline_distance, baseline_moved, comparable(baseline_coverage)));
     }
+    let result_comparable = comparable(coverage);
     let passes = |d: Option<f64>| d.is_some_and(|d| choice::improves(change, error, d));
-    let closer = |b: Option<f64>| b.is_some_and(|b| distance.is_none_or(|d| b < d));
+    let closer = |b: Option<f64>| b.is_some_and(|b| !result_comparable || distance.is_none_or(|d| b < d));
     match baseline {
-        Some((positions, b, b_moved)) if closer(b) && (passes(b) || folded) => {
+        Some((positions, b, b_moved, b_comparable)) if b_comparable && closer(b) && (passes(b) || folded) => {
             // With a folded input the region cannot stay as it is: the closer of the two is kept.
             choice.fell_back_to_baseline = true;
             choice.result_change = b_moved;
@@ -449,7 +459,7 @@ fn result_guard(
             return Ok(positions);
         }
         // A result whose distance cannot be measured (no node of it has a source line) is kept.
-        _ if distance.is_none() || passes(distance) || folded => return Ok(result),
+        _ if folded || (result_comparable && (distance.is_none() || passes(distance))) => return Ok(result),
         _ => {}
     }
     choice.do_no_harm = true;
