@@ -50,7 +50,7 @@ pub const KEPT_RINGS: u32 = 2;
 /// turn to the other side of the light plane there has no lines to compare), the OGH curves must reach
 /// this fraction of the region's nodes to be followed ([`ogh_coverage`]), and a source's lines and the
 /// region's present lines must have a line of their index in the other at this fraction of their nodes
-/// ([`lines_coverage`]).
+/// ([`lines_compared`]).
 pub const MIN_COVERAGE: f64 = 0.5;
 
 /// A source of targets.
@@ -115,7 +115,7 @@ pub struct TargetChoice {
     /// Its validation error (spacings).
     pub validation_error: f64,
     /// The share of the region's nodes, the present lines' and the chosen source's, that have a line of
-    /// their index in the other ([`lines_coverage`]), where measured.
+    /// their index in the other ([`lines_compared`]), where measured.
     pub change_coverage: Option<f64>,
     /// RMS distance, across the lines, by which the chosen candidate would move the region's lines
     /// (spacings); `None` where it could not be measured.
@@ -134,7 +134,7 @@ pub struct TargetChoice {
     /// The same for the baseline's fill, measured beside every result of a source other than the baseline.
     pub baseline_error: Option<f64>,
     /// The share of the result's and the source's nodes in the region that have a line of their index in
-    /// the other ([`lines_coverage`]), where measured: below [`MIN_COVERAGE`] the result draws lines the
+    /// the other ([`lines_compared`]), where measured: below [`MIN_COVERAGE`] the result draws lines the
     /// source does not, and is not kept.
     pub result_coverage: Option<f64>,
     /// The same for the baseline's fill, where it was measured beside the result.
@@ -152,7 +152,7 @@ pub struct TargetChoice {
     /// ([`improves`]), the defect reaches into those rings, and the baseline was not chosen.
     pub tail: Option<(f64, f64)>,
     /// The sources struck out, in the order tried, because the region's lines cannot be compared with
-    /// theirs: the share of the nodes with a line of their index in the other ([`lines_coverage`]) was
+    /// theirs: the share of the nodes with a line of their index in the other ([`lines_compared`]) was
     /// below [`MIN_COVERAGE`]. Where every candidate was, the region is left as it is.
     pub uncomparable: Vec<(Candidate, f64)>,
 }
@@ -523,9 +523,7 @@ pub fn lines_change(
     lines: &[Option<HighlightModel>],
     lights: &[LightArray],
 ) -> Option<f64> {
-    let topology = patch.surface.topology();
-    let region = &patch.region;
-    lines_change_where(models, lines, lights, |site| region.contains_site(site, topology))
+    lines_compared(patch, models, lines, lights).change
 }
 
 /// [`lines_change`] over the nodes of the region's fixed outer rings only: those on an edge of the
@@ -540,55 +538,61 @@ pub fn tail_change(
     let topology = patch.surface.topology();
     let region = &patch.region;
     let fixed = |v: u32| region.contains(v) && !patch.is_movable(v);
-    lines_change_where(models, lines, lights, |site| {
+    compare_where(models, lines, lights, |site| {
         region.contains_site(site, topology)
             && match site {
                 NodeSite::Vertex(v) => fixed(v),
                 NodeSite::Edge(e) => topology.edges()[e as usize].iter().any(|&v| fixed(v)),
             }
     })
+    .change
 }
 
-/// The share of the region's nodes, of `models` and of `lines` together, that have a line of their index
-/// in the other ([`count_matched`]): how much of the two sets of lines [`lines_change`] can compare at all.
-/// `None` where the region holds no node of either.
-pub fn lines_coverage(
+/// How two sets of lines over the same nodes compare ([`lines_compared`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct LinesCompared {
+    /// RMS distance, both ways, in spacings, over the nodes with a line of their index in the other set;
+    /// `None` where no node has one.
+    pub change: Option<f64>,
+    /// The share of the nodes, of both sets together, that have a line of their index in the other
+    /// ([`count_matched`]): how much of the two sets `change` compares at all; `None` where there are no
+    /// nodes.
+    pub coverage: Option<f64>,
+}
+
+/// [`lines_change`] and, beside it, the share of the region's nodes of `models` and of `lines` together
+/// that have a line of their index in the other: below [`MIN_COVERAGE`] the change is measured on a
+/// minority of the lines, and one set draws lines the other does not have.
+pub fn lines_compared(
     patch: &Patch,
     models: &[HighlightModel],
     lines: &[Option<HighlightModel>],
     lights: &[LightArray],
-) -> Option<f64> {
+) -> LinesCompared {
     let topology = patch.surface.topology();
     let region = &patch.region;
-    let inside = |site: NodeSite| region.contains_site(site, topology);
-    let (mut matched, mut total) = (0, 0);
-    for k in 0..lights.len() {
-        let (Some(model), Some(Some(other))) = (models.get(k), lines.get(k)) else { continue };
-        for (m, t) in [
-            count_matched(model, &LinesByIndex::new(other), inside),
-            count_matched(other, &LinesByIndex::new(model), inside),
-        ] {
-            matched += m;
-            total += t;
-        }
-    }
-    (total > 0).then(|| matched as f64 / total as f64)
+    compare_where(models, lines, lights, |site| region.contains_site(site, topology))
 }
 
-/// RMS distance, both ways, between `models` and `lines` over the nodes `inside` keeps.
-fn lines_change_where(
+/// [`LinesCompared`] of `models` and `lines` over the nodes `inside` keeps.
+fn compare_where(
     models: &[HighlightModel],
     lines: &[Option<HighlightModel>],
     lights: &[LightArray],
     inside: impl Fn(NodeSite) -> bool + Copy,
-) -> Option<f64> {
+) -> LinesCompared {
     let mut rms = Rms::default();
+    let (mut matched, mut total) = (0, 0);
     for (k, light) in lights.iter().enumerate() {
         let (Some(model), Some(Some(other))) = (models.get(k), lines.get(k)) else { continue };
-        add_distances(&mut rms, model, &LinesByIndex::new(other), light.spacing(), inside);
-        add_distances(&mut rms, other, &LinesByIndex::new(model), light.spacing(), inside);
+        for (from, to) in [(model, LinesByIndex::new(other)), (other, LinesByIndex::new(model))] {
+            add_distances(&mut rms, from, &to, light.spacing(), inside);
+            let (m, t) = count_matched(from, &to, inside);
+            matched += m;
+            total += t;
+        }
     }
-    rms.value().map(|(v, _)| v)
+    LinesCompared { change: rms.value().map(|(v, _)| v), coverage: (total > 0).then(|| matched as f64 / total as f64) }
 }
 
 /// The share of the region's nodes (of the arrays in `with_runs`, and as the line measures count them) that

@@ -423,10 +423,10 @@ fn result_guard(
             .collect();
         let (distance, coverage) = match choice.chosen {
             Candidate::Ogh => (choice::ogh_change(patch, &lines, &prepared.targets, lights), None),
-            _ => (
-                choice::lines_change(patch, &lines, &prepared.source_lines, lights),
-                choice::lines_coverage(patch, &lines, &prepared.source_lines, lights),
-            ),
+            _ => {
+                let compared = choice::lines_compared(patch, &lines, &prepared.source_lines, lights);
+                (compared.change, compared.coverage)
+            }
         };
         let moved = choice::lines_change(patch, &models, &lines.into_iter().map(Some).collect::<Vec<_>>(), lights);
         (distance, moved, coverage)

@@ -245,8 +245,8 @@ fn choose_by_validation(
         // A source whose lines in the region mostly have no line of their index among the present ones (or
         // the other way round) draws lines the region does not have: its change cannot be measured on most
         // of them, so it cannot show that it improves the region. The next candidate is tried.
-        let coverage = choice::lines_coverage(patch, &models, &lines, lights);
-        if let Some(c) = coverage.filter(|&c| c < choice::MIN_COVERAGE) {
+        let compared = choice::lines_compared(patch, &models, &lines, lights);
+        if let Some(c) = compared.coverage.filter(|&c| c < choice::MIN_COVERAGE) {
             choice.uncomparable.push((choice.chosen, c));
             excluded.push(choice.chosen);
             if !choice.choose_excluding(&excluded) {
@@ -255,15 +255,17 @@ fn choose_by_validation(
             }
             continue;
         }
-        choice.change_coverage = coverage;
+        choice.change_coverage = compared.coverage;
+        choice.change = compared.change;
         break (mode, fields, lines);
     };
     let comparable = choice.uncomparable.last().is_none_or(|&(c, _)| c != choice.chosen);
-    choice.change = match choice.chosen {
-        _ if !comparable => None,
-        Candidate::Ogh => choice::ogh_change(patch, &models, &prepared.targets, lights),
-        _ => choice::lines_change(patch, &models, &lines, lights),
-    };
+    // The fills' and the field's change was measured with their coverage above.
+    if !comparable {
+        choice.change = None;
+    } else if choice.chosen == Candidate::Ogh {
+        choice.change = choice::ogh_change(patch, &models, &prepared.targets, lights);
+    }
     // A fold is a defect whatever the lines say: it is always undone.
     let folded = folded_triangles(patch, &patch.moving_triangles()).into_iter().any(|f| f);
     choice.do_no_harm =
