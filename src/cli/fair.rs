@@ -239,8 +239,7 @@ pub fn run(args: FairArgs) -> Result<(), CliError> {
                 100.0 * coverage
             );
         }
-        let nothing_comparable = choice.uncomparable.last().is_some_and(|&(c, _)| c == choice.chosen);
-        if choice.do_no_harm && nothing_comparable {
+        if choice.do_no_harm && choice.nothing_comparable() {
             eprintln!(
                 "sheen: warning: no target source draws lines the region's can be compared with: the region was \
                  left as it is; try --method bilaplacian or a larger region"
@@ -260,9 +259,7 @@ pub fn run(args: FairArgs) -> Result<(), CliError> {
                 choice.result_error.unwrap_or(f64::NAN),
                 choice.chosen.name()
             );
-        } else if choice.fell_back_to_baseline
-            && choice.result_coverage.is_some_and(|c| c < crate::core::fairing::choice::MIN_COVERAGE)
-        {
+        } else if choice.fell_back_to_baseline && choice.result_uncomparable() {
             eprintln!(
                 "sheen: warning: the result draws lines the targets ({}) do not have (only {:.0}% of its and their \
                  nodes have a line of their index in the other): the bi-Laplacian baseline was kept instead",

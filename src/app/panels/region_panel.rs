@@ -193,7 +193,7 @@ fn validation_ui(ui: &mut egui::Ui, choice: &crate::core::fairing::choice::Targe
                 ui.label(format!("the last result's lines lie {distance:.4} s from the source's"));
             }
             if choice.fell_back_to_baseline
-                && choice.result_coverage.is_some_and(|c| c < crate::core::fairing::choice::MIN_COVERAGE)
+                && choice.result_uncomparable()
             {
                 ui.label("the result drew lines the source does not have, so the baseline's fill was kept");
             } else if choice.fell_back_to_baseline {

@@ -158,6 +158,18 @@ pub struct TargetChoice {
 }
 
 impl TargetChoice {
+    /// Every candidate was struck out as [`TargetChoice::uncomparable`]: the one still named is the last
+    /// struck out, and the region is left as it is (unless folded).
+    pub fn nothing_comparable(&self) -> bool {
+        self.uncomparable.last().is_some_and(|&(c, _)| c == self.chosen)
+    }
+
+    /// The result's lines and the source's could not be compared ([`TargetChoice::result_coverage`] below
+    /// [`MIN_COVERAGE`]), so the result was not kept by its distance.
+    pub fn result_uncomparable(&self) -> bool {
+        self.result_coverage.is_some_and(|c| c < MIN_COVERAGE)
+    }
+
     /// Chooses again among the candidates other than `excluded`, as [`validate`] would have chosen without
     /// them (their scores stay in the report); `false` where no other candidate is left.
     pub fn choose_excluding(&mut self, excluded: &[Candidate]) -> bool {

@@ -259,7 +259,7 @@ fn choose_by_validation(
         choice.change = compared.change;
         break (mode, fields, lines);
     };
-    let comparable = choice.uncomparable.last().is_none_or(|&(c, _)| c != choice.chosen);
+    let comparable = !choice.nothing_comparable();
     // The fills' and the field's change was measured with their coverage above.
     if !comparable {
         choice.change = None;
