@@ -22,7 +22,8 @@ is scaled so the defective lines move by the case's target RMS (in spacings), me
 ../shared/tools/hleval.py, so "shallow" and "deep" mean the same on every mesh.
 
 The split is fixed here, before any constant is calibrated: every case names its half. Tune on "tune",
-report "check" apart.
+report "check" apart. `--fresh OFFSET` draws the same kinds of case again with every seed shifted by
+OFFSET (split "fresh"): cases that no earlier choice has seen, for checking the guarantees on new sites.
 """
 import argparse
 import json
@@ -361,6 +362,10 @@ def main():
     ap.add_argument('--only', nargs='*')
     ap.add_argument('--remeasure', action='store_true',
                     help="scale each defect afresh with hleval.py instead of using the pinned AMPLITUDES")
+    ap.add_argument('--fresh', type=int, metavar='OFFSET',
+                    help="a draw no constant was calibrated on: every case's seed plus OFFSET (new sites, "
+                         "tilts and directions of the same kinds), named <case>-f<OFFSET>, split 'fresh', "
+                         "amplitudes measured afresh")
     args = ap.parse_args()
     sources = {}
     tsv = os.path.join(args.mesh_dir, 'SOURCES.tsv')
@@ -373,6 +378,9 @@ def main():
     for spec in CASES:
         if args.only and spec[0] not in args.only:
             continue
+        if args.fresh is not None:
+            name, mesh, _, seed, *rest = spec
+            spec = (f"{name}-f{args.fresh}", mesh, 'fresh', seed + args.fresh, *rest)
         make_case(spec, args.mesh_dir, args.out_dir, sources, args.remeasure)
 
 

@@ -410,8 +410,14 @@ fn result_guard(
     }
     let Some(change) = choice.change else { return Ok(result) };
     let patch = &prepared.patch;
-    let models: Vec<HighlightModel> =
-        lights.iter().map(|l| patch.surface.highlight_lines(l).unwrap_or_default()).collect();
+    // The present lines the choice measured its change on (drawn again only if it kept none).
+    let drawn: Vec<HighlightModel>;
+    let models: &[HighlightModel] = if prepared.present_lines.len() == lights.len() {
+        &prepared.present_lines
+    } else {
+        drawn = lights.iter().map(|l| patch.surface.highlight_lines(l).unwrap_or_default()).collect();
+        &drawn
+    };
     let error = choice.validation_error;
     // How far a result's lines land from the chosen source's, how far they moved from the present ones, and
     // the share of its and the source's nodes that have a line of their index in the other: below
@@ -428,7 +434,7 @@ fn result_guard(
                 (compared.change, compared.coverage)
             }
         };
-        let moved = choice::lines_change(patch, &models, &lines.into_iter().map(Some).collect::<Vec<_>>(), lights);
+        let moved = choice::lines_change(patch, models, &lines.into_iter().map(Some).collect::<Vec<_>>(), lights);
         (distance, moved, coverage)
     };
     let comparable = |coverage: Option<f64>| coverage.is_none_or(|c| c >= choice::MIN_COVERAGE);

@@ -47,6 +47,10 @@ pub struct Prepared {
     /// The lines of the chosen source inside the region (per array; empty where the source is the OGH
     /// curves or was not chosen by validation), against which the result is checked.
     pub source_lines: Vec<Option<crate::core::highlight::HighlightModel>>,
+    /// The patch's present lines (one model per array), as the validated choice drew them to measure the
+    /// sources' change, kept so that the result guard compares the result with the same lines instead of
+    /// drawing them again; empty until [`resolve_targets`] chose by validation.
+    pub present_lines: Vec<crate::core::highlight::HighlightModel>,
     /// [`TargetSource::Auto`] found nothing to validate a source on ([`resolve_targets`]): the run leaves
     /// the region as it is.
     pub unvalidated: bool,
@@ -162,6 +166,7 @@ pub fn prepare(
         fields: Vec::new(),
         choice: None,
         source_lines: Vec::new(),
+        present_lines: Vec::new(),
         unvalidated: false,
         times,
     })

@@ -69,6 +69,7 @@ pub fn resolve_targets(
     cancel: &AtomicBool,
 ) -> Result<(TargetSource, Option<PredictionReport>), FairingError> {
     prepared.fields.clear();
+    prepared.present_lines.clear();
     prepared.choice = None;
     prepared.unvalidated = false;
     // The arrays with runs through the region (with a target or not).
@@ -289,6 +290,7 @@ fn choose_by_validation(
     // With the baseline the fields only show its lines in the preview; the run does not follow them.
     prepared.fields = fields;
     prepared.source_lines = lines;
+    prepared.present_lines = models;
     prepared.choice = Some(choice);
     Ok(Some(mode))
 }
