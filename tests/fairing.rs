@@ -750,6 +750,7 @@ fn ogh_curves_that_reach_few_of_the_regions_lines_are_not_followed() {
         ogh_coverage: Some(0.03),
         tail: None,
         uncomparable: Vec::new(),
+        unfold_refused: None,
     };
     assert!(choice.choose_excluding(&[Candidate::Ogh]));
     assert_eq!((choice.chosen, choice.validation_error), (fill(0), 0.03));

@@ -311,12 +311,38 @@ fn a_result_that_draws_lines_the_source_does_not_have_is_not_kept() {
     );
 }
 
+/// Regression (session 19): on blade-scratch drawn at a new site (`scripts/make_real_cases.py --fresh
+/// 1000`, no choice calibrated on it) the scratch folds two faces of the thin blade, so the guard kept the
+/// closer of result and baseline although neither came close enough to the source (validated at 3.05
+/// spacings, change 2.17): the baseline's fill turned 66 faces against the input, 58 of them folds against
+/// the clean blade, and ended at 2.5 of the input's deviation (free border: 116 faces, 2.9). A candidate
+/// kept for the fold alone must now leave fewer faces folded or turned than the input has folded
+/// (`TargetChoice::unfold_refused`); here neither does, and the region is left as it is.
+#[test]
+fn undoing_two_folded_faces_does_not_turn_a_thin_part_inside_out() {
+    let Some(dir) = mesh_dir() else { return };
+    let case = kept_case(&dir, "blade-scratch-fold");
+    let surface = Surface::new(case.dented.clone());
+    let out =
+        fair(&surface, &case.region, &[case.light], &FairingParams::default(), &mut |_| {}, &AtomicBool::new(false))
+            .expect("fairs");
+    assert!(out.report.folded_input_faces > 0, "the input is folded");
+    let choice = out.report.target_choice.as_ref().expect("validated");
+    assert!(
+        choice.unfold_refused.is_some_and(|wrong| wrong >= out.report.folded_input_faces),
+        "{:?}",
+        choice.unfold_refused
+    );
+    assert_eq!(out.report.reversed_faces, 0);
+    check("blade-scratch-fold", &case);
+}
+
 /// The sweep that decided session 15's rule for regions with nothing to validate on (BENCHMARKS.md, Real
 /// meshes, "Session 15"): 100 dents, 10 meshes × 5 seeded sites × 2 sizes, both borders (196 runs where the
 /// dent moves the lines). It is a study, run
 /// on request (`cargo test --release --test real_meshes -- --ignored --nocapture sweep`, a few minutes),
 /// and it holds the known failures to their count at the last change that lowered it (session 17's choice
-/// of the baseline by its fixed rings: 23 → 20): a change that breaks a guarantee on more of these runs
+/// of the baseline by its fixed rings: 23 → 20; session 19's price on undoing a fold: 19): a change that breaks a guarantee on more of these runs
 /// fails it.
 #[test]
 #[ignore = "a study of 200 fairing runs on real parts; run on request"]
@@ -355,5 +381,9 @@ fn sweep_of_dents_in_real_parts_breaks_no_more_guarantees_than_known() {
         println!("  {why}");
     }
     assert!(runs >= 180, "only {runs} runs ran");
-    assert!(broken.len() <= 20, "{} runs broke a guarantee (23 at session 15, 20 at session 17)", broken.len());
+    assert!(
+        broken.len() <= 19,
+        "{} runs broke a guarantee (23 at session 15, 20 at session 17, 19 at session 19)",
+        broken.len()
+    );
 }

@@ -244,6 +244,15 @@ pub fn run(args: FairArgs) -> Result<(), CliError> {
                 "sheen: warning: no target source draws lines the region's can be compared with: the region was \
                  left as it is; try --method bilaplacian or a larger region"
             );
+        } else if let (true, Some(wrong)) = (choice.do_no_harm, choice.unfold_refused) {
+            eprintln!(
+                "sheen: warning: the input has {} folded faces in the region, but neither the result nor the \
+                 baseline came close enough to the targets ({}) to be better than the region as it is, and undoing \
+                 the fold would leave {wrong} faces folded or turned against the input: the region was left as it \
+                 is; try a larger region",
+                outcome.report.folded_input_faces,
+                choice.chosen.name()
+            );
         } else if choice.do_no_harm && choice.result_error.is_none() {
             eprintln!(
                 "sheen: warning: the best target source ({}) predicts the lines around the region to {error:.4} \

@@ -192,6 +192,12 @@ fn validation_ui(ui: &mut egui::Ui, choice: &crate::core::fairing::choice::Targe
             if let Some(distance) = choice.result_error {
                 ui.label(format!("the last result's lines lie {distance:.4} s from the source's"));
             }
+            if let (true, Some(wrong)) = (choice.do_no_harm, choice.unfold_refused) {
+                ui.label(format!(
+                    "the input is folded here, but undoing the fold would leave {wrong} faces folded or turned \
+                     against the input, more than it mends: left as it is"
+                ));
+            }
             if choice.fell_back_to_baseline
                 && choice.result_uncomparable()
             {

@@ -155,6 +155,11 @@ pub struct TargetChoice {
     /// theirs: the share of the nodes with a line of their index in the other ([`lines_compared`]) was
     /// below [`MIN_COVERAGE`]. Where every candidate was, the region is left as it is.
     pub uncomparable: Vec<(Candidate, f64)>,
+    /// With a folded input, where neither the result nor the baseline's fill passed on its lines: the
+    /// fewest faces either would have left wrong (still folded, or turned against the input), no fewer
+    /// than the input has folded, so the region was left as it is (undoing the fold would have cost more
+    /// faces than it mends).
+    pub unfold_refused: Option<usize>,
 }
 
 impl TargetChoice {
@@ -318,6 +323,7 @@ pub fn validate(
             ogh_coverage: None,
             tail: None,
             uncomparable: Vec::new(),
+            unfold_refused: None,
         },
         anisotropy,
     }))

@@ -395,7 +395,9 @@ fn orientation_against_input(patch: &Patch, positions: &[DVec3]) -> (usize, usiz
 /// closer to the true lines than the region as it is ([`choice::improves`]); where the closer one does not
 /// and the other does, the other is kept. Where neither does (a region across a thin part, lines grazing
 /// the surface, a fairing held back by the fixed rings) the region is left as it is. The report says
-/// which (`target_choice`). A fold is never left: with a folded input the closer of the two is kept.
+/// which (`target_choice`). A folded input is not left as it is either: the closer of the two is kept even
+/// where it does not pass, provided it turns no more faces against the input than the input has folded
+/// (a fill that turns a whole stretch of a thin part inside out to undo two folded faces mends nothing).
 fn result_guard(
     prepared: &mut Prepared,
     lights: &[LightArray],
@@ -456,18 +458,36 @@ fn result_guard(
     let result_comparable = comparable(coverage);
     let passes = |d: Option<f64>| d.is_some_and(|d| choice::improves(change, error, d));
     let closer = |b: Option<f64>| b.is_some_and(|b| !result_comparable || distance.is_none_or(|d| b < d));
+    // With a folded input the region is not left as it is, even where the lines cannot show that a
+    // candidate improves it, unless undoing the fold costs more than it mends: a candidate kept for the
+    // fold alone must leave fewer faces wrong (folded, or turned against the input) than the input has
+    // folded.
+    let input_folds = report.folded_input_faces;
+    let moving = patch.moving_triangles();
+    let mut unfold_cost = None;
+    let mut unfolds = |positions: &[DVec3]| {
+        if !folded {
+            return false;
+        }
+        let (_, turned) = orientation_against_input(patch, positions);
+        let wrong = turned + folded_in(patch, positions, &moving);
+        unfold_cost = Some(unfold_cost.map_or(wrong, |c: usize| c.min(wrong)));
+        wrong < input_folds
+    };
     match baseline {
-        Some((positions, b, b_moved, b_comparable)) if b_comparable && closer(b) && (passes(b) || folded) => {
-            // With a folded input the region cannot stay as it is: the closer of the two is kept.
+        Some((positions, b, b_moved, b_comparable))
+            if b_comparable && closer(b) && (passes(b) || unfolds(&positions)) =>
+        {
             choice.fell_back_to_baseline = true;
             choice.result_change = b_moved;
             report.params.target_source = TargetSource::Baseline;
             return Ok(positions);
         }
         // A result whose distance cannot be measured (no node of it has a source line) is kept.
-        _ if folded || (result_comparable && (distance.is_none() || passes(distance))) => return Ok(result),
+        _ if (result_comparable && (distance.is_none() || passes(distance))) || unfolds(&result) => return Ok(result),
         _ => {}
     }
+    choice.unfold_refused = unfold_cost;
     choice.do_no_harm = true;
     Ok(patch.surface.mesh().positions().to_vec())
 }
