@@ -337,6 +337,25 @@ fn undoing_two_folded_faces_does_not_turn_a_thin_part_inside_out() {
     check("blade-scratch-fold", &case);
 }
 
+/// Regression (session 19): on helmet-cap drawn at a new site (`scripts/make_real_cases.py --fresh 1000`)
+/// the lines lie so densely over the cap that every candidate misplaced the band's lines by 9 to 31
+/// spacings; the OGH curves (9.2) moved the region's lines by 18.7, which the sum of squares took for a
+/// defect it could tell, and the baseline's fill kept by the guard ended at 17.9 of the input's deviation.
+/// A source whose validation error reaches a spacing (`choice::MAX_SOURCE_ERROR`) is not followed.
+#[test]
+fn a_source_that_misplaces_the_lines_by_a_spacing_is_not_followed() {
+    let Some(dir) = mesh_dir() else { return };
+    let case = kept_case(&dir, "helmet-cap-grazing");
+    let surface = Surface::new(case.dented.clone());
+    let out =
+        fair(&surface, &case.region, &[case.light], &FairingParams::default(), &mut |_| {}, &AtomicBool::new(false))
+            .expect("fairs");
+    let choice = out.report.target_choice.as_ref().expect("validated");
+    assert!(choice.validation_error >= sheen::core::fairing::choice::MAX_SOURCE_ERROR, "{}", choice.validation_error);
+    assert!(choice.do_no_harm);
+    check("helmet-cap-grazing", &case);
+}
+
 /// The sweep that decided session 15's rule for regions with nothing to validate on (BENCHMARKS.md, Real
 /// meshes, "Session 15"): 100 dents, 10 meshes × 5 seeded sites × 2 sizes, both borders (196 runs where the
 /// dent moves the lines). It is a study, run

@@ -517,7 +517,14 @@ pub fn run(args: BenchArgs) -> Result<(), CliError> {
         rows.push((case.split.clone(), row));
     }
     let mut all_ok = true;
-    for split in ["tune", "check"] {
+    // The tune half, the check half, then any other split the cases name (a fresh draw), each apart.
+    let mut splits: Vec<&str> = vec!["tune", "check"];
+    for (split, _) in &rows {
+        if !splits.contains(&split.as_str()) {
+            splits.push(split);
+        }
+    }
+    for split in splits {
         let half: Vec<&Result<QualityRow, (String, String)>> =
             rows.iter().filter(|(s, _)| s == split).map(|(_, r)| r).collect();
         if half.is_empty() {

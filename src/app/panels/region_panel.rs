@@ -183,7 +183,9 @@ fn validation_ui(ui: &mut egui::Ui, choice: &crate::core::fairing::choice::Targe
             }
             if let Some(change) = choice.change {
                 ui.label(format!("the chosen source moves the region's lines by {change:.4} s"));
-                ui.label(if improves(change, choice.validation_error, 0.0) {
+                ui.label(if choice.validation_error >= crate::core::fairing::choice::MAX_SOURCE_ERROR {
+                    "its validation error is a spacing or more: it cannot tell which line is which"
+                } else if improves(change, choice.validation_error, 0.0) {
                     "above √2 × its validation error: it can tell the defect from its surroundings"
                 } else {
                     "within √2 × its validation error: it cannot tell the defect from its surroundings"

@@ -197,10 +197,21 @@ impl TargetChoice {
 /// lines). The three deviations are taken as independent, so their squares add: the present lines are
 /// expected `√(change² − error²)` from the truth, the result `√(distance² + error²)`. So a source is
 /// worth following only where its change exceeds √2 times its error, and a result is kept only where
-/// `distance² + 2·error² < change²`: no threshold to calibrate, only the run's own measurements.
+/// `distance² + 2·error² < change²`: no threshold to calibrate, only the run's own measurements. A source
+/// whose error reaches [`MAX_SOURCE_ERROR`] shows nothing, however large the change.
 pub fn improves(change: f64, validation_error: f64, distance: f64) -> bool {
-    distance * distance + 2.0 * validation_error * validation_error < change * change
+    validation_error < MAX_SOURCE_ERROR
+        && distance * distance + 2.0 * validation_error * validation_error < change * change
 }
+
+/// The validation error (spacings) from which a source cannot show that it improves a region: one
+/// spacing, the period of the lines. A source that misplaces the band's lines by a spacing or more draws
+/// each line where its neighbour runs, so its lines cannot be told from the true ones shifted by an index,
+/// and distances measured across lines that far apart no longer add as independent deviations. Not set on
+/// any case: it is the lines' own scale. On a fresh draw of the real cases (`make_real_cases.py --fresh
+/// 1000`) the only sources followed with errors above it (9.2 and 2.4 spacings, near-grazing lines on the
+/// helmet) ended at 17.9 and 3.6 of the input (BENCHMARKS.md, Real meshes, Session 19).
+pub const MAX_SOURCE_ERROR: f64 = 1.0;
 
 /// Validates the candidates for the region `region` (the fairing's working region on the full mesh) of
 /// `surface`, whose fairing patch is `patch`, for the arrays with runs (`with_runs`). `Ok(None)` where the
@@ -673,10 +684,13 @@ mod tests {
     /// its error, and a result only where its distance from the source leaves room for the error twice.
     #[test]
     fn improves_follows_the_sum_of_squares() {
-        assert!(improves(1.5, 1.0, 0.0));
-        assert!(!improves(1.4, 1.0, 0.0));
-        assert!(improves(2.0, 1.0, 1.4));
-        assert!(!improves(2.0, 1.0, 1.5));
+        assert!(improves(0.75, 0.5, 0.0));
+        assert!(!improves(0.7, 0.5, 0.0));
+        assert!(improves(1.0, 0.5, 0.7));
+        assert!(!improves(1.0, 0.5, 0.75));
+        // A source that misplaces the lines by a spacing or more shows nothing.
+        assert!(!improves(100.0, MAX_SOURCE_ERROR, 0.0));
+        assert!(improves(100.0, 0.99 * MAX_SOURCE_ERROR, 0.0));
         // No error: any result closer to the source than the present lines improves.
         assert!(improves(1.0, 0.0, 0.99));
         assert!(!improves(1.0, 0.0, 1.0));
