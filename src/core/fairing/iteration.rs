@@ -396,8 +396,9 @@ fn orientation_against_input(patch: &Patch, positions: &[DVec3]) -> (usize, usiz
 /// and the other does, the other is kept. Where neither does (a region across a thin part, lines grazing
 /// the surface, a fairing held back by the fixed rings) the region is left as it is. The report says
 /// which (`target_choice`). A folded input is not left as it is either: the closer of the two is kept even
-/// where it does not pass, provided it turns no more faces against the input than the input has folded
-/// (a fill that turns a whole stretch of a thin part inside out to undo two folded faces mends nothing).
+/// where it does not pass, provided it leaves fewer faces wrong (still folded, or turned against the input)
+/// than the input has folded (a fill that turns a whole stretch of a thin part inside out to undo two
+/// folded faces mends nothing); else the region is left as it is (`unfold_refused`).
 fn result_guard(
     prepared: &mut Prepared,
     lights: &[LightArray],
