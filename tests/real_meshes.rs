@@ -257,6 +257,13 @@ fn kept_case(dir: &std::path::Path, name: &str) -> Case {
     }
 }
 
+/// `case` faired with the default parameters (the kept cases' regression tests look at its report).
+fn fair_with_defaults(case: &Case) -> sheen::core::fairing::FairingOutcome {
+    let surface = Surface::new(case.dented.clone());
+    fair(&surface, &case.region, &[case.light], &FairingParams::default(), &mut |_| {}, &AtomicBool::new(false))
+        .expect("fairs")
+}
+
 /// Regression (session 18): on the real flange-face case (`scripts/make_real_cases.py`, tune half) the
 /// default followed a 4-ring fill whose lines inside the region ran to indices up to 1,574 where the
 /// region's own run from −119 to 99: 4,425 of its 5,996 nodes there had no line of their index among the
@@ -267,10 +274,7 @@ fn kept_case(dir: &std::path::Path, name: &str) -> Case {
 fn a_fill_that_draws_lines_the_region_does_not_have_is_not_followed() {
     let Some(dir) = mesh_dir() else { return };
     let case = kept_case(&dir, "flange-face");
-    let surface = Surface::new(case.dented.clone());
-    let out =
-        fair(&surface, &case.region, &[case.light], &FairingParams::default(), &mut |_| {}, &AtomicBool::new(false))
-            .expect("fairs");
+    let out = fair_with_defaults(&case);
     let choice = out.report.target_choice.as_ref().expect("validated");
     assert!(
         choice.uncomparable.iter().any(|&(_, coverage)| coverage < 0.5),
@@ -322,10 +326,7 @@ fn a_result_that_draws_lines_the_source_does_not_have_is_not_kept() {
 fn undoing_two_folded_faces_does_not_turn_a_thin_part_inside_out() {
     let Some(dir) = mesh_dir() else { return };
     let case = kept_case(&dir, "blade-scratch-fold");
-    let surface = Surface::new(case.dented.clone());
-    let out =
-        fair(&surface, &case.region, &[case.light], &FairingParams::default(), &mut |_| {}, &AtomicBool::new(false))
-            .expect("fairs");
+    let out = fair_with_defaults(&case);
     assert!(out.report.folded_input_faces > 0, "the input is folded");
     let choice = out.report.target_choice.as_ref().expect("validated");
     assert!(
@@ -346,10 +347,7 @@ fn undoing_two_folded_faces_does_not_turn_a_thin_part_inside_out() {
 fn a_source_that_misplaces_the_lines_by_a_spacing_is_not_followed() {
     let Some(dir) = mesh_dir() else { return };
     let case = kept_case(&dir, "helmet-cap-grazing");
-    let surface = Surface::new(case.dented.clone());
-    let out =
-        fair(&surface, &case.region, &[case.light], &FairingParams::default(), &mut |_| {}, &AtomicBool::new(false))
-            .expect("fairs");
+    let out = fair_with_defaults(&case);
     let choice = out.report.target_choice.as_ref().expect("validated");
     assert!(choice.validation_error >= sheen::core::fairing::choice::MAX_SOURCE_ERROR, "{}", choice.validation_error);
     assert!(choice.do_no_harm);
