@@ -354,6 +354,26 @@ fn a_source_that_misplaces_the_lines_by_a_spacing_is_not_followed() {
     check("helmet-cap-grazing", &case);
 }
 
+/// Regression (session 20): on shark-face drawn at a new site (`scripts/make_real_cases.py --fresh 3000`,
+/// no choice calibrated on it) a deep ripple moves the lines by 3 spacings as scored, most of it in closed
+/// loops and extra lines whose indices the fair surface has only outside the region. The change a source
+/// makes left those present nodes out (no line of their index in the source): it measured 0.52 against the
+/// baseline fill's validation error of 0.40, and the region was left as it is, where the baseline ends at
+/// 0.05 of the input's deviation (CGAL 0.09). Every present node now counts, one without its line at its
+/// distance to the patch's border (`choice::present_change`): the change is 1.6 and the region is faired.
+#[test]
+fn a_deep_ripple_whose_loops_the_source_removes_is_faired() {
+    let Some(dir) = mesh_dir() else { return };
+    let case = kept_case(&dir, "shark-face-ripple");
+    let out = fair_with_defaults(&case);
+    let choice = out.report.target_choice.as_ref().expect("validated");
+    assert!(!choice.do_no_harm, "change {:?}, error {}", choice.change, choice.validation_error);
+    let faired = Mesh::new(out.positions.clone(), case.dented.triangles().to_vec()).expect("mesh");
+    let ratio = deviation(&faired, &case) / deviation(&case.dented, &case);
+    assert!(ratio < 0.2, "{ratio}");
+    check("shark-face-ripple", &case);
+}
+
 /// The sweep that decided session 15's rule for regions with nothing to validate on (BENCHMARKS.md, Real
 /// meshes, "Session 15"): 100 dents, 10 meshes × 5 seeded sites × 2 sizes, both borders (196 runs where the
 /// dent moves the lines). It is a study, run

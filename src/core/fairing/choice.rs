@@ -28,7 +28,7 @@ use super::anisotropy::Anisotropy;
 use super::energy::FieldTarget;
 #[cfg(doc)]
 use super::energy::TargetSource;
-use super::line_distance::{add_distances, count_matched, LinesByIndex, Rms};
+use super::line_distance::{add_distances, add_judged_distances, count_matched, LinesByIndex, Rms};
 use super::patch::{target_rings, Patch, PATCH_RINGS};
 use super::predict::{band_anisotropy, grow_rings_for, predicted_positions};
 use super::region::{distance_to_outside, movable_off_features, rings_from, Region};
@@ -118,7 +118,7 @@ pub struct TargetChoice {
     /// their index in the other ([`lines_compared`]), where measured.
     pub change_coverage: Option<f64>,
     /// RMS distance, across the lines, by which the chosen candidate would move the region's lines
-    /// (spacings); `None` where it could not be measured.
+    /// (spacings; every present node counted, [`present_change`]); `None` where it could not be measured.
     pub change: Option<f64>,
     /// The region was left as it is: the chosen source cannot tell the defect from its surroundings
     /// ([`improves`] fails for its change and validation error), or neither the result nor the baseline
@@ -601,6 +601,37 @@ pub fn lines_compared(
     let topology = patch.surface.topology();
     let region = &patch.region;
     compare_where(models, lines, lights, |site| region.contains_site(site, topology))
+}
+
+/// How far a source's lines (`lines`) lie from the region's present lines (`models`), the change the source
+/// would make: RMS both ways over the region's nodes, in spacings, as [`lines_compared`] measures it, but
+/// with every present node counted, one whose line the source does not have in the patch at its distance to
+/// the patch's border ([`add_judged_distances`]). The present lines are the ones judged: the score counts
+/// each of their nodes at its line on the fair surface wherever that runs, and a deep ripple's loops and
+/// extra lines, whose indices the fair surface has only outside the region, are the defect's largest part.
+/// Leaving them out measured a ripple that moves the lines by 3 spacings (as scored) at 0.5 and left it as
+/// it was (BENCHMARKS.md, Real meshes, Session 20). Lines that only the source draws are left out as
+/// before: they are the source's claim, which its validation, not the region, can judge. `None` where the
+/// region has no node with a measure.
+pub fn present_change(
+    patch: &Patch,
+    models: &[HighlightModel],
+    lines: &[Option<HighlightModel>],
+    lights: &[LightArray],
+) -> Option<f64> {
+    let topology = patch.surface.topology();
+    let region = &patch.region;
+    let positions = patch.surface.mesh().positions();
+    let border: Vec<DVec3> =
+        (0..positions.len()).filter(|&v| topology.is_boundary_vertex(v)).map(|v| positions[v]).collect();
+    let inside = |site: NodeSite| region.contains_site(site, topology);
+    let mut rms = Rms::default();
+    for (k, light) in lights.iter().enumerate() {
+        let (Some(present), Some(Some(source))) = (models.get(k), lines.get(k)) else { continue };
+        add_judged_distances(&mut rms, present, &LinesByIndex::new(source), light.spacing(), &border, inside);
+        add_distances(&mut rms, source, &LinesByIndex::new(present), light.spacing(), inside);
+    }
+    rms.value().map(|(v, _)| v)
 }
 
 /// [`LinesCompared`] of `models` and `lines` over the nodes `inside` keeps.

@@ -182,9 +182,10 @@ impl Rms {
 }
 
 /// Adds, for every node of `from` whose site `select` keeps (and that [`is_measured`]), its distance to the
-/// line of the same index in `to`, over `spacing`. Nodes whose line `to` does not have are left out, as
-/// the score leaves them out (a penalty at their distance to the patch's border was tried and lost on the
-/// tune half of the real-mesh benchmark: BENCHMARKS.md, "Real meshes").
+/// line of the same index in `to`, over `spacing`. Nodes whose line `to` does not have are left out (a
+/// penalty at their distance to the patch's border, in every measure, was tried and lost on the tune half
+/// of the real-mesh benchmark: BENCHMARKS.md, "Real meshes"; only the region's present nodes, in the
+/// change a source makes, are counted so: [`add_judged_distances`]).
 pub fn add_distances(
     rms: &mut Rms,
     from: &HighlightModel,
@@ -199,6 +200,31 @@ pub fn add_distances(
         if let Some(d) = to.distance(node.position, node.m) {
             rms.add(d / spacing);
         }
+    }
+}
+
+/// [`add_distances`] for the nodes of a set that is being judged against `to`, as the score judges the nodes
+/// of a surface against the clean one's lines: a node whose line `to` does not have in the patch is not
+/// left out but counts at its distance to the nearest of `border` (the patch's border vertices: the
+/// nearest place where that line can run), the least the score would find for it. Used where leaving such
+/// nodes out would understate a defect: a deep ripple's closed loops and extra lines have indices that the
+/// fair surface has only outside the region, and they are what the score counts most.
+pub fn add_judged_distances(
+    rms: &mut Rms,
+    from: &HighlightModel,
+    to: &LinesByIndex,
+    spacing: f64,
+    border: &[DVec3],
+    mut select: impl FnMut(NodeSite) -> bool,
+) {
+    for (k, node) in from.nodes.iter().enumerate() {
+        if !select(node.site) || !is_measured(from, k) {
+            continue;
+        }
+        let d = to
+            .distance(node.position, node.m)
+            .unwrap_or_else(|| border.iter().map(|b| b.distance(node.position)).fold(f64::INFINITY, f64::min));
+        rms.add(d / spacing);
     }
 }
 
@@ -278,6 +304,41 @@ mod tests {
         let half =
             count_matched(&model, &LinesByIndex::new(&model), |site| matches!(site, NodeSite::Edge(e) if e % 2 == 0));
         assert!(half.1 > 0 && half.1 < total && half.0 == half.1, "{half:?} of {total}");
+    }
+
+    /// A judged node whose line the other set lacks counts at its distance to the nearest border point;
+    /// one whose line it has, at its distance to that line, as in [`add_distances`]; with no border point
+    /// a missing line is left out.
+    #[test]
+    fn a_judged_node_without_its_line_counts_at_the_border() {
+        let mesh = shapes::height_field(21, 21, (-1.0, 1.0), (-1.0, 1.0), 0.0, 0, |x, y| 0.3 * x * x + 0.2 * y * y)
+            .expect("mesh");
+        let surface = Surface::new(mesh);
+        let spacing = 0.05;
+        let light = LightArray::new(DVec3::new(0.0, 0.0, 2.0), DVec3::Z, DVec3::X, spacing, None).expect("light");
+        let model = surface.highlight_lines(&light).expect("lines");
+        let shifted =
+            LightArray::new(DVec3::new(0.0, 1000.0 * spacing, 2.0), DVec3::Z, DVec3::X, spacing, None).expect("light");
+        let other = LinesByIndex::new(&surface.highlight_lines(&shifted).expect("lines"));
+        let border = [DVec3::new(5.0, 0.0, 0.0), DVec3::new(0.0, -7.0, 0.0)];
+        let mut judged = Rms::default();
+        add_judged_distances(&mut judged, &model, &other, spacing, &border, |_| true);
+        let expected = {
+            let mut rms = Rms::default();
+            for node in &model.nodes {
+                rms.add(border.iter().map(|b| b.distance(node.position)).fold(f64::INFINITY, f64::min) / spacing);
+            }
+            rms.value().expect("nodes")
+        };
+        assert_eq!(judged.value(), Some(expected));
+        // Against its own lines every node is matched: the border plays no part.
+        let (mut own, mut plain) = (Rms::default(), Rms::default());
+        add_judged_distances(&mut own, &model, &LinesByIndex::new(&model), spacing, &border, |_| true);
+        add_distances(&mut plain, &model, &LinesByIndex::new(&model), spacing, |_| true);
+        assert_eq!(own.value(), plain.value());
+        let mut none = Rms::default();
+        add_judged_distances(&mut none, &model, &other, spacing, &[], |_| true);
+        assert_eq!(none.value(), None);
     }
 
     /// The chunked search answers what scanning every segment answers, to the bit: on wandering lines of

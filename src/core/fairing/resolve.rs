@@ -257,7 +257,7 @@ fn choose_by_validation(
             continue;
         }
         choice.change_coverage = compared.coverage;
-        choice.change = compared.change;
+        choice.change = choice::present_change(patch, &models, &lines, lights);
         break (mode, fields, lines);
     };
     let comparable = !choice.nothing_comparable();
