@@ -269,18 +269,24 @@ fn fair_with_defaults(case: &Case) -> sheen::core::fairing::FairingOutcome {
 /// region's own run from −119 to 99: 4,425 of its 5,996 nodes there had no line of their index among the
 /// present ones, so the change by which it was judged skipped them, and the result ended at 4.07 of the
 /// input's deviation (CGAL 0.49). Such a source is no longer followed (`TargetChoice::uncomparable`); here
-/// the region is left as it is.
+/// the region is left as it is. Since session 20 the validation already counts the fill's band nodes
+/// without a known line of their index (at their distance to the patch's border), so it no longer
+/// validates best: whichever stage stops it, the source followed must have its lines' indices in the
+/// region at half its nodes or more.
 #[test]
 fn a_fill_that_draws_lines_the_region_does_not_have_is_not_followed() {
     let Some(dir) = mesh_dir() else { return };
     let case = kept_case(&dir, "flange-face");
     let out = fair_with_defaults(&case);
     let choice = out.report.target_choice.as_ref().expect("validated");
+    let four_ring = sheen::core::fairing::choice::Candidate::Fill { margin: 4, anisotropic: false };
     assert!(
-        choice.uncomparable.iter().any(|&(_, coverage)| coverage < 0.5),
-        "the 4-ring fill is struck out: {:?}",
+        choice.chosen != four_ring || choice.uncomparable.iter().any(|&(c, coverage)| c == four_ring && coverage < 0.5),
+        "the 4-ring fill is followed: {:?}, struck out {:?}",
+        choice.chosen,
         choice.uncomparable
     );
+    assert!(choice.change_coverage.is_none_or(|c| c >= 0.5), "{:?}", choice.change_coverage);
     check("flange-face", &case);
 }
 

@@ -251,7 +251,15 @@ pub fn validate(
     let known: Vec<Option<LinesByIndex>> = models.iter().map(|m| m.as_ref().map(LinesByIndex::new)).collect();
     // Both ways: the predicted band nodes to the known lines (as the result is scored) and the known band
     // nodes to the predicted lines (so that a prediction cannot do well by drawing fewer lines). The
-    // coverage is the share of the known nodes that have a predicted line of their index.
+    // coverage is the share of the known nodes that have a predicted line of their index. The predicted
+    // nodes are the ones judged: one whose index the known lines lack in the validation patch counts at
+    // its distance to the patch's border, as the score counts a node at its line wherever that runs
+    // (`add_judged_distances`; BENCHMARKS.md, Real meshes, Session 20).
+    let vborder: Vec<DVec3> = {
+        let positions = vpatch.surface.mesh().positions();
+        let topology = vpatch.surface.topology();
+        (0..positions.len()).filter(|&v| topology.is_boundary_vertex(v)).map(|v| positions[v]).collect()
+    };
     let band_error = |lines: &[Option<HighlightModel>]| {
         let (mut rms, mut covered) = (Rms::default(), Rms::default());
         for (k, light) in lights.iter().enumerate() {
@@ -259,7 +267,7 @@ pub fn validate(
             else {
                 continue;
             };
-            add_distances(&mut rms, lines, known, light.spacing(), &in_band);
+            add_judged_distances(&mut rms, lines, known, light.spacing(), &vborder, &in_band);
             add_distances(&mut covered, model, &LinesByIndex::new(lines), light.spacing(), &in_band);
         }
         let count = covered.count();

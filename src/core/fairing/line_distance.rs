@@ -184,8 +184,9 @@ impl Rms {
 /// Adds, for every node of `from` whose site `select` keeps (and that [`is_measured`]), its distance to the
 /// line of the same index in `to`, over `spacing`. Nodes whose line `to` does not have are left out (a
 /// penalty at their distance to the patch's border, in every measure, was tried and lost on the tune half
-/// of the real-mesh benchmark: BENCHMARKS.md, "Real meshes"; only the region's present nodes, in the
-/// change a source makes, are counted so: [`add_judged_distances`]).
+/// of the real-mesh benchmark: BENCHMARKS.md, "Real meshes"; only the nodes of the set being judged are
+/// counted so, the region's present nodes in the change a source makes and a candidate's predicted nodes
+/// in its validation: [`add_judged_distances`]).
 pub fn add_distances(
     rms: &mut Rms,
     from: &HighlightModel,
