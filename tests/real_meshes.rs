@@ -169,16 +169,15 @@ fn a_smooth_open_part_is_never_made_worse() {
     check("helmet", &dented(&dir, "helmet.obj", 2500, 7, 0.4));
 }
 
-/// Known failure (session 15), kept visible: `cargo test --test real_meshes -- --ignored`. On the thin
-/// turbine blade with slivers, the 4-ring fill validates at 0.137 spacings on the band and would move the
-/// region's lines by 0.808; the highlight iterations end 0.790 from it and the baseline's fill 0.746, which
-/// the result guard takes as closer to the truth than the input (0.746² + 2·0.137² < 0.808²). It is not:
-/// the baseline leaves the lines 1.153 of the input's deviation from the clean blade's. A worst-case guard
-/// (d + 2e < c) leaves this region as it is, but changed no goal on the real-mesh benchmark's tune half
-/// and on its check half lost two goals for one gained (docs/experiments.md, session 15), so it was not
-/// kept.
+/// Regression (known failure from session 15 to 19): on the thin turbine blade with slivers, the 4-ring fill
+/// validated at 0.137 spacings on the band and would move the region's lines by 0.808; the highlight
+/// iterations ended 0.790 from it and the baseline's fill 0.746, which the result guard took as closer to
+/// the truth than the input (0.746² + 2·0.137² < 0.808²), where the baseline left the lines 1.153 of the
+/// input's deviation from the clean blade's. A worst-case guard (d + 2e < c) was tried and not kept
+/// (docs/experiments.md, session 15). It passes since session 20, where the validation and the change
+/// count every judged node, one whose line the other set lacks in the patch at its distance to the patch's
+/// border (`line_distance::add_judged_distances`).
 #[test]
-#[ignore = "known failure: the result guard keeps a baseline that is worse than the input (docs/experiments.md)"]
 fn a_thin_blade_is_never_made_worse() {
     let Some(dir) = mesh_dir() else { return };
     check("blade", &dented(&dir, "blade.off", 3000, 6, 0.3));
