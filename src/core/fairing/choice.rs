@@ -255,11 +255,7 @@ pub fn validate(
     // nodes are the ones judged: one whose index the known lines lack in the validation patch counts at
     // its distance to the patch's border, as the score counts a node at its line wherever that runs
     // (`add_judged_distances`; BENCHMARKS.md, Real meshes, Session 20).
-    let vborder: Vec<DVec3> = {
-        let positions = vpatch.surface.mesh().positions();
-        let topology = vpatch.surface.topology();
-        (0..positions.len()).filter(|&v| topology.is_boundary_vertex(v)).map(|v| positions[v]).collect()
-    };
+    let vborder = border_positions(&vpatch.surface);
     let band_error = |lines: &[Option<HighlightModel>]| {
         let (mut rms, mut covered) = (Rms::default(), Rms::default());
         for (k, light) in lights.iter().enumerate() {
@@ -629,9 +625,7 @@ pub fn present_change(
 ) -> Option<f64> {
     let topology = patch.surface.topology();
     let region = &patch.region;
-    let positions = patch.surface.mesh().positions();
-    let border: Vec<DVec3> =
-        (0..positions.len()).filter(|&v| topology.is_boundary_vertex(v)).map(|v| positions[v]).collect();
+    let border = border_positions(&patch.surface);
     let inside = |site: NodeSite| region.contains_site(site, topology);
     let mut rms = Rms::default();
     for (k, light) in lights.iter().enumerate() {
@@ -640,6 +634,14 @@ pub fn present_change(
         add_distances(&mut rms, source, &LinesByIndex::new(present), light.spacing(), inside);
     }
     rms.value().map(|(v, _)| v)
+}
+
+/// The positions of a patch surface's border vertices: where a line that a patch does not have can run
+/// nearest ([`add_judged_distances`]).
+fn border_positions(surface: &Surface) -> Vec<DVec3> {
+    let positions = surface.mesh().positions();
+    let topology = surface.topology();
+    (0..positions.len()).filter(|&v| topology.is_boundary_vertex(v)).map(|v| positions[v]).collect()
 }
 
 /// [`LinesCompared`] of `models` and `lines` over the nodes `inside` keeps.

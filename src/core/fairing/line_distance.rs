@@ -281,23 +281,28 @@ mod tests {
         assert_eq!(index.distance(DVec3::ZERO, i64::MAX), None);
     }
 
-    /// Every node of a set of lines has its index in the same set; none has it in the lines of the same
-    /// surface under an array shifted by a thousand spacings across its lines (every index moves by a
-    /// thousand); of the nodes a selection keeps, only those are counted.
-    #[test]
-    fn nodes_are_matched_where_the_other_lines_have_their_index() {
+    /// The lines of a bowl, the lines of the same bowl under the same array shifted by a thousand spacings
+    /// across its sources (every index moves by a thousand), and the spacing.
+    fn lines_and_shifted_lines() -> (HighlightModel, HighlightModel, f64) {
         let mesh = shapes::height_field(21, 21, (-1.0, 1.0), (-1.0, 1.0), 0.0, 0, |x, y| 0.3 * x * x + 0.2 * y * y)
             .expect("mesh");
         let surface = Surface::new(mesh);
         let spacing = 0.05;
         let light = LightArray::new(DVec3::new(0.0, 0.0, 2.0), DVec3::Z, DVec3::X, spacing, None).expect("light");
-        let model = surface.highlight_lines(&light).expect("lines");
-        let (matched, total) = count_matched(&model, &LinesByIndex::new(&model), |_| true);
-        assert!(total > 100 && matched == total, "{matched} of {total}");
         // The sources lie along X in the plane z = 2; moving the origin across them shifts every index.
         let shifted =
             LightArray::new(DVec3::new(0.0, 1000.0 * spacing, 2.0), DVec3::Z, DVec3::X, spacing, None).expect("light");
-        let other = surface.highlight_lines(&shifted).expect("lines");
+        (surface.highlight_lines(&light).expect("lines"), surface.highlight_lines(&shifted).expect("lines"), spacing)
+    }
+
+    /// Every node of a set of lines has its index in the same set; none has it in the lines of the same
+    /// surface under an array shifted by a thousand spacings across its lines (every index moves by a
+    /// thousand); of the nodes a selection keeps, only those are counted.
+    #[test]
+    fn nodes_are_matched_where_the_other_lines_have_their_index() {
+        let (model, other, _) = lines_and_shifted_lines();
+        let (matched, total) = count_matched(&model, &LinesByIndex::new(&model), |_| true);
+        assert!(total > 100 && matched == total, "{matched} of {total}");
         let (m_index, o_index): (Vec<i64>, Vec<i64>) =
             (model.nodes.iter().map(|n| n.m).collect(), other.nodes.iter().map(|n| n.m).collect());
         assert!(m_index.iter().all(|m| !o_index.contains(m)), "the shift moves every index out of the other's range");
@@ -312,15 +317,8 @@ mod tests {
     /// a missing line is left out.
     #[test]
     fn a_judged_node_without_its_line_counts_at_the_border() {
-        let mesh = shapes::height_field(21, 21, (-1.0, 1.0), (-1.0, 1.0), 0.0, 0, |x, y| 0.3 * x * x + 0.2 * y * y)
-            .expect("mesh");
-        let surface = Surface::new(mesh);
-        let spacing = 0.05;
-        let light = LightArray::new(DVec3::new(0.0, 0.0, 2.0), DVec3::Z, DVec3::X, spacing, None).expect("light");
-        let model = surface.highlight_lines(&light).expect("lines");
-        let shifted =
-            LightArray::new(DVec3::new(0.0, 1000.0 * spacing, 2.0), DVec3::Z, DVec3::X, spacing, None).expect("light");
-        let other = LinesByIndex::new(&surface.highlight_lines(&shifted).expect("lines"));
+        let (model, shifted, spacing) = lines_and_shifted_lines();
+        let other = LinesByIndex::new(&shifted);
         let border = [DVec3::new(5.0, 0.0, 0.0), DVec3::new(0.0, -7.0, 0.0)];
         let mut judged = Rms::default();
         add_judged_distances(&mut judged, &model, &other, spacing, &border, |_| true);
