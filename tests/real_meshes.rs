@@ -365,7 +365,7 @@ fn a_source_that_misplaces_the_lines_by_a_spacing_is_not_followed() {
 /// makes left those present nodes out (no line of their index in the source): it measured 0.52 against the
 /// baseline fill's validation error of 0.40, and the region was left as it is, where the baseline ends at
 /// 0.05 of the input's deviation (CGAL 0.09). Every present node now counts, one without its line at its
-/// distance to the patch's border (`choice::present_change`): the change is 1.6 and the region is faired.
+/// distance to the patch's border (`choice::source_change`): the change is 1.6 and the region is faired.
 #[test]
 fn a_deep_ripple_whose_loops_the_source_removes_is_faired() {
     let Some(dir) = mesh_dir() else { return };

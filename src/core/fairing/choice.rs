@@ -28,7 +28,7 @@ use super::anisotropy::Anisotropy;
 use super::energy::FieldTarget;
 #[cfg(doc)]
 use super::energy::TargetSource;
-use super::line_distance::{add_distances, add_judged_distances, count_matched, LinesByIndex, Rms};
+use super::line_distance::{add_distances, add_judged_distances, count_matched, distances, LinesByIndex, Rms};
 use super::patch::{target_rings, Patch, PATCH_RINGS};
 use super::predict::{band_anisotropy, grow_rings_for, predicted_positions};
 use super::region::{distance_to_outside, movable_off_features, rings_from, Region};
@@ -118,7 +118,7 @@ pub struct TargetChoice {
     /// their index in the other ([`lines_compared`]), where measured.
     pub change_coverage: Option<f64>,
     /// RMS distance, across the lines, by which the chosen candidate would move the region's lines
-    /// (spacings; every present node counted, [`present_change`]); `None` where it could not be measured.
+    /// (spacings; every present node counted, [`source_change`]); `None` where it could not be measured.
     pub change: Option<f64>,
     /// The region was left as it is: the chosen source cannot tell the defect from its surroundings
     /// ([`improves`] fails for its change and validation error), or neither the result nor the baseline
@@ -607,6 +607,18 @@ pub fn lines_compared(
     compare_where(models, lines, lights, |site| region.contains_site(site, topology))
 }
 
+/// What a source's lines (`lines`) are measured by against the region's present lines (`models`), from one
+/// index of each set's lines per array ([`source_change`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SourceChange {
+    /// The two sets compared over the region's nodes ([`lines_compared`]): whether the source draws the
+    /// region's lines at all.
+    pub compared: LinesCompared,
+    /// The change the source would make, every present node counted ([`source_change`]); `None` where the
+    /// region has no node with a measure.
+    pub change: Option<f64>,
+}
+
 /// How far a source's lines (`lines`) lie from the region's present lines (`models`), the change the source
 /// would make: RMS both ways over the region's nodes, in spacings, as [`lines_compared`] measures it, but
 /// with every present node counted, one whose line the source does not have in the patch at its distance to
@@ -615,25 +627,44 @@ pub fn lines_compared(
 /// extra lines, whose indices the fair surface has only outside the region, are the defect's largest part.
 /// Leaving them out measured a ripple that moves the lines by 3 spacings (as scored) at 0.5 and left it as
 /// it was (BENCHMARKS.md, Real meshes, Session 20). Lines that only the source draws are left out as
-/// before: they are the source's claim, which its validation, not the region, can judge. `None` where the
-/// region has no node with a measure.
-pub fn present_change(
+/// before: they are the source's claim, which its validation, not the region, can judge. Beside it, the
+/// plain comparison ([`SourceChange::compared`]), from the same indexes.
+pub fn source_change(
     patch: &Patch,
     models: &[HighlightModel],
     lines: &[Option<HighlightModel>],
     lights: &[LightArray],
-) -> Option<f64> {
+) -> SourceChange {
     let topology = patch.surface.topology();
     let region = &patch.region;
     let border = border_positions(&patch.surface);
     let inside = |site: NodeSite| region.contains_site(site, topology);
-    let mut rms = Rms::default();
+    let (mut compared, mut judged) = (Rms::default(), Rms::default());
+    let (mut matched, mut total) = (0, 0);
     for (k, light) in lights.iter().enumerate() {
         let (Some(present), Some(Some(source))) = (models.get(k), lines.get(k)) else { continue };
-        add_judged_distances(&mut rms, present, &LinesByIndex::new(source), light.spacing(), &border, inside);
-        add_distances(&mut rms, source, &LinesByIndex::new(present), light.spacing(), inside);
+        let (present_lines, source_lines) = (LinesByIndex::new(present), LinesByIndex::new(source));
+        let spacing = light.spacing();
+        add_distances(&mut compared, present, &source_lines, spacing, inside);
+        add_judged_distances(&mut judged, present, &source_lines, spacing, &border, inside);
+        for (from, to) in [(present, &source_lines), (source, &present_lines)] {
+            let (m, t) = count_matched(from, to, inside);
+            matched += m;
+            total += t;
+        }
+        // Both measures count the source's nodes at the present lines alike.
+        for d in distances(source, &present_lines, spacing, inside) {
+            compared.add(d);
+            judged.add(d);
+        }
     }
-    rms.value().map(|(v, _)| v)
+    SourceChange {
+        compared: LinesCompared {
+            change: compared.value().map(|(v, _)| v),
+            coverage: (total > 0).then(|| matched as f64 / total as f64),
+        },
+        change: judged.value().map(|(v, _)| v),
+    }
 }
 
 /// The positions of a patch surface's border vertices: where a line that a patch does not have can run

@@ -192,16 +192,26 @@ pub fn add_distances(
     from: &HighlightModel,
     to: &LinesByIndex,
     spacing: f64,
-    mut select: impl FnMut(NodeSite) -> bool,
+    select: impl FnMut(NodeSite) -> bool,
 ) {
-    for (k, node) in from.nodes.iter().enumerate() {
-        if !select(node.site) || !is_measured(from, k) {
-            continue;
-        }
-        if let Some(d) = to.distance(node.position, node.m) {
-            rms.add(d / spacing);
-        }
+    for d in distances(from, to, spacing, select) {
+        rms.add(d);
     }
+}
+
+/// The distances [`add_distances`] adds, in the same order: for a caller that adds them to more than one sum.
+pub fn distances<'a>(
+    from: &'a HighlightModel,
+    to: &'a LinesByIndex,
+    spacing: f64,
+    mut select: impl FnMut(NodeSite) -> bool + 'a,
+) -> impl Iterator<Item = f64> + 'a {
+    from.nodes.iter().enumerate().filter_map(move |(k, node)| {
+        if !select(node.site) || !is_measured(from, k) {
+            return None;
+        }
+        to.distance(node.position, node.m).map(|d| d / spacing)
+    })
 }
 
 /// [`add_distances`] for the nodes of a set that is being judged against `to`, as the score judges the nodes

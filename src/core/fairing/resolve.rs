@@ -246,7 +246,8 @@ fn choose_by_validation(
         // A source whose lines in the region mostly have no line of their index among the present ones (or
         // the other way round) draws lines the region does not have: its change cannot be measured on most
         // of them, so it cannot show that it improves the region. The next candidate is tried.
-        let compared = choice::lines_compared(patch, &models, &lines, lights);
+        let measured = choice::source_change(patch, &models, &lines, lights);
+        let compared = measured.compared;
         if let Some(c) = compared.coverage.filter(|&c| c < choice::MIN_COVERAGE) {
             choice.uncomparable.push((choice.chosen, c));
             excluded.push(choice.chosen);
@@ -257,7 +258,7 @@ fn choose_by_validation(
             continue;
         }
         choice.change_coverage = compared.coverage;
-        choice.change = choice::present_change(patch, &models, &lines, lights);
+        choice.change = measured.change;
         break (mode, fields, lines);
     };
     let comparable = !choice.nothing_comparable();
