@@ -359,6 +359,29 @@ fn a_source_that_misplaces_the_lines_by_a_spacing_is_not_followed() {
     check("helmet-cap-grazing", &case);
 }
 
+/// Regression (session 21): on propeller-shallow drawn at a new site (`scripts/make_real_cases.py --fresh
+/// 4000`) a shallow dent moves the thin tip's lines by 0.09 spacings. The baseline's fill validated at 0.21
+/// on the band and measured a change of 0.41, past √2 times its error, and was followed: 13.2 times the
+/// input's deviation. Two measures missed it. The patch's own lines next to its border, where the cut
+/// stars turn the normals, gave many of the fill's nodes a piece of their line that the full mesh does
+/// not draw (`LinesByIndex::on_patch` leaves those pieces out); and the nodes of lines that the fill draws
+/// where the region has no line of their index were left out of every measure. They are now the
+/// source's unconfirmed claims (`TargetChoice::unconfirmed`), part of its expected error: 0.26 here, so
+/// that the change no longer shows a defect and the region is left as it is.
+#[test]
+fn a_fill_that_draws_lines_the_region_lacks_leaves_a_shallow_dent_as_it_is() {
+    let Some(dir) = mesh_dir() else { return };
+    let case = kept_case(&dir, "propeller-shallow-lines");
+    let out = fair_with_defaults(&case);
+    let choice = out.report.target_choice.as_ref().expect("validated");
+    assert!(choice.unconfirmed.is_some_and(|u| u > 0.1), "{:?}", choice.unconfirmed);
+    assert!(choice.do_no_harm, "change {:?}, expected error {}", choice.change, choice.expected_error());
+    let faired = Mesh::new(out.positions.clone(), case.dented.triangles().to_vec()).expect("mesh");
+    let ratio = deviation(&faired, &case) / deviation(&case.dented, &case);
+    assert!(ratio <= 1.0 + 1e-9, "{ratio}");
+    check("propeller-shallow-lines", &case);
+}
+
 /// Regression (session 20): on shark-face drawn at a new site (`scripts/make_real_cases.py --fresh 3000`,
 /// no choice calibrated on it) a deep ripple moves the lines by 3 spacings as scored, most of it in closed
 /// loops and extra lines whose indices the fair surface has only outside the region. The change a source

@@ -209,7 +209,15 @@ pub fn run(args: FairArgs) -> Result<(), CliError> {
         );
     }
     if let Some(choice) = outcome.report.target_choice.as_ref() {
-        let (error, change) = (choice.validation_error, choice.change.unwrap_or(0.0));
+        let (error, change) = (choice.expected_error(), choice.change.unwrap_or(0.0));
+        // The lines it draws where the region has none of their index count in its expected error.
+        let unconfirmed = match choice.unconfirmed.filter(|&u| u > 0.0) {
+            Some(u) => format!(
+                " and draws lines where the region has none of their index ({u:.4} spacings; its expected error \
+                 {error:.4})"
+            ),
+            None => String::new(),
+        };
         if let Some(coverage) =
             choice.ogh_coverage.filter(|_| choice.chosen != crate::core::fairing::choice::Candidate::Ogh)
         {
@@ -258,17 +266,20 @@ pub fn run(args: FairArgs) -> Result<(), CliError> {
             && choice.validation_error >= crate::core::fairing::choice::MAX_SOURCE_ERROR
         {
             eprintln!(
-                "sheen: warning: the best target source ({}) misplaces the lines around the region by {error:.4} \
+                "sheen: warning: the best target source ({}) misplaces the lines around the region by {:.4} \
                  spacings, a spacing or more, so it cannot tell which line is which: the region was left as it is; \
                  try a light array whose lines lie less densely here, or a larger region",
-                choice.chosen.name()
+                choice.chosen.name(),
+                choice.validation_error
             );
         } else if choice.do_no_harm && choice.result_error.is_none() {
             eprintln!(
-                "sheen: warning: the best target source ({}) predicts the lines around the region to {error:.4} \
-                 spacings, too close to how far it would move the region's lines ({change:.4}) to tell the defect \
-                 from its surroundings: the region was left as it is; try --method bilaplacian or a larger region",
-                choice.chosen.name()
+                "sheen: warning: the best target source ({}) predicts the lines around the region to {:.4} \
+                 spacings{unconfirmed}, too close to how far it would move the region's lines ({change:.4}) to tell \
+                 the defect from its surroundings: the region was left as it is; try --method bilaplacian or a \
+                 larger region",
+                choice.chosen.name(),
+                choice.validation_error
             );
         } else if choice.do_no_harm {
             eprintln!(

@@ -183,12 +183,19 @@ fn validation_ui(ui: &mut egui::Ui, choice: &crate::core::fairing::choice::Targe
             }
             if let Some(change) = choice.change {
                 ui.label(format!("the chosen source moves the region's lines by {change:.4} s"));
+                if let Some(u) = choice.unconfirmed.filter(|&u| u > 0.0) {
+                    ui.label(format!(
+                        "it draws lines where the region has none of their index ({u:.4} s): its expected error is \
+                         {:.4} s",
+                        choice.expected_error()
+                    ));
+                }
                 ui.label(if choice.validation_error >= crate::core::fairing::choice::MAX_SOURCE_ERROR {
                     "its validation error is a spacing or more: it cannot tell which line is which"
-                } else if improves(change, choice.validation_error, 0.0) {
-                    "above √2 × its validation error: it can tell the defect from its surroundings"
+                } else if improves(change, choice.expected_error(), 0.0) {
+                    "above √2 × its expected error: it can tell the defect from its surroundings"
                 } else {
-                    "within √2 × its validation error: it cannot tell the defect from its surroundings"
+                    "within √2 × its expected error: it cannot tell the defect from its surroundings"
                 });
             }
             if let Some(distance) = choice.result_error {

@@ -160,9 +160,25 @@ pub struct TargetChoice {
     /// than the input has folded, so the region was left as it is (undoing the fold would have cost more
     /// faces than it mends).
     pub unfold_refused: Option<usize>,
+    /// The chosen source's claims the region cannot confirm, in spacings: RMS over its nodes in the region
+    /// of what a node whose index the region's present lines do not have in the patch adds, at its distance
+    /// to the patch's border ([`TargetChoice::expected_error`]); `None` where not measured.
+    pub unconfirmed: Option<f64>,
 }
 
 impl TargetChoice {
+    /// The chosen source's expected distance from the true lines in the region, in spacings, as the
+    /// do-no-harm test and the result guard take it ([`improves`]): its validation error and its
+    /// unconfirmed claims, their squares added. The band shows how well the source predicts lines the
+    /// surface has; lines it draws in the region where the region has no line of their index are, until
+    /// the region is shown defective, its error: the test asks whether the present lines are farther from
+    /// the source than the source's own error explains, and under that question the present lines' index
+    /// set stands.
+    pub fn expected_error(&self) -> f64 {
+        let u = self.unconfirmed.unwrap_or(0.0);
+        (self.validation_error * self.validation_error + u * u).sqrt()
+    }
+
     /// Every candidate was struck out as [`TargetChoice::uncomparable`]: the one still named is the last
     /// struck out, and the region is left as it is (unless folded).
     pub fn nothing_comparable(&self) -> bool {
@@ -248,7 +264,8 @@ pub fn validate(
     if band_nodes == 0 {
         return Ok(None);
     }
-    let known: Vec<Option<LinesByIndex>> = models.iter().map(|m| m.as_ref().map(LinesByIndex::new)).collect();
+    let known: Vec<Option<LinesByIndex>> =
+        models.iter().map(|m| m.as_ref().map(|m| LinesByIndex::on_patch(m, &vpatch))).collect();
     // Both ways: the predicted band nodes to the known lines (as the result is scored) and the known band
     // nodes to the predicted lines (so that a prediction cannot do well by drawing fewer lines). The
     // coverage is the share of the known nodes that have a predicted line of their index. The predicted
@@ -264,7 +281,7 @@ pub fn validate(
                 continue;
             };
             add_judged_distances(&mut rms, lines, known, light.spacing(), &vborder, &in_band);
-            add_distances(&mut covered, model, &LinesByIndex::new(lines), light.spacing(), &in_band);
+            add_distances(&mut covered, model, &LinesByIndex::on_patch(lines, &vpatch), light.spacing(), &in_band);
         }
         let count = covered.count();
         rms.merge(covered);
@@ -339,6 +356,7 @@ pub fn validate(
             tail: None,
             uncomparable: Vec::new(),
             unfold_refused: None,
+            unconfirmed: None,
         },
         anisotropy,
     }))
@@ -571,7 +589,7 @@ pub fn tail_change(
     let topology = patch.surface.topology();
     let region = &patch.region;
     let fixed = |v: u32| region.contains(v) && !patch.is_movable(v);
-    compare_where(models, lines, lights, |site| {
+    compare_where(patch, models, lines, lights, |site| {
         region.contains_site(site, topology)
             && match site {
                 NodeSite::Vertex(v) => fixed(v),
@@ -604,7 +622,7 @@ pub fn lines_compared(
 ) -> LinesCompared {
     let topology = patch.surface.topology();
     let region = &patch.region;
-    compare_where(models, lines, lights, |site| region.contains_site(site, topology))
+    compare_where(patch, models, lines, lights, |site| region.contains_site(site, topology))
 }
 
 /// What a source's lines (`lines`) are measured by against the region's present lines (`models`), from one
@@ -617,6 +635,8 @@ pub struct SourceChange {
     /// The change the source would make, every present node counted ([`source_change`]); `None` where the
     /// region has no node with a measure.
     pub change: Option<f64>,
+    /// The source's unconfirmed claims ([`TargetChoice::unconfirmed`]), where measured.
+    pub unconfirmed: Option<f64>,
 }
 
 /// How far a source's lines (`lines`) lie from the region's present lines (`models`), the change the source
@@ -640,10 +660,12 @@ pub fn source_change(
     let border = border_positions(&patch.surface);
     let inside = |site: NodeSite| region.contains_site(site, topology);
     let (mut compared, mut judged) = (Rms::default(), Rms::default());
+    let (mut matched_source, mut all_source) = (Rms::default(), Rms::default());
     let (mut matched, mut total) = (0, 0);
     for (k, light) in lights.iter().enumerate() {
         let (Some(present), Some(Some(source))) = (models.get(k), lines.get(k)) else { continue };
-        let (present_lines, source_lines) = (LinesByIndex::new(present), LinesByIndex::new(source));
+        let (present_lines, source_lines) =
+            (LinesByIndex::on_patch(present, patch), LinesByIndex::on_patch(source, patch));
         let spacing = light.spacing();
         add_distances(&mut compared, present, &source_lines, spacing, inside);
         add_judged_distances(&mut judged, present, &source_lines, spacing, &border, inside);
@@ -656,7 +678,9 @@ pub fn source_change(
         for d in distances(source, &present_lines, spacing, inside) {
             compared.add(d);
             judged.add(d);
+            matched_source.add(d);
         }
+        add_judged_distances(&mut all_source, source, &present_lines, spacing, &border, inside);
     }
     SourceChange {
         compared: LinesCompared {
@@ -664,6 +688,10 @@ pub fn source_change(
             coverage: (total > 0).then(|| matched as f64 / total as f64),
         },
         change: judged.value().map(|(v, _)| v),
+        unconfirmed: all_source.value().map(|(all, n)| {
+            let matched = matched_source.value().map_or(0.0, |(m, k)| m * m * k as f64);
+            ((all * all * n as f64 - matched).max(0.0) / n as f64).sqrt()
+        }),
     }
 }
 
@@ -675,8 +703,9 @@ fn border_positions(surface: &Surface) -> Vec<DVec3> {
     (0..positions.len()).filter(|&v| topology.is_boundary_vertex(v)).map(|v| positions[v]).collect()
 }
 
-/// [`LinesCompared`] of `models` and `lines` over the nodes `inside` keeps.
+/// [`LinesCompared`] of `models` and `lines` (drawn on `patch`) over the nodes `inside` keeps.
 fn compare_where(
+    patch: &Patch,
     models: &[HighlightModel],
     lines: &[Option<HighlightModel>],
     lights: &[LightArray],
@@ -686,7 +715,8 @@ fn compare_where(
     let (mut matched, mut total) = (0, 0);
     for (k, light) in lights.iter().enumerate() {
         let (Some(model), Some(Some(other))) = (models.get(k), lines.get(k)) else { continue };
-        for (from, to) in [(model, LinesByIndex::new(other)), (other, LinesByIndex::new(model))] {
+        for (from, to) in [(model, LinesByIndex::on_patch(other, patch)), (other, LinesByIndex::on_patch(model, patch))]
+        {
             add_distances(&mut rms, from, &to, light.spacing(), inside);
             let (m, t) = count_matched(from, &to, inside);
             matched += m;

@@ -421,7 +421,7 @@ fn result_guard(
         drawn = lights.iter().map(|l| patch.surface.highlight_lines(l).unwrap_or_default()).collect();
         &drawn
     };
-    let error = choice.validation_error;
+    let error = choice.expected_error();
     // How far a result's lines land from the chosen source's, how far they moved from the present ones, and
     // the share of its and the source's nodes that have a line of their index in the other: below
     // MIN_COVERAGE it draws lines the source does not, and its distance says nothing of them.

@@ -11,6 +11,7 @@ use std::collections::HashMap;
 
 use glam::DVec3;
 
+use super::patch::Patch;
 use super::quality::point_segment_distance;
 use crate::core::highlight::{HighlightModel, NodeSite};
 
@@ -124,9 +125,26 @@ fn morton(x: u32, y: u32, z: u32) -> u32 {
 impl LinesByIndex {
     /// The segments of `model`.
     pub fn new(model: &HighlightModel) -> Self {
+        Self::keeping(model, |_| true)
+    }
+
+    /// The lines of `model`, drawn on `patch`'s surface, without the pieces in triangles at the patch's
+    /// border: a vertex whose star the patch cuts has a normal the full mesh does not give it, so the lines
+    /// there are the cut's, not the surface's, and a node looking for its line would find a piece of it
+    /// that does not exist (on a thin propeller tip, a result 1.2 spacings from the present lines as scored
+    /// measured 0.5 against the patch's).
+    pub fn on_patch(model: &HighlightModel, patch: &Patch) -> Self {
+        let triangles = patch.surface.mesh().triangles();
+        Self::keeping(model, |t| triangles.get(t as usize).is_some_and(|tri| tri.iter().all(|&v| patch.has_star(v))))
+    }
+
+    /// The lines of `model` made of the segments whose triangle `keep` keeps.
+    fn keeping(model: &HighlightModel, keep: impl Fn(u32) -> bool) -> Self {
         let mut by_m: HashMap<i64, Vec<(DVec3, DVec3)>> = HashMap::new();
         for s in &model.segments {
-            if !(is_measured(model, s.nodes[0] as usize) && is_measured(model, s.nodes[1] as usize)) {
+            if !(is_measured(model, s.nodes[0] as usize) && is_measured(model, s.nodes[1] as usize))
+                || !keep(s.triangle)
+            {
                 continue;
             }
             let a = model.nodes[s.nodes[0] as usize].position;
@@ -289,6 +307,50 @@ mod tests {
         assert!(small > 1e-4, "{small}");
         assert!(large > 2.0 * small, "{large} against {small}");
         assert_eq!(index.distance(DVec3::ZERO, i64::MAX), None);
+    }
+
+    /// Regression (session 21): a patch cuts the stars of its border vertices, so their normals, and the
+    /// lines next to them, are not the full mesh's. On a thin propeller tip the region's present lines
+    /// measured 0.5 spacings from a fill's where the score, on the full mesh, found 1.2, because a node of
+    /// the fill found a piece of its line that only the cut draws. A patch's lines without those pieces
+    /// are a part of the full mesh's lines: no node is nearer to them than to the full mesh's.
+    #[test]
+    fn a_patch_border_draws_no_line_the_full_mesh_lacks() {
+        use crate::core::fairing::patch::Patch;
+        use crate::core::fairing::region::Region;
+        // A doubly curved, wavy sheet: every cut star turns its vertex's normal.
+        let mesh = shapes::height_field(41, 41, (-1.0, 1.0), (-1.0, 1.0), 0.0, 0, |x, y| {
+            0.3 * x * x + 0.2 * y * y + 0.05 * (5.0 * x).sin() * (4.0 * y).cos()
+        })
+        .expect("mesh");
+        let full = Surface::new(mesh.clone());
+        let light = LightArray::new(DVec3::new(0.0, 0.0, 2.0), DVec3::Z, DVec3::X, 0.02, None).expect("light");
+        let full_lines = full.highlight_lines(&light).expect("lines");
+        let centre: Vec<u32> = (0..mesh.vertex_count() as u32)
+            .filter(|&v| mesh.positions()[v as usize].truncate().length() < 0.3)
+            .collect();
+        let region = Region::from_vertices(mesh.vertex_count(), &centre).expect("region");
+        let patch = Patch::new(&mesh, full.topology(), &region, &[], 3).expect("patch");
+        let patch_lines = patch.surface.highlight_lines(&light).expect("lines");
+        let (all, exact, truth) = (
+            LinesByIndex::new(&patch_lines),
+            LinesByIndex::on_patch(&patch_lines, &patch),
+            LinesByIndex::new(&full_lines),
+        );
+        let (mut nearer_than_truth, mut compared) = (0, 0);
+        for node in &patch_lines.nodes {
+            let Some(t) = truth.distance(node.position, node.m) else { continue };
+            if let Some(d) = exact.distance(node.position, node.m) {
+                assert!(d >= t - 1e-12, "the exact lines run nearer ({d}) than the full mesh's ({t})");
+                compared += 1;
+            }
+            if all.distance(node.position, node.m).is_some_and(|d| d < t - 1e-9) {
+                nearer_than_truth += 1;
+            }
+        }
+        assert!(compared > 1000, "{compared}");
+        // Without the filter the cut's own pieces are found: the case this pins.
+        assert!(nearer_than_truth > 0);
     }
 
     /// The lines of a bowl, the lines of the same bowl under the same array shifted by a thousand spacings

@@ -140,6 +140,12 @@ impl Patch {
         self.rings_out[v as usize] + 2 <= self.rings
     }
 
+    /// Whether patch vertex `v` has its whole star in the patch, so that its normal, and the lines next to
+    /// it, are the full mesh's.
+    pub fn has_star(&self, v: u32) -> bool {
+        self.rings_out.get(v as usize).is_some_and(|&r| r < self.rings)
+    }
+
     /// Whether patch vertex `v` moves.
     #[inline]
     pub fn is_movable(&self, v: u32) -> bool {

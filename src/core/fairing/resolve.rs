@@ -259,6 +259,7 @@ fn choose_by_validation(
         }
         choice.change_coverage = compared.coverage;
         choice.change = measured.change;
+        choice.unconfirmed = measured.unconfirmed;
         break (mode, fields, lines);
     };
     let comparable = !choice.nothing_comparable();
@@ -271,7 +272,7 @@ fn choose_by_validation(
     // A fold is a defect whatever the lines say: it is always undone.
     let folded = folded_triangles(patch, &patch.moving_triangles()).into_iter().any(|f| f);
     choice.do_no_harm =
-        !folded && (!comparable || choice.change.is_some_and(|c| !choice::improves(c, choice.validation_error, 0.0)));
+        !folded && (!comparable || choice.change.is_some_and(|c| !choice::improves(c, choice.expected_error(), 0.0)));
     let (mode, fields) = if choice.do_no_harm && (mode != TargetSource::Baseline || !comparable) {
         // The baseline's fill, for the preview: it is what the run will do.
         let baseline = predict::fill_targets(
