@@ -751,9 +751,15 @@ fn ogh_curves_that_reach_few_of_the_regions_lines_are_not_followed() {
         tail: None,
         uncomparable: Vec::new(),
         unfold_refused: None,
+        unconfirmed: None,
     };
     assert!(choice.choose_excluding(&[Candidate::Ogh]));
     assert_eq!((choice.chosen, choice.validation_error), (fill(0), 0.03));
+    // The source's unconfirmed claims add to its validation error in squares (session 21).
+    assert_eq!(choice.expected_error(), 0.03);
+    choice.unconfirmed = Some(0.04);
+    assert!((choice.expected_error() - 0.05).abs() < 1e-15, "{}", choice.expected_error());
+    choice.unconfirmed = None;
     assert_eq!(choice.candidates[2].validation_error, Some(0.001), "the curves' score stays in the report");
     assert!(choice.choose_excluding(&[Candidate::Ogh, fill(0)]));
     assert_eq!(choice.chosen, fill(4));

@@ -121,8 +121,8 @@ pub struct TargetChoice {
     /// (spacings; every present node counted, [`source_change`]); `None` where it could not be measured.
     pub change: Option<f64>,
     /// The region was left as it is: the chosen source cannot tell the defect from its surroundings
-    /// ([`improves`] fails for its change and validation error), or neither the result nor the baseline
-    /// came close enough to it.
+    /// ([`improves`] fails for its change and its expected error, [`TargetChoice::expected_error`]), or
+    /// neither the result nor the baseline came close enough to it.
     pub do_no_harm: bool,
     /// Nodes of the hidden band.
     pub band_nodes: usize,
@@ -646,9 +646,11 @@ pub struct SourceChange {
 /// each of their nodes at its line on the fair surface wherever that runs, and a deep ripple's loops and
 /// extra lines, whose indices the fair surface has only outside the region, are the defect's largest part.
 /// Leaving them out measured a ripple that moves the lines by 3 spacings (as scored) at 0.5 and left it as
-/// it was (BENCHMARKS.md, Real meshes, Session 20). Lines that only the source draws are left out as
-/// before: they are the source's claim, which its validation, not the region, can judge. Beside it, the
-/// plain comparison ([`SourceChange::compared`]), from the same indexes.
+/// it was (BENCHMARKS.md, Real meshes, Session 20). Lines that only the source draws are left out of the
+/// change: they are the source's claims, which the region cannot confirm, and count in its expected error
+/// instead ([`SourceChange::unconfirmed`], [`TargetChoice::expected_error`]). Beside it, the plain
+/// comparison ([`SourceChange::compared`]), from the same indexes. Every index leaves out the patch's
+/// border pieces ([`LinesByIndex::on_patch`]).
 pub fn source_change(
     patch: &Patch,
     models: &[HighlightModel],

@@ -163,6 +163,13 @@ fn run_highlight(
         report.converged = true;
         return Ok(prepared.patch.surface.mesh().positions().to_vec());
     }
+    // Triangles that can change: those with a movable corner, checked for flips after every step against
+    // their orientation in the input, or its reverse where the defect folded them (`folded`). Counted
+    // before the baseline's own run too, so that the result guard knows the input is folded whichever
+    // source was chosen (with the baseline chosen it did not, and a fold's price went unchecked).
+    let moving_triangles: Vec<usize> = prepared.patch.moving_triangles();
+    let folded = folded_triangles(&prepared.patch, &moving_triangles);
+    report.folded_input_faces = folded.iter().filter(|&&f| f).count();
     if mode == TargetSource::Baseline {
         let t = Instant::now();
         let positions = baseline_positions(&prepared.patch, cancel)?;
@@ -192,11 +199,7 @@ fn run_highlight(
     let n = patch.movable.len();
     let triangles = patch.surface.mesh().triangles();
     let topology = patch.surface.topology();
-    // Triangles that can change: those with a movable corner, checked for flips after every step against
-    // their orientation in the input, or its reverse where the defect folded them (`folded`).
-    let moving_triangles: Vec<usize> = patch.moving_triangles();
     let input = patch.surface.mesh().positions();
-    let folded = folded_triangles(patch, &moving_triangles);
     let reference: Vec<DVec3> = moving_triangles
         .iter()
         .zip(&folded)
@@ -210,7 +213,6 @@ fn run_highlight(
             }
         })
         .collect();
-    report.folded_input_faces = folded.iter().filter(|&&f| f).count();
     // A fold cannot be undone by steps along the normals that never pass through a flat triangle: start
     // from the baseline's fill, which unfolds it (as CGAL's fair does), and keep the orientation it has
     // there (the fold's own triangles, whose corners' normals the fold corrupts, are not all found above).
