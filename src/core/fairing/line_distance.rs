@@ -142,8 +142,7 @@ impl LinesByIndex {
     fn keeping(model: &HighlightModel, keep: impl Fn(u32) -> bool) -> Self {
         let mut by_m: HashMap<i64, Vec<(DVec3, DVec3)>> = HashMap::new();
         for s in &model.segments {
-            if !(is_measured(model, s.nodes[0] as usize) && is_measured(model, s.nodes[1] as usize))
-                || !keep(s.triangle)
+            if !(is_measured(model, s.nodes[0] as usize) && is_measured(model, s.nodes[1] as usize) && keep(s.triangle))
             {
                 continue;
             }
