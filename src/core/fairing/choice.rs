@@ -28,7 +28,7 @@ use super::anisotropy::Anisotropy;
 use super::energy::FieldTarget;
 #[cfg(doc)]
 use super::energy::TargetSource;
-use super::line_distance::{add_distances, add_judged_distances, count_matched, distances, LinesByIndex, Rms};
+use super::line_distance::{add_distances, add_judged_distances, count_matched, judged_distances, LinesByIndex, Rms};
 use super::patch::{target_rings, Patch, PATCH_RINGS};
 use super::predict::{band_anisotropy, grow_rings_for, predicted_positions};
 use super::region::{distance_to_outside, movable_off_features, rings_from, Region};
@@ -669,20 +669,28 @@ pub fn source_change(
         let (present_lines, source_lines) =
             (LinesByIndex::on_patch(present, patch), LinesByIndex::on_patch(source, patch));
         let spacing = light.spacing();
-        add_distances(&mut compared, present, &source_lines, spacing, inside);
-        add_judged_distances(&mut judged, present, &source_lines, spacing, &border, inside);
-        for (from, to) in [(present, &source_lines), (source, &present_lines)] {
-            let (m, t) = count_matched(from, to, inside);
-            matched += m;
-            total += t;
-        }
-        // Both measures count the source's nodes at the present lines alike.
-        for d in distances(source, &present_lines, spacing, inside) {
-            compared.add(d);
+        // One query per node serves every measure: the plain comparison and the share with a line take
+        // the nodes whose line the other set has, the judged ones every node.
+        for (d, found) in judged_distances(present, &source_lines, spacing, &border, inside) {
             judged.add(d);
-            matched_source.add(d);
+            total += 1;
+            if found {
+                compared.add(d);
+                matched += 1;
+            }
         }
-        add_judged_distances(&mut all_source, source, &present_lines, spacing, &border, inside);
+        // Both measures count the source's nodes at the present lines alike; those without a line there
+        // are its unconfirmed claims.
+        for (d, found) in judged_distances(source, &present_lines, spacing, &border, inside) {
+            all_source.add(d);
+            total += 1;
+            if found {
+                compared.add(d);
+                judged.add(d);
+                matched_source.add(d);
+                matched += 1;
+            }
+        }
     }
     SourceChange {
         compared: LinesCompared {

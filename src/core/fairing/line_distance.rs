@@ -216,8 +216,8 @@ pub fn add_distances(
     }
 }
 
-/// The distances [`add_distances`] adds, in the same order: for a caller that adds them to more than one sum.
-pub fn distances<'a>(
+/// The distances [`add_distances`] adds, in the same order.
+fn distances<'a>(
     from: &'a HighlightModel,
     to: &'a LinesByIndex,
     spacing: f64,
@@ -243,17 +243,32 @@ pub fn add_judged_distances(
     to: &LinesByIndex,
     spacing: f64,
     border: &[DVec3],
-    mut select: impl FnMut(NodeSite) -> bool,
+    select: impl FnMut(NodeSite) -> bool,
 ) {
-    for (k, node) in from.nodes.iter().enumerate() {
-        if !select(node.site) || !is_measured(from, k) {
-            continue;
-        }
-        let d = to
-            .distance(node.position, node.m)
-            .unwrap_or_else(|| border.iter().map(|b| b.distance(node.position)).fold(f64::INFINITY, f64::min));
-        rms.add(d / spacing);
+    for (d, _) in judged_distances(from, to, spacing, border, select) {
+        rms.add(d);
     }
+}
+
+/// The distances [`add_judged_distances`] adds, in the same order, each with whether `to` has the node's
+/// line (else it is the distance to the nearest of `border`): for a caller that also wants the plain
+/// measure ([`add_distances`]) or the share of nodes with a line ([`count_matched`]) of the same nodes.
+pub fn judged_distances<'a>(
+    from: &'a HighlightModel,
+    to: &'a LinesByIndex,
+    spacing: f64,
+    border: &'a [DVec3],
+    mut select: impl FnMut(NodeSite) -> bool + 'a,
+) -> impl Iterator<Item = (f64, bool)> + 'a {
+    from.nodes.iter().enumerate().filter_map(move |(k, node)| {
+        if !select(node.site) || !is_measured(from, k) {
+            return None;
+        }
+        Some(match to.distance(node.position, node.m) {
+            Some(d) => (d / spacing, true),
+            None => (border.iter().map(|b| b.distance(node.position)).fold(f64::INFINITY, f64::min) / spacing, false),
+        })
+    })
 }
 
 /// Of the nodes of `from` that `select` keeps (and that [`is_measured`]), how many have a line of their index
