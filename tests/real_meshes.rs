@@ -382,6 +382,29 @@ fn a_fill_that_draws_lines_the_region_lacks_leaves_a_shallow_dent_as_it_is() {
     check("propeller-shallow-lines", &case);
 }
 
+/// Regression (session 22): on flange-crease drawn at a new site (`scripts/make_real_cases.py --fresh
+/// 5000`, made before any choice; kept in `tests/regressions/flange-crease-beyond.json`) a Gaussian dent
+/// of 0.3 spacings lies beside the flange's crease. The 4-ring fill draws lines in the validation band
+/// whose indices the known lines there have only beyond the validation patch; counted at the patch's
+/// border it validated at 0.40, the default followed it, and the result ended at 6.43 of the input's
+/// deviation. Found where they run on the rest of the mesh, those nodes put it at 1.96: the baseline's fill
+/// validates best, its change does not pass √2 times its error, and the region is left as it is.
+#[test]
+fn a_band_node_without_its_line_in_the_patch_is_measured_where_that_line_runs() {
+    let Some(dir) = mesh_dir() else { return };
+    let case = kept_case(&dir, "flange-crease-beyond");
+    let out = fair_with_defaults(&case);
+    let choice = out.report.target_choice.as_ref().expect("validated");
+    let four_ring = sheen::core::fairing::choice::Candidate::Fill { margin: 4, anisotropic: false };
+    let error = choice.candidates.iter().find(|c| c.candidate == four_ring).and_then(|c| c.validation_error);
+    assert!(error.is_some_and(|e| e > 1.0), "the 4-ring fill validates at {error:?}");
+    assert_ne!(choice.chosen, four_ring);
+    let faired = Mesh::new(out.positions.clone(), case.dented.triangles().to_vec()).expect("mesh");
+    let ratio = deviation(&faired, &case) / deviation(&case.dented, &case);
+    assert!(ratio <= 1.0 + 1e-9, "{ratio}");
+    check("flange-crease-beyond", &case);
+}
+
 /// Regression (session 20): on shark-face drawn at a new site (`scripts/make_real_cases.py --fresh 3000`,
 /// no choice calibrated on it) a deep ripple moves the lines by 3 spacings as scored, most of it in closed
 /// loops and extra lines whose indices the fair surface has only outside the region. The change a source

@@ -28,7 +28,9 @@ use super::anisotropy::Anisotropy;
 use super::energy::FieldTarget;
 #[cfg(doc)]
 use super::energy::TargetSource;
-use super::line_distance::{add_distances, add_judged_distances, count_matched, judged_distances, LinesByIndex, Rms};
+use super::line_distance::{
+    add_distances, add_judged_distances, count_matched, judged_distances, Beyond, LinesByIndex, MeshLines, Rms,
+};
 use super::patch::{target_rings, Patch, PATCH_RINGS};
 use super::predict::{band_anisotropy, grow_rings_for, predicted_positions};
 use super::region::{distance_to_outside, movable_off_features, rings_from, Region};
@@ -162,7 +164,8 @@ pub struct TargetChoice {
     pub unfold_refused: Option<usize>,
     /// The chosen source's claims the region cannot confirm, in spacings: RMS over its nodes in the region
     /// of what a node whose index the region's present lines do not have in the patch adds, at its distance
-    /// to the patch's border ([`TargetChoice::expected_error`]); `None` where not measured.
+    /// to that line on the rest of the mesh ([`Beyond`], [`TargetChoice::expected_error`]); `None` where not
+    /// measured.
     pub unconfirmed: Option<f64>,
 }
 
@@ -232,7 +235,8 @@ pub const MAX_SOURCE_ERROR: f64 = 1.0;
 /// Validates the candidates for the region `region` (the fairing's working region on the full mesh) of
 /// `surface`, whose fairing patch is `patch`, for the arrays with runs (`with_runs`). `Ok(None)` where the
 /// band cannot be hidden (the region and its band reach the mesh's border all round, or non-manifold
-/// edges) or holds no line.
+/// edges) or holds no line. `mesh_lines` are the whole mesh's lines per array ([`Beyond`]).
+#[allow(clippy::too_many_arguments)]
 pub fn validate(
     surface: &Surface,
     region: &Region,
@@ -240,6 +244,7 @@ pub fn validate(
     lights: &[LightArray],
     with_runs: &[bool],
     mean_edge_length: f64,
+    mesh_lines: &[Option<MeshLines>],
     cancel: &AtomicBool,
 ) -> Result<Option<Validation>, FairingError> {
     let topology = surface.topology();
@@ -270,9 +275,9 @@ pub fn validate(
     // nodes to the predicted lines (so that a prediction cannot do well by drawing fewer lines). The
     // coverage is the share of the known nodes that have a predicted line of their index. The predicted
     // nodes are the ones judged: one whose index the known lines lack in the validation patch counts at
-    // its distance to the patch's border, as the score counts a node at its line wherever that runs
-    // (`add_judged_distances`; BENCHMARKS.md, Real meshes, Session 20).
-    let vborder = border_positions(&vpatch.surface);
+    // its distance to that line on the rest of the mesh, as the score counts a node at its line wherever
+    // that runs (`add_judged_distances`, `Beyond`; BENCHMARKS.md, Real meshes, Sessions 20 and 22).
+    let vbeyond = beyond_of(&vpatch, mesh_lines, mesh.triangles(), lights.len());
     let band_error = |lines: &[Option<HighlightModel>]| {
         let (mut rms, mut covered) = (Rms::default(), Rms::default());
         for (k, light) in lights.iter().enumerate() {
@@ -280,7 +285,7 @@ pub fn validate(
             else {
                 continue;
             };
-            add_judged_distances(&mut rms, lines, known, light.spacing(), &vborder, &in_band);
+            add_judged_distances(&mut rms, lines, known, light.spacing(), &vbeyond[k], &in_band);
             add_distances(&mut covered, model, &LinesByIndex::on_patch(lines, &vpatch), light.spacing(), &in_band);
         }
         let count = covered.count();
@@ -642,7 +647,8 @@ pub struct SourceChange {
 /// How far a source's lines (`lines`) lie from the region's present lines (`models`), the change the source
 /// would make: RMS both ways over the region's nodes, in spacings, as [`lines_compared`] measures it, but
 /// with every present node counted, one whose line the source does not have in the patch at its distance to
-/// the patch's border ([`add_judged_distances`]). The present lines are the ones judged: the score counts
+/// that line on the rest of the mesh, where the source's surface is the mesh as it is ([`Beyond`]:
+/// `mesh_lines`, the whole mesh's lines per array, on its `triangles`). The present lines are the ones judged: the score counts
 /// each of their nodes at its line on the fair surface wherever that runs, and a deep ripple's loops and
 /// extra lines, whose indices the fair surface has only outside the region, are the defect's largest part.
 /// Leaving them out measured a ripple that moves the lines by 3 spacings (as scored) at 0.5 and left it as
@@ -656,10 +662,12 @@ pub fn source_change(
     models: &[HighlightModel],
     lines: &[Option<HighlightModel>],
     lights: &[LightArray],
+    mesh_lines: &[Option<MeshLines>],
+    triangles: &[[u32; 3]],
 ) -> SourceChange {
     let topology = patch.surface.topology();
     let region = &patch.region;
-    let border = border_positions(&patch.surface);
+    let beyond = beyond_of(patch, mesh_lines, triangles, lights.len());
     let inside = |site: NodeSite| region.contains_site(site, topology);
     let (mut compared, mut judged) = (Rms::default(), Rms::default());
     let (mut matched_source, mut all_source) = (Rms::default(), Rms::default());
@@ -671,7 +679,7 @@ pub fn source_change(
         let spacing = light.spacing();
         // One query per node serves every measure: the plain comparison and the share with a line take
         // the nodes whose line the other set has, the judged ones every node.
-        for (d, found) in judged_distances(present, &source_lines, spacing, &border, inside) {
+        for (d, found) in judged_distances(present, &source_lines, spacing, &beyond[k], inside) {
             judged.add(d);
             total += 1;
             if found {
@@ -681,7 +689,7 @@ pub fn source_change(
         }
         // Both measures count the source's nodes at the present lines alike; those without a line there
         // are its unconfirmed claims.
-        for (d, found) in judged_distances(source, &present_lines, spacing, &border, inside) {
+        for (d, found) in judged_distances(source, &present_lines, spacing, &beyond[k], inside) {
             all_source.add(d);
             total += 1;
             if found {
@@ -705,12 +713,17 @@ pub fn source_change(
     }
 }
 
-/// The positions of a patch surface's border vertices: where a line that a patch does not have can run
-/// nearest ([`add_judged_distances`]).
-fn border_positions(surface: &Surface) -> Vec<DVec3> {
-    let positions = surface.mesh().positions();
-    let topology = surface.topology();
-    (0..positions.len()).filter(|&v| topology.is_boundary_vertex(v)).map(|v| positions[v]).collect()
+/// Per array, where a line that `patch` does not have runs ([`Beyond`]): on `mesh_lines` (the whole mesh's
+/// lines, on `triangles`) outside the patch's interior, else at the patch's border.
+fn beyond_of<'a>(
+    patch: &'a Patch,
+    mesh_lines: &'a [Option<MeshLines>],
+    triangles: &'a [[u32; 3]],
+    arrays: usize,
+) -> Vec<Beyond<'a>> {
+    (0..arrays)
+        .map(|k| Beyond::new(patch, mesh_lines.get(k).and_then(Option::as_ref).map(|m| (m, triangles))))
+        .collect()
 }
 
 /// [`LinesCompared`] of `models` and `lines` (drawn on `patch`) over the nodes `inside` keeps.

@@ -165,6 +165,86 @@ impl LinesByIndex {
     }
 }
 
+/// A mesh's whole lines for one array, grouped by index: where a line that a patch lacks runs on the
+/// rest of the mesh ([`Beyond`]).
+#[derive(Debug, Clone, Default)]
+pub struct MeshLines {
+    model: HighlightModel,
+    /// Per index, the measured segments ([`is_measured`]).
+    by_m: HashMap<i64, Vec<u32>>,
+}
+
+impl MeshLines {
+    /// Groups `model` (the lines of the whole mesh) by index.
+    pub fn new(model: HighlightModel) -> Self {
+        let mut by_m: HashMap<i64, Vec<u32>> = HashMap::new();
+        for (k, s) in model.segments.iter().enumerate() {
+            if is_measured(&model, s.nodes[0] as usize) && is_measured(&model, s.nodes[1] as usize) {
+                by_m.entry(s.m).or_default().push(k as u32);
+            }
+        }
+        Self { model, by_m }
+    }
+}
+
+/// Where a judged node whose line a patch's set lacks finds that line, as the score finds it on the whole
+/// mesh: on the mesh's lines outside the patch's interior (the triangles with a corner whose star the patch
+/// cuts, and the rest of the mesh). Every surface a run compares differs from the mesh only in the patch's
+/// vertices, and the patch reaches [`PATCH_RINGS`](super::patch::PATCH_RINGS) rings past the region that a
+/// fairing moves, so out there each of them has the mesh's own lines. For an index the mesh's lines do not
+/// have there, the node counts at the patch's border, the least the score could find. Each index's lines
+/// are gathered on first use, as few indices are asked for.
+pub struct Beyond<'a> {
+    /// The whole mesh's lines, its triangles, and the patch whose interior is left out.
+    lines: Option<(&'a MeshLines, &'a [[u32; 3]], &'a Patch)>,
+    /// The patch's border vertices.
+    border: Vec<DVec3>,
+    cache: std::sync::Mutex<HashMap<i64, Option<Line>>>,
+}
+
+impl<'a> Beyond<'a> {
+    /// The lines outside `patch`'s interior of `lines` (the mesh's lines, on `triangles`), and the patch's
+    /// border; without `lines`, the border only.
+    pub fn new(patch: &'a Patch, lines: Option<(&'a MeshLines, &'a [[u32; 3]])>) -> Self {
+        let positions = patch.surface.mesh().positions();
+        let topology = patch.surface.topology();
+        let border = (0..positions.len()).filter(|&v| topology.is_boundary_vertex(v)).map(|v| positions[v]).collect();
+        Self { lines: lines.map(|(l, t)| (l, t, patch)), border, cache: std::sync::Mutex::new(HashMap::new()) }
+    }
+
+    /// Only a border, at `points`: where no mesh's lines are known.
+    #[cfg(test)]
+    pub fn at_border(points: Vec<DVec3>) -> Self {
+        Self { lines: None, border: points, cache: std::sync::Mutex::new(HashMap::new()) }
+    }
+
+    /// The distance from `p` to line `m` beyond the patch's interior (or to the patch's border).
+    fn distance(&self, p: DVec3, m: i64) -> f64 {
+        let on_lines = self.lines.and_then(|(lines, triangles, patch)| {
+            let mut cache = self.cache.lock().unwrap_or_else(std::sync::PoisonError::into_inner);
+            let line = cache.entry(m).or_insert_with(|| {
+                let interior = |t: u32| {
+                    triangles
+                        .get(t as usize)
+                        .is_some_and(|tri| tri.iter().all(|&v| patch.local(v).is_some_and(|l| patch.has_star(l))))
+                };
+                let at = |k: u32| lines.model.nodes[k as usize].position;
+                let segments: Vec<(DVec3, DVec3)> = lines
+                    .by_m
+                    .get(&m)?
+                    .iter()
+                    .map(|&k| &lines.model.segments[k as usize])
+                    .filter(|s| !interior(s.triangle))
+                    .map(|s| (at(s.nodes[0]), at(s.nodes[1])))
+                    .collect();
+                (!segments.is_empty()).then(|| Line::build(segments))
+            });
+            line.as_ref().map(|l| l.distance(p)).filter(|d| d.is_finite())
+        });
+        on_lines.unwrap_or_else(|| self.border.iter().map(|b| b.distance(p)).fold(f64::INFINITY, f64::min))
+    }
+}
+
 /// Running sum of squared distances, in spacings.
 #[derive(Debug, Clone, Copy, Default)]
 pub struct Rms {
@@ -233,8 +313,9 @@ fn distances<'a>(
 
 /// [`add_distances`] for the nodes of a set that is being judged against `to`, as the score judges the nodes
 /// of a surface against the clean one's lines: a node whose line `to` does not have in the patch is not
-/// left out but counts at its distance to the nearest of `border` (the patch's border vertices: the
-/// nearest place where that line can run), the least the score would find for it. Used where leaving such
+/// left out but counts at its distance to that line where it runs on the rest of the mesh (`beyond`), as
+/// the score finds it there, or at the patch's border for an index the mesh has nowhere outside the
+/// patch. Used where leaving such
 /// nodes out would understate a defect: a deep ripple's closed loops and extra lines have indices that the
 /// fair surface has only outside the region, and they are what the score counts most.
 pub fn add_judged_distances(
@@ -242,22 +323,22 @@ pub fn add_judged_distances(
     from: &HighlightModel,
     to: &LinesByIndex,
     spacing: f64,
-    border: &[DVec3],
+    beyond: &Beyond,
     select: impl FnMut(NodeSite) -> bool,
 ) {
-    for (d, _) in judged_distances(from, to, spacing, border, select) {
+    for (d, _) in judged_distances(from, to, spacing, beyond, select) {
         rms.add(d);
     }
 }
 
 /// The distances [`add_judged_distances`] adds, in the same order, each with whether `to` has the node's
-/// line (else it is the distance to the nearest of `border`): for a caller that also wants the plain
+/// line (else it is the distance `beyond`): for a caller that also wants the plain
 /// measure ([`add_distances`]) or the share of nodes with a line ([`count_matched`]) of the same nodes.
 pub fn judged_distances<'a>(
     from: &'a HighlightModel,
     to: &'a LinesByIndex,
     spacing: f64,
-    border: &'a [DVec3],
+    beyond: &'a Beyond<'a>,
     mut select: impl FnMut(NodeSite) -> bool + 'a,
 ) -> impl Iterator<Item = (f64, bool)> + 'a {
     from.nodes.iter().enumerate().filter_map(move |(k, node)| {
@@ -266,7 +347,7 @@ pub fn judged_distances<'a>(
         }
         Some(match to.distance(node.position, node.m) {
             Some(d) => (d / spacing, true),
-            None => (border.iter().map(|b| b.distance(node.position)).fold(f64::INFINITY, f64::min) / spacing, false),
+            None => (beyond.distance(node.position, node.m) / spacing, false),
         })
     })
 }
@@ -367,6 +448,78 @@ mod tests {
         assert!(nearer_than_truth > 0);
     }
 
+    /// Regression (session 22): a node whose line a patch lacks was counted at the patch's border, the
+    /// least the score could find. On a region smaller than a spacing, near grazing (bunny-back-f4000), a
+    /// third of the present nodes had no line of their index in the fill's patch: their lines run far
+    /// outside it, and the change measured 0.41 spacings where the score, on the whole mesh, finds 1.69.
+    /// Such a node now counts at its line on the rest of the mesh, as a scan over the mesh's segments
+    /// outside the patch's interior finds it.
+    #[test]
+    fn a_node_without_its_line_in_the_patch_counts_at_that_line_on_the_rest_of_the_mesh() {
+        use crate::core::fairing::patch::Patch;
+        use crate::core::fairing::region::Region;
+        let sheet = |x: f64, y: f64| 0.3 * x * x + 0.2 * y * y + 0.05 * (5.0 * x).sin() * (4.0 * y).cos();
+        let mesh = shapes::height_field(41, 41, (-1.0, 1.0), (-1.0, 1.0), 0.0, 0, sheet).expect("mesh");
+        // The same sheet with a steep bump in the middle: its lines there take indices that the sheet's
+        // lines have only far from the region.
+        let bumped = shapes::height_field(41, 41, (-1.0, 1.0), (-1.0, 1.0), 0.0, 0, |x, y| {
+            sheet(x, y) + 0.08 * (1.0 - (x * x + y * y) / 0.09).max(0.0).powi(3)
+        })
+        .expect("mesh");
+        let full = Surface::new(mesh.clone());
+        let light = LightArray::new(DVec3::new(0.0, 0.0, 2.0), DVec3::Z, DVec3::X, 0.02, None).expect("light");
+        let full_lines = full.highlight_lines(&light).expect("lines");
+        let centre: Vec<u32> = (0..mesh.vertex_count() as u32)
+            .filter(|&v| mesh.positions()[v as usize].truncate().length() < 0.3)
+            .collect();
+        let region = Region::from_vertices(mesh.vertex_count(), &centre).expect("region");
+        let patch = Patch::new(&mesh, full.topology(), &region, &[], 3).expect("patch");
+        let bumped_patch = Patch::new(&bumped, full.topology(), &region, &[], 3).expect("patch");
+        let present = LinesByIndex::on_patch(&patch.surface.highlight_lines(&light).expect("lines"), &patch);
+        let judged_lines = bumped_patch.surface.highlight_lines(&light).expect("lines");
+        let spacing = light.spacing();
+        let mesh_lines = MeshLines::new(full_lines.clone());
+        let beyond = Beyond::new(&bumped_patch, Some((&mesh_lines, mesh.triangles())));
+        let border = Beyond::new(&bumped_patch, None);
+        let interior = |t: u32| {
+            mesh.triangles()[t as usize]
+                .iter()
+                .all(|&v| bumped_patch.local(v).is_some_and(|l| bumped_patch.has_star(l)))
+        };
+        let inside = |site: NodeSite| bumped_patch.region.contains_site(site, bumped_patch.surface.topology());
+        let with_lines: Vec<(f64, bool)> =
+            judged_distances(&judged_lines, &present, spacing, &beyond, inside).collect();
+        let at_border: Vec<(f64, bool)> = judged_distances(&judged_lines, &present, spacing, &border, inside).collect();
+        let nodes =
+            judged_lines.nodes.iter().enumerate().filter(|&(k, n)| inside(n.site) && is_measured(&judged_lines, k));
+        let (mut farther, mut judged) = (0, 0);
+        for (((_, node), &(d, matched)), &(b, _)) in nodes.zip(&with_lines).zip(&at_border) {
+            if matched {
+                assert_eq!(d, b, "a node whose line the patch has is measured to it");
+                continue;
+            }
+            let scan = full_lines
+                .segments
+                .iter()
+                .filter(|s| s.m == node.m && !interior(s.triangle))
+                .map(|s| {
+                    let at = |k: u32| full_lines.nodes[k as usize].position;
+                    point_segment_distance(node.position, at(s.nodes[0]), at(s.nodes[1]))
+                })
+                .fold(f64::INFINITY, f64::min);
+            if !scan.is_finite() {
+                // An index the sheet has nowhere: the border is all there is.
+                assert_eq!(d, b);
+                continue;
+            }
+            assert!((d - scan / spacing).abs() < 1e-12, "{d} against the scan's {}", scan / spacing);
+            farther += usize::from(d > 2.0 * b);
+            judged += 1;
+        }
+        assert!(judged > 100, "{judged}");
+        assert!(farther > judged / 2, "{farther} of {judged}: the border alone would do");
+    }
+
     /// The lines of a bowl, the lines of the same bowl under the same array shifted by a thousand spacings
     /// across its sources (every index moves by a thousand), and the spacing.
     fn lines_and_shifted_lines() -> (HighlightModel, HighlightModel, f64) {
@@ -407,7 +560,7 @@ mod tests {
         let other = LinesByIndex::new(&shifted);
         let border = [DVec3::new(5.0, 0.0, 0.0), DVec3::new(0.0, -7.0, 0.0)];
         let mut judged = Rms::default();
-        add_judged_distances(&mut judged, &model, &other, spacing, &border, |_| true);
+        add_judged_distances(&mut judged, &model, &other, spacing, &Beyond::at_border(border.to_vec()), |_| true);
         let expected = {
             let mut rms = Rms::default();
             for node in &model.nodes {
@@ -418,11 +571,18 @@ mod tests {
         assert_eq!(judged.value(), Some(expected));
         // Against its own lines every node is matched: the border plays no part.
         let (mut own, mut plain) = (Rms::default(), Rms::default());
-        add_judged_distances(&mut own, &model, &LinesByIndex::new(&model), spacing, &border, |_| true);
+        add_judged_distances(
+            &mut own,
+            &model,
+            &LinesByIndex::new(&model),
+            spacing,
+            &Beyond::at_border(border.to_vec()),
+            |_| true,
+        );
         add_distances(&mut plain, &model, &LinesByIndex::new(&model), spacing, |_| true);
         assert_eq!(own.value(), plain.value());
         let mut none = Rms::default();
-        add_judged_distances(&mut none, &model, &other, spacing, &[], |_| true);
+        add_judged_distances(&mut none, &model, &other, spacing, &Beyond::at_border(Vec::new()), |_| true);
         assert_eq!(none.value(), None);
     }
 

@@ -6,6 +6,7 @@ use std::sync::atomic::AtomicBool;
 
 use super::energy::TargetSource;
 use super::iteration::folded_triangles;
+use super::line_distance::MeshLines;
 use super::patch::Patch;
 use super::prepare::{field_targets, Prepared};
 use super::report::PredictionReport;
@@ -151,6 +152,9 @@ fn choose_by_validation(
     cancel: &AtomicBool,
 ) -> Result<Option<TargetSource>, FairingError> {
     use choice::Candidate;
+    // The whole mesh's lines: where a line the patches lack runs, as the score finds it.
+    let mesh_lines: Vec<Option<MeshLines>> =
+        lights.iter().map(|l| surface.highlight_lines(l).ok().map(MeshLines::new)).collect();
     let Some(validation) = choice::validate(
         surface,
         &prepared.region,
@@ -158,6 +162,7 @@ fn choose_by_validation(
         lights,
         with_runs,
         prepared.mean_edge_length,
+        &mesh_lines,
         cancel,
     )?
     else {
@@ -246,7 +251,7 @@ fn choose_by_validation(
         // A source whose lines in the region mostly have no line of their index among the present ones (or
         // the other way round) draws lines the region does not have: its change cannot be measured on most
         // of them, so it cannot show that it improves the region. The next candidate is tried.
-        let measured = choice::source_change(patch, &models, &lines, lights);
+        let measured = choice::source_change(patch, &models, &lines, lights, &mesh_lines, surface.mesh().triangles());
         let compared = measured.compared;
         if let Some(c) = compared.coverage.filter(|&c| c < choice::MIN_COVERAGE) {
             choice.uncomparable.push((choice.chosen, c));
