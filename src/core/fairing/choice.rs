@@ -648,15 +648,15 @@ pub struct SourceChange {
 /// would make: RMS both ways over the region's nodes, in spacings, as [`lines_compared`] measures it, but
 /// with every present node counted, one whose line the source does not have in the patch at its distance to
 /// that line on the rest of the mesh, where the source's surface is the mesh as it is ([`Beyond`]:
-/// `mesh_lines`, the whole mesh's lines per array, on its `triangles`). The present lines are the ones judged: the score counts
-/// each of their nodes at its line on the fair surface wherever that runs, and a deep ripple's loops and
-/// extra lines, whose indices the fair surface has only outside the region, are the defect's largest part.
-/// Leaving them out measured a ripple that moves the lines by 3 spacings (as scored) at 0.5 and left it as
-/// it was (BENCHMARKS.md, Real meshes, Session 20). Lines that only the source draws are left out of the
-/// change: they are the source's claims, which the region cannot confirm, and count in its expected error
-/// instead ([`SourceChange::unconfirmed`], [`TargetChoice::expected_error`]). Beside it, the plain
-/// comparison ([`SourceChange::compared`]), from the same indexes. Every index leaves out the patch's
-/// border pieces ([`LinesByIndex::on_patch`]).
+/// `mesh_lines`, the whole mesh's lines per array, on its `triangles`). The present lines are the ones
+/// judged: the score counts each of their nodes at its line on the fair surface wherever that runs, and a
+/// deep ripple's loops and extra lines, whose indices the fair surface has only outside the region, are
+/// the defect's largest part. Leaving them out measured a ripple that moves the lines by 3 spacings (as
+/// scored) at 0.5 and left it as it was (BENCHMARKS.md, Real meshes, Session 20). Lines that only the
+/// source draws are left out of the change: they are the source's claims, which the region cannot
+/// confirm, and count in its expected error instead ([`SourceChange::unconfirmed`],
+/// [`TargetChoice::expected_error`]). Beside it, the plain comparison ([`SourceChange::compared`]), from
+/// the same indexes. Every index leaves out the patch's border pieces ([`LinesByIndex::on_patch`]).
 pub fn source_change(
     patch: &Patch,
     models: &[HighlightModel],

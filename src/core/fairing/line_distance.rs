@@ -314,10 +314,10 @@ fn distances<'a>(
 /// [`add_distances`] for the nodes of a set that is being judged against `to`, as the score judges the nodes
 /// of a surface against the clean one's lines: a node whose line `to` does not have in the patch is not
 /// left out but counts at its distance to that line where it runs on the rest of the mesh (`beyond`), as
-/// the score finds it there, or at the patch's border for an index the mesh has nowhere outside the
-/// patch. Used where leaving such
-/// nodes out would understate a defect: a deep ripple's closed loops and extra lines have indices that the
-/// fair surface has only outside the region, and they are what the score counts most.
+/// the score finds it there, or at the patch's border for an index the mesh has nowhere outside the patch.
+/// Used where leaving such nodes out would understate a defect: a deep ripple's closed loops and extra
+/// lines have indices that the fair surface has only outside the region, and they are what the score
+/// counts most.
 pub fn add_judged_distances(
     rms: &mut Rms,
     from: &HighlightModel,
@@ -332,8 +332,8 @@ pub fn add_judged_distances(
 }
 
 /// The distances [`add_judged_distances`] adds, in the same order, each with whether `to` has the node's
-/// line (else it is the distance `beyond`): for a caller that also wants the plain
-/// measure ([`add_distances`]) or the share of nodes with a line ([`count_matched`]) of the same nodes.
+/// line (else the distance is the one `beyond` the patch): for a caller that also wants the plain measure
+/// ([`add_distances`]) or the share of nodes with a line ([`count_matched`]) of the same nodes.
 pub fn judged_distances<'a>(
     from: &'a HighlightModel,
     to: &'a LinesByIndex,
