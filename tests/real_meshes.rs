@@ -84,6 +84,12 @@ fn deviation(mesh: &Mesh, case: &Case) -> f64 {
     line_deviation(&model, &reference, inside, surface.topology()).rms / case.light.spacing()
 }
 
+/// The deviation of the case's mesh with its vertices at `positions`, as a ratio to the dented input's.
+fn ratio_to_input(positions: &[glam::DVec3], case: &Case) -> f64 {
+    let faired = Mesh::new(positions.to_vec(), case.dented.triangles().to_vec()).expect("mesh");
+    deviation(&faired, case) / deviation(&case.dented, case)
+}
+
 /// Faces of `mesh` facing against the clean mesh's where the dented input's did not.
 fn new_folds(mesh: &Mesh, case: &Case) -> usize {
     let normal = |m: &Mesh, t: &[u32; 3]| {
@@ -376,8 +382,7 @@ fn a_fill_that_draws_lines_the_region_lacks_leaves_a_shallow_dent_as_it_is() {
     let choice = out.report.target_choice.as_ref().expect("validated");
     assert!(choice.unconfirmed.is_some_and(|u| u > 0.1), "{:?}", choice.unconfirmed);
     assert!(choice.do_no_harm, "change {:?}, expected error {}", choice.change, choice.expected_error());
-    let faired = Mesh::new(out.positions.clone(), case.dented.triangles().to_vec()).expect("mesh");
-    let ratio = deviation(&faired, &case) / deviation(&case.dented, &case);
+    let ratio = ratio_to_input(&out.positions, &case);
     assert!(ratio <= 1.0 + 1e-9, "{ratio}");
     check("propeller-shallow-lines", &case);
 }
@@ -399,8 +404,7 @@ fn a_band_node_without_its_line_in_the_patch_is_measured_where_that_line_runs() 
     let error = choice.candidates.iter().find(|c| c.candidate == four_ring).and_then(|c| c.validation_error);
     assert!(error.is_some_and(|e| e > 1.0), "the 4-ring fill validates at {error:?}");
     assert_ne!(choice.chosen, four_ring);
-    let faired = Mesh::new(out.positions.clone(), case.dented.triangles().to_vec()).expect("mesh");
-    let ratio = deviation(&faired, &case) / deviation(&case.dented, &case);
+    let ratio = ratio_to_input(&out.positions, &case);
     assert!(ratio <= 1.0 + 1e-9, "{ratio}");
     check("flange-crease-beyond", &case);
 }
@@ -419,8 +423,7 @@ fn a_deep_ripple_whose_loops_the_source_removes_is_faired() {
     let out = fair_with_defaults(&case);
     let choice = out.report.target_choice.as_ref().expect("validated");
     assert!(!choice.do_no_harm, "change {:?}, error {}", choice.change, choice.validation_error);
-    let faired = Mesh::new(out.positions.clone(), case.dented.triangles().to_vec()).expect("mesh");
-    let ratio = deviation(&faired, &case) / deviation(&case.dented, &case);
+    let ratio = ratio_to_input(&out.positions, &case);
     assert!(ratio < 0.2, "{ratio}");
     check("shark-face-ripple", &case);
 }

@@ -373,6 +373,8 @@ pub fn count_matched(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::core::fairing::patch::Patch;
+    use crate::core::fairing::region::Region;
     use crate::core::light::LightArray;
     use crate::core::mesh::surface::Surface;
     use crate::core::testing::shapes;
@@ -404,6 +406,32 @@ mod tests {
         assert_eq!(index.distance(DVec3::ZERO, i64::MAX), None);
     }
 
+    /// A doubly curved, wavy sheet over [−1, 1]², with a bump of height `bump` (compact, radius 0.3) in the
+    /// middle.
+    fn wavy_sheet(bump: f64) -> crate::core::mesh::Mesh {
+        shapes::height_field(41, 41, (-1.0, 1.0), (-1.0, 1.0), 0.0, 0, |x, y| {
+            0.3 * x * x
+                + 0.2 * y * y
+                + 0.05 * (5.0 * x).sin() * (4.0 * y).cos()
+                + bump * (1.0 - (x * x + y * y) / 0.09).max(0.0).powi(3)
+        })
+        .expect("mesh")
+    }
+
+    /// The array the wavy sheet's tests look at it with.
+    fn sheet_light() -> LightArray {
+        LightArray::new(DVec3::new(0.0, 0.0, 2.0), DVec3::Z, DVec3::X, 0.02, None).expect("light")
+    }
+
+    /// The wavy sheet's vertices within 0.3 of its middle (the same on every sheet of the grid).
+    fn centre_of_sheet() -> Region {
+        let mesh = wavy_sheet(0.0);
+        let centre: Vec<u32> = (0..mesh.vertex_count() as u32)
+            .filter(|&v| mesh.positions()[v as usize].truncate().length() < 0.3)
+            .collect();
+        Region::from_vertices(mesh.vertex_count(), &centre).expect("region")
+    }
+
     /// Regression (session 21): a patch cuts the stars of its border vertices, so their normals, and the
     /// lines next to them, are not the full mesh's. On a thin propeller tip the region's present lines
     /// measured 0.5 spacings from a fill's where the score, on the full mesh, found 1.2, because a node of
@@ -411,20 +439,10 @@ mod tests {
     /// are a part of the full mesh's lines: no node is nearer to them than to the full mesh's.
     #[test]
     fn a_patch_border_draws_no_line_the_full_mesh_lacks() {
-        use crate::core::fairing::patch::Patch;
-        use crate::core::fairing::region::Region;
         // A doubly curved, wavy sheet: every cut star turns its vertex's normal.
-        let mesh = shapes::height_field(41, 41, (-1.0, 1.0), (-1.0, 1.0), 0.0, 0, |x, y| {
-            0.3 * x * x + 0.2 * y * y + 0.05 * (5.0 * x).sin() * (4.0 * y).cos()
-        })
-        .expect("mesh");
+        let (mesh, light, region) = (wavy_sheet(0.0), sheet_light(), centre_of_sheet());
         let full = Surface::new(mesh.clone());
-        let light = LightArray::new(DVec3::new(0.0, 0.0, 2.0), DVec3::Z, DVec3::X, 0.02, None).expect("light");
         let full_lines = full.highlight_lines(&light).expect("lines");
-        let centre: Vec<u32> = (0..mesh.vertex_count() as u32)
-            .filter(|&v| mesh.positions()[v as usize].truncate().length() < 0.3)
-            .collect();
-        let region = Region::from_vertices(mesh.vertex_count(), &centre).expect("region");
         let patch = Patch::new(&mesh, full.topology(), &region, &[], 3).expect("patch");
         let patch_lines = patch.surface.highlight_lines(&light).expect("lines");
         let (all, exact, truth) = (
@@ -456,23 +474,11 @@ mod tests {
     /// outside the patch's interior finds it.
     #[test]
     fn a_node_without_its_line_in_the_patch_counts_at_that_line_on_the_rest_of_the_mesh() {
-        use crate::core::fairing::patch::Patch;
-        use crate::core::fairing::region::Region;
-        let sheet = |x: f64, y: f64| 0.3 * x * x + 0.2 * y * y + 0.05 * (5.0 * x).sin() * (4.0 * y).cos();
-        let mesh = shapes::height_field(41, 41, (-1.0, 1.0), (-1.0, 1.0), 0.0, 0, sheet).expect("mesh");
-        // The same sheet with a steep bump in the middle: its lines there take indices that the sheet's
-        // lines have only far from the region.
-        let bumped = shapes::height_field(41, 41, (-1.0, 1.0), (-1.0, 1.0), 0.0, 0, |x, y| {
-            sheet(x, y) + 0.08 * (1.0 - (x * x + y * y) / 0.09).max(0.0).powi(3)
-        })
-        .expect("mesh");
+        // The wavy sheet, and the same sheet with a steep bump in the middle: the bump's lines there take
+        // indices that the sheet's lines have only far from the region.
+        let (mesh, bumped, light, region) = (wavy_sheet(0.0), wavy_sheet(0.08), sheet_light(), centre_of_sheet());
         let full = Surface::new(mesh.clone());
-        let light = LightArray::new(DVec3::new(0.0, 0.0, 2.0), DVec3::Z, DVec3::X, 0.02, None).expect("light");
         let full_lines = full.highlight_lines(&light).expect("lines");
-        let centre: Vec<u32> = (0..mesh.vertex_count() as u32)
-            .filter(|&v| mesh.positions()[v as usize].truncate().length() < 0.3)
-            .collect();
-        let region = Region::from_vertices(mesh.vertex_count(), &centre).expect("region");
         let patch = Patch::new(&mesh, full.topology(), &region, &[], 3).expect("patch");
         let bumped_patch = Patch::new(&bumped, full.topology(), &region, &[], 3).expect("patch");
         let present = LinesByIndex::on_patch(&patch.surface.highlight_lines(&light).expect("lines"), &patch);
