@@ -275,7 +275,8 @@ fn fair_with_defaults(case: &Case) -> sheen::core::fairing::FairingOutcome {
 /// present ones, so the change by which it was judged skipped them, and the result ended at 4.07 of the
 /// input's deviation (CGAL 0.49). Such a source is no longer followed (`TargetChoice::uncomparable`); here
 /// the region is left as it is. Since session 20 the validation already counts the fill's band nodes
-/// without a known line of their index (at their distance to the patch's border), so it no longer
+/// without a known line of their index (at their distance to the patch's border; since session 22 where
+/// that line runs on the rest of the mesh), so it no longer
 /// validates best: whichever stage stops it, the source followed must have its lines' indices in the
 /// region at half its nodes or more.
 #[test]
@@ -415,7 +416,8 @@ fn a_band_node_without_its_line_in_the_patch_is_measured_where_that_line_runs() 
 /// makes left those present nodes out (no line of their index in the source): it measured 0.52 against the
 /// baseline fill's validation error of 0.40, and the region was left as it is, where the baseline ends at
 /// 0.05 of the input's deviation (CGAL 0.09). Every present node now counts, one without its line at its
-/// distance to the patch's border (`choice::source_change`): the change is 1.6 and the region is faired.
+/// distance to the patch's border (`choice::source_change`; since session 22 where that line runs on the
+/// rest of the mesh): the change was 1.6 in session 20, and the region is faired.
 #[test]
 fn a_deep_ripple_whose_loops_the_source_removes_is_faired() {
     let Some(dir) = mesh_dir() else { return };
