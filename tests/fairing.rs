@@ -751,6 +751,7 @@ fn ogh_curves_that_reach_few_of_the_regions_lines_are_not_followed() {
         tail: None,
         uncomparable: Vec::new(),
         unfold_refused: None,
+        fold_needs_larger_region: false,
         unconfirmed: None,
     };
     assert!(choice.choose_excluding(&[Candidate::Ogh]));

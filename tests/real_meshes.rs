@@ -14,7 +14,7 @@ use std::sync::atomic::AtomicBool;
 
 use sheen::core::fairing::quality::line_deviation;
 use sheen::core::fairing::region::rings_from;
-use sheen::core::fairing::{fair, Border, FairingParams, Method, Region};
+use sheen::core::fairing::{fair, Border, FairingParams, Region};
 use sheen::core::highlight::NodeSite;
 use sheen::core::io::{load, LoadOptions};
 use sheen::core::mesh::normals::triangle_cross;
@@ -296,35 +296,52 @@ fn a_fill_that_draws_lines_the_region_does_not_have_is_not_followed() {
     check("flange-face", &case);
 }
 
-/// Regression (session 18): on the real shark-face case (check half) the defect folds faces, so the region
-/// cannot be left as it is, and the guard kept the highlight iterations' result, which drew lines the
-/// source it followed does not have (fewer than half of the two sets' nodes had a line of their index in
-/// the other): 1.93 of the input's deviation, where the baseline's fill, which also undoes the fold, ends
-/// at 1.76. A result that cannot be compared with its source is not kept (`result_coverage`).
+/// Regression (sessions 18 and 23): on the real shark-face case (check half) the ripple folds faces and
+/// reaches into the region's fixed outer rings: the best fill from a margin moves their lines by 0.67
+/// spacings against its error of 0.30, so the baseline's fill, which rests on them, is struck out. The
+/// guard first kept the highlight iterations' result for the fold, though its lines could not be compared
+/// with the source's (a share of 0.41 with a line of their index in the other): 1.93 of the input's
+/// deviation. Session 18 kept the baseline's fill instead, which also undoes the fold: 1.76, the defect's
+/// tail carried in from the rings it rests on. Every surface the fixed rings allow carries that tail, so
+/// neither is kept for a fold alone: the region is left as it is, folds included, and the report says
+/// that a larger region (or a free border) can undo them (`TargetChoice::fold_needs_larger_region`).
 #[test]
-fn a_result_that_draws_lines_the_source_does_not_have_is_not_kept() {
+fn a_fold_the_fixed_rings_cannot_undo_is_left_for_a_larger_region() {
     let Some(dir) = mesh_dir() else { return };
     let case = kept_case(&dir, "shark-face");
-    let surface = Surface::new(case.dented.clone());
-    let run = |method: Method| {
-        let params = FairingParams { method, ..FairingParams::default() };
-        fair(&surface, &case.region, &[case.light], &params, &mut |_| {}, &AtomicBool::new(false)).expect("fairs")
-    };
-    let default = run(Method::Highlight);
+    let default = fair_with_defaults(&case);
     assert!(default.report.folded_input_faces > 0, "the input is folded");
     let choice = default.report.target_choice.as_ref().expect("validated");
+    assert!(choice.baseline_struck_by_tail(), "tail {:?}", choice.tail);
     assert!(choice.result_coverage.is_some_and(|c| c < 0.5), "{:?}", choice.result_coverage);
-    assert!(choice.fell_back_to_baseline);
-    let ratio = |positions: &[glam::DVec3]| {
-        let mesh = Mesh::new(positions.to_vec(), case.dented.triangles().to_vec()).expect("mesh");
-        deviation(&mesh, &case) / deviation(&case.dented, &case)
-    };
-    let baseline = run(Method::Bilaplacian);
-    assert!(ratio(&default.positions) <= ratio(&baseline.positions) + 1e-9);
-    assert_eq!(
-        new_folds(&Mesh::new(default.positions.clone(), case.dented.triangles().to_vec()).expect("mesh"), &case),
-        0
+    assert!(!choice.fell_back_to_baseline);
+    assert!(choice.do_no_harm && choice.fold_needs_larger_region);
+    assert_eq!(default.positions, case.dented.positions());
+    // A free border frees the rings the fold needs: it is faired, and no worse than the input.
+    check("shark-face", &case);
+}
+
+/// Regression (session 23): on bunny-large drawn at a new site (`scripts/make_real_cases.py --fresh 6000`,
+/// measured before any choice of the session; kept in `tests/regressions/bunny-large-far-result.json`) a
+/// 5-ring fill validated at 0.39 spacings and would move the region's lines by 1.97; the highlight
+/// iterations ended 1.41 spacings from its lines, which the sum of squares accepted (1.41² + 2·0.39² <
+/// 1.97²), and the result scored 7.5 of the input's deviation (the baseline's fill, 1.06 from the source,
+/// 1.21). A result a spacing or more from its source's lines runs where their neighbours do: it shows
+/// nothing (`choice::improves`), and the region is left as it is.
+#[test]
+fn a_result_a_spacing_from_its_source_is_not_kept() {
+    let Some(dir) = mesh_dir() else { return };
+    let case = kept_case(&dir, "bunny-large-far-result");
+    let out = fair_with_defaults(&case);
+    let choice = out.report.target_choice.as_ref().expect("validated");
+    assert!(
+        choice.result_error.is_some_and(|d| d >= sheen::core::fairing::choice::MAX_SOURCE_ERROR),
+        "{:?}",
+        choice.result_error
     );
+    assert!(choice.do_no_harm);
+    let ratio = ratio_to_input(&out.positions, &case);
+    assert!(ratio <= 1.0 + 1e-9, "{ratio}");
 }
 
 /// Regression (session 19): on blade-scratch drawn at a new site (`scripts/make_real_cases.py --fresh

@@ -10,11 +10,13 @@ use glam::DVec3;
 use super::bench::{case_from_dir, deviation, ScoreArgs};
 use super::{load_mesh, CliError};
 use crate::core::fairing::anisotropy::Anisotropy;
-use crate::core::fairing::choice::{Candidate, HIDDEN_RINGS, KEPT_RINGS};
+use crate::core::fairing::choice::{source_change, surface_lines, Candidate, HIDDEN_RINGS, KEPT_RINGS};
+use crate::core::fairing::line_distance::MeshLines;
 use crate::core::fairing::patch::{Patch, PATCH_RINGS};
 use crate::core::fairing::predict::{band_anisotropy, predicted_positions};
 use crate::core::fairing::region::{distance_to_outside, movable_off_features};
 use crate::core::fairing::{fair, prepare, FairingError, FairingParams, Region};
+use crate::core::highlight::HighlightModel;
 use crate::core::mesh::surface::Surface;
 use crate::core::mesh::Mesh;
 use crate::core::testing::quality_cases::QualityCase;
@@ -63,7 +65,10 @@ fn with_positions(dented: &Surface, patch: &Patch, local: &[DVec3], inside: &Reg
 /// fills, how far their own prediction lies from the ground truth: filling the region itself (the
 /// deviation inside it, and its ratio to the input's), and filling the validation's hole (the region and
 /// the band, the kept rings as data), inside the region and on the band. The validation is sound where
-/// it ranks the candidates as the truth does.
+/// it ranks the candidates as the truth does. Beside each fill's truth, the change it would make to the
+/// region's lines as the run measures it ([`source_change`]) and as the score would (the input scored
+/// against the fill as if the fill were the truth), and its unconfirmed claims: whether the do-no-harm
+/// test's sum of squares (change² against the present lines' and the fill's deviations) holds.
 pub fn study_candidates(case: &QualityCase, params: &FairingParams) -> Result<(), CliError> {
     let dented = Surface::new(case.dented.clone());
     let clean = Surface::new(case.clean.clone());
@@ -103,6 +108,10 @@ pub fn study_candidates(case: &QualityCase, params: &FairingParams) -> Result<()
         choice.change.map_or("—".into(), |c| format!("{c:.4}"))
     );
     let opt = |x: Option<f64>| x.map_or("—".to_string(), |e| format!("{e:.4}"));
+    let present: Vec<HighlightModel> =
+        case.lights.iter().map(|l| prepared.patch.surface.highlight_lines(l).unwrap_or_default()).collect();
+    let mesh_lines: Vec<Option<crate::core::fairing::line_distance::MeshLines>> =
+        case.lights.iter().map(|l| dented.highlight_lines(l).ok().map(MeshLines::new)).collect();
     for c in &choice.candidates {
         let Candidate::Fill { margin, anisotropic } = c.candidate else {
             println!("  {:34} validation {:>8}", c.name, opt(c.validation_error));
@@ -112,8 +121,27 @@ pub fn study_candidates(case: &QualityCase, params: &FairingParams) -> Result<()
         let fill = predicted_positions(&dented, &prepared.region, &prepared.patch, margin, a, &cancel).map_err(err)?;
         let truth = match fill {
             Some(local) => {
-                let d = score(&with_positions(&dented, &prepared.patch, &local, &prepared.region)?, &case.region)?;
-                format!("{:.4} (ratio {:.3})", d.rms, d.rms / input.rms.max(f64::MIN_POSITIVE))
+                let filled = with_positions(&dented, &prepared.patch, &local, &prepared.region)?;
+                let d = score(&filled, &case.region)?;
+                // The input scored against the fill as if the fill were the truth: the change as the score
+                // would measure it.
+                let scored_change = deviation(&dented, &filled, &case.region, &case.lights, None)?.rms;
+                let lines = surface_lines(&prepared.patch, &local, &case.lights, |_| true);
+                let change = source_change(
+                    &prepared.patch,
+                    &present,
+                    &lines,
+                    &case.lights,
+                    &mesh_lines,
+                    dented.mesh().triangles(),
+                );
+                format!(
+                    "{:.4} (ratio {:.3}) change {} scored {scored_change:.4} unconfirmed {}",
+                    d.rms,
+                    d.rms / input.rms.max(f64::MIN_POSITIVE),
+                    opt(change.change),
+                    opt(change.unconfirmed)
+                )
             }
             None => "—".into(),
         };

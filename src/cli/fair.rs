@@ -228,9 +228,7 @@ pub fn run(args: FairArgs) -> Result<(), CliError> {
                 choice.chosen.name()
             );
         }
-        if let Some((tail, tail_error)) =
-            choice.tail.filter(|&(t, e)| crate::core::fairing::choice::improves(t, e, 0.0))
-        {
+        if let (true, Some((tail, tail_error))) = (choice.baseline_struck_by_tail(), choice.tail) {
             eprintln!(
                 "sheen: the baseline's fill predicted the lines around the region best, but the defect reaches the \
                  region's fixed outer rings that it rests on (the best fill from a margin moves their lines by \
@@ -251,6 +249,15 @@ pub fn run(args: FairArgs) -> Result<(), CliError> {
             eprintln!(
                 "sheen: warning: no target source draws lines the region's can be compared with: the region was \
                  left as it is; try --method bilaplacian or a larger region"
+            );
+        } else if choice.do_no_harm && choice.fold_needs_larger_region {
+            eprintln!(
+                "sheen: warning: the input has {} folded faces in the region, but the defect reaches the region's \
+                 fixed outer rings and the result did not come close enough to the targets ({}) to be better than \
+                 the region as it is: the region was left as it is, folds included; try a larger region or \
+                 --free-border",
+                outcome.report.folded_input_faces,
+                choice.chosen.name()
             );
         } else if let (true, Some(wrong)) = (choice.do_no_harm, choice.unfold_refused) {
             eprintln!(

@@ -201,6 +201,12 @@ fn validation_ui(ui: &mut egui::Ui, choice: &crate::core::fairing::choice::Targe
             if let Some(distance) = choice.result_error {
                 ui.label(format!("the last result's lines lie {distance:.4} s from the source's"));
             }
+            if choice.do_no_harm && choice.fold_needs_larger_region {
+                ui.label(
+                    "the input is folded here, but the defect reaches the fixed rings and the result fell short of \
+                     the source: left as it is; a larger region or a free border can undo the fold",
+                );
+            }
             if let (true, Some(wrong)) = (choice.do_no_harm, choice.unfold_refused) {
                 ui.label(format!(
                     "the input is folded here, but undoing the fold would leave {wrong} faces folded or turned \

@@ -162,6 +162,11 @@ pub struct TargetChoice {
     /// than the input has folded, so the region was left as it is (undoing the fold would have cost more
     /// faces than it mends).
     pub unfold_refused: Option<usize>,
+    /// With a folded input where the defect reaches the region's fixed outer rings
+    /// ([`TargetChoice::baseline_struck_by_tail`]) and the result did not pass on its lines: the fold was
+    /// left, since every surface the fixed rings allow carries the defect's tail (a fill from them, and a
+    /// result that misses its source); a larger region, or a free border, moves what the fold needs.
+    pub fold_needs_larger_region: bool,
     /// The chosen source's claims the region cannot confirm, in spacings: RMS over its nodes in the region
     /// of what a node whose index the region's present lines do not have in the patch adds, at its distance
     /// to that line on the rest of the mesh ([`Beyond`], [`TargetChoice::expected_error`]); `None` where not
@@ -180,6 +185,14 @@ impl TargetChoice {
     pub fn expected_error(&self) -> f64 {
         let u = self.unconfirmed.unwrap_or(0.0);
         (self.validation_error * self.validation_error + u * u).sqrt()
+    }
+
+    /// The baseline's fill was struck out because the defect reaches into its data, the region's fixed
+    /// outer rings ([`TargetChoice::tail`]): the best fill from a margin moves those rings' lines by more
+    /// than √2 times its own error ([`improves`]). A fill of the region from those rings carries the
+    /// defect's tail into it, so it is no fallback for a result that missed its source either.
+    pub fn baseline_struck_by_tail(&self) -> bool {
+        self.tail.is_some_and(|(tail, error)| improves(tail, error, 0.0))
     }
 
     /// Every candidate was struck out as [`TargetChoice::uncomparable`]: the one still named is the last
@@ -217,9 +230,13 @@ impl TargetChoice {
 /// expected `√(change² − error²)` from the truth, the result `√(distance² + error²)`. So a source is
 /// worth following only where its change exceeds √2 times its error, and a result is kept only where
 /// `distance² + 2·error² < change²`: no threshold to calibrate, only the run's own measurements. A source
-/// whose error reaches [`MAX_SOURCE_ERROR`] shows nothing, however large the change.
+/// whose error reaches [`MAX_SOURCE_ERROR`] shows nothing, however large the change, and for the same
+/// reason neither does a result whose lines lie a spacing or more from the source's: it no longer follows
+/// the source's lines but runs where their neighbours do (on a fresh draw's bunny-large, a result 1.41
+/// spacings from its source passed against a change of 1.97 and ended at 7.5 of the input).
 pub fn improves(change: f64, validation_error: f64, distance: f64) -> bool {
     validation_error < MAX_SOURCE_ERROR
+        && distance < MAX_SOURCE_ERROR
         && distance * distance + 2.0 * validation_error * validation_error < change * change
 }
 
@@ -361,6 +378,7 @@ pub fn validate(
             tail: None,
             uncomparable: Vec::new(),
             unfold_refused: None,
+            fold_needs_larger_region: false,
             unconfirmed: None,
         },
         anisotropy,
@@ -819,5 +837,8 @@ mod tests {
         // No error: any result closer to the source than the present lines improves.
         assert!(improves(1.0, 0.0, 0.99));
         assert!(!improves(1.0, 0.0, 1.0));
+        // Nor does a result a spacing or more from the source, however large the change.
+        assert!(improves(100.0, 0.1, 0.99 * MAX_SOURCE_ERROR));
+        assert!(!improves(100.0, 0.1, MAX_SOURCE_ERROR));
     }
 }

@@ -395,7 +395,10 @@ fn orientation_against_input(patch: &Patch, positions: &[DVec3]) -> (usize, usiz
 /// The last line of defence of [`TargetSource::Auto`]: of the result and the baseline's fill, the one
 /// whose lines land closer to the chosen source's is kept, provided it came close enough to be expected
 /// closer to the true lines than the region as it is ([`choice::improves`]); where the closer one does not
-/// and the other does, the other is kept. Where neither does (a region across a thin part, lines grazing
+/// and the other does, the other is kept. A baseline struck out because the defect reaches into its fixed
+/// rings ([`choice::TargetChoice::baseline_struck_by_tail`]) is not among them: its lines can land near
+/// the source's on the indices both draw and still carry the defect's tail (on the real shark-face case
+/// it scored 1.76 of the input). Where neither does (a region across a thin part, lines grazing
 /// the surface, a fairing held back by the fixed rings) the region is left as it is. The report says
 /// which (`target_choice`). A folded input is not left as it is either: the closer of the two is kept even
 /// where it does not pass, provided it leaves fewer faces wrong (still folded, or turned against the input)
@@ -451,7 +454,7 @@ fn result_guard(
     // one that lands closest to it, whichever of the two that is (a free border can leave the highlight
     // iterations short of a source that the plain fill of the region meets).
     let mut baseline = None;
-    if report.params.target_source != TargetSource::Baseline {
+    if report.params.target_source != TargetSource::Baseline && !choice.baseline_struck_by_tail() {
         let positions = baseline_positions(patch, cancel)?;
         let (baseline_distance, baseline_moved, baseline_coverage) = distance_to_source(&positions);
         choice.baseline_error = baseline_distance;
@@ -465,11 +468,20 @@ fn result_guard(
     // candidate improves it, unless undoing the fold costs more than it mends: a candidate kept for the
     // fold alone must leave fewer faces wrong (folded, or turned against the input) than the input has
     // folded.
+    // Where the defect reaches the fixed rings, no surface they allow is kept for a fold alone: the
+    // baseline's fill carries the defect's tail into the region, and a result that missed its source
+    // cannot be shown to do better (on the real shark-face case it ended at 1.93 of the input).
+    let tail_struck = choice.baseline_struck_by_tail();
     let input_folds = report.folded_input_faces;
     let moving = patch.moving_triangles();
     let mut unfold_cost = None;
+    let mut fold_left = false;
     let mut unfolds = |positions: &[DVec3]| {
         if !folded {
+            return false;
+        }
+        if tail_struck {
+            fold_left = true;
             return false;
         }
         let (_, turned) = orientation_against_input(patch, positions);
@@ -491,6 +503,7 @@ fn result_guard(
         _ => {}
     }
     choice.unfold_refused = unfold_cost;
+    choice.fold_needs_larger_region = fold_left;
     choice.do_no_harm = true;
     Ok(patch.surface.mesh().positions().to_vec())
 }

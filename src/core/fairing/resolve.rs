@@ -192,7 +192,7 @@ fn choose_by_validation(
     // Struck out so far: the baseline where its tail showed, then any source that cannot be compared with
     // the region's lines.
     let mut excluded: Vec<Candidate> = Vec::new();
-    if choice.tail.is_some_and(|(tail, error)| choice::improves(tail, error, 0.0)) {
+    if choice.baseline_struck_by_tail() {
         excluded.push(choice.chosen);
         if !choice.choose_excluding(&excluded) {
             // No other candidate validated: the baseline stays.
