@@ -101,7 +101,8 @@ pub struct QualityArgs {
     pub cgal: Option<PathBuf>,
     /// Also score, on every case, each candidate fill's own prediction of the region against the ground
     /// truth, beside its validation error on the hidden band: whether the validation ranks the candidates
-    /// as the truth does. Prints that study instead of the table.
+    /// as the truth does. Prints that study instead of the table; with `--free-border`, of the free-border
+    /// run.
     #[arg(long)]
     pub study_candidates: bool,
 }
@@ -504,8 +505,10 @@ pub fn run(args: BenchArgs) -> Result<(), CliError> {
     let extras = Extras { free_border: q.free_border, cgal: q.cgal.clone() };
     let mut rows = Vec::with_capacity(cases.len());
     if q.study_candidates {
+        // With --free-border the study judges the free-border run instead of the default.
+        let studied = if q.free_border { FairingParams { border: Border::Free, ..params } } else { params };
         for case in &cases {
-            if let Err(e) = super::bench_study::study_candidates(case, &params) {
+            if let Err(e) = super::bench_study::study_candidates(case, &studied) {
                 eprintln!("sheen: warning: {}: {e}", case.name);
             }
         }
