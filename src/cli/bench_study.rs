@@ -110,7 +110,7 @@ pub fn study_candidates(case: &QualityCase, params: &FairingParams) -> Result<()
     let opt = |x: Option<f64>| x.map_or("—".to_string(), |e| format!("{e:.4}"));
     let present: Vec<HighlightModel> =
         case.lights.iter().map(|l| prepared.patch.surface.highlight_lines(l).unwrap_or_default()).collect();
-    let mesh_lines: Vec<Option<crate::core::fairing::line_distance::MeshLines>> =
+    let mesh_lines: Vec<Option<MeshLines>> =
         case.lights.iter().map(|l| dented.highlight_lines(l).ok().map(MeshLines::new)).collect();
     for c in &choice.candidates {
         let Candidate::Fill { margin, anisotropic } = c.candidate else {

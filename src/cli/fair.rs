@@ -289,10 +289,16 @@ pub fn run(args: FairArgs) -> Result<(), CliError> {
                 choice.validation_error
             );
         } else if choice.do_no_harm {
+            // The baseline's fill is not tried where the defect reaches the fixed rings it rests on.
+            let (baseline, advice) = if choice.baseline_struck_by_tail() {
+                ("the baseline (which rests on rings the defect reaches) was not tried", "a larger region")
+            } else {
+                ("neither did the baseline", "--method bilaplacian or a larger region")
+            };
             eprintln!(
-                "sheen: warning: neither the result ({:.4} spacings from the targets' lines) nor the baseline came \
-                 close enough to the targets ({}, error {error:.4}, change {change:.4}) to be better than the region \
-                 as it is: the region was left as it is; try --method bilaplacian or a larger region",
+                "sheen: warning: the result ({:.4} spacings from the targets' lines) did not come close enough to \
+                 the targets ({}, error {error:.4}, change {change:.4}) to be better than the region as it is, and \
+                 {baseline}: the region was left as it is; try {advice}",
                 choice.result_error.unwrap_or(f64::NAN),
                 choice.chosen.name()
             );

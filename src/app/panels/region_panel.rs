@@ -200,6 +200,9 @@ fn validation_ui(ui: &mut egui::Ui, choice: &crate::core::fairing::choice::Targe
             }
             if let Some(distance) = choice.result_error {
                 ui.label(format!("the last result's lines lie {distance:.4} s from the source's"));
+                if distance >= crate::core::fairing::choice::MAX_SOURCE_ERROR {
+                    ui.label("a spacing or more: they run where the source's neighbouring lines do, not kept");
+                }
             }
             if choice.do_no_harm && choice.fold_needs_larger_region {
                 ui.label(
