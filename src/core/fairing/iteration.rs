@@ -453,8 +453,11 @@ fn result_guard(
     // The baseline's fill is measured against the same source: the result of following a source is the
     // one that lands closest to it, whichever of the two that is (a free border can leave the highlight
     // iterations short of a source that the plain fill of the region meets).
+    // Where the defect reaches the fixed rings the baseline's fill rests on, it is no fallback, and no
+    // surface they allow is kept for a fold alone (below).
+    let tail_struck = choice.baseline_struck_by_tail();
     let mut baseline = None;
-    if report.params.target_source != TargetSource::Baseline && !choice.baseline_struck_by_tail() {
+    if report.params.target_source != TargetSource::Baseline && !tail_struck {
         let positions = baseline_positions(patch, cancel)?;
         let (baseline_distance, baseline_moved, baseline_coverage) = distance_to_source(&positions);
         choice.baseline_error = baseline_distance;
@@ -471,7 +474,6 @@ fn result_guard(
     // Where the defect reaches the fixed rings, no surface they allow is kept for a fold alone: the
     // baseline's fill carries the defect's tail into the region, and a result that missed its source
     // cannot be shown to do better (on the real shark-face case it ended at 1.93 of the input).
-    let tail_struck = choice.baseline_struck_by_tail();
     let input_folds = report.folded_input_faces;
     let moving = patch.moving_triangles();
     let mut unfold_cost = None;
