@@ -344,6 +344,33 @@ fn a_result_a_spacing_from_its_source_is_not_kept() {
     assert!(ratio <= 1.0 + 1e-9, "{ratio}");
 }
 
+/// Regression (session 24): on bunny-back drawn at a new site (`scripts/make_real_cases.py --fresh 7000`)
+/// the free border's own validation, on a band two rings past the rings it frees, found no source that
+/// could be shown to improve the region (its best, the baseline's fill, expected 1.96 spacings off against
+/// a change of 0.44), and left it as it is, while CGAL's fair reached 0.57 of the input's deviation and
+/// the fixed rings' run, validated on the band next to the region, 0.33. A free border allows every
+/// surface a fixed one does: where its own run leaves the region as it is, the fixed rings' result is
+/// written (`FairingReport::free_border_refused`).
+#[test]
+fn a_free_border_that_validates_nothing_falls_back_to_the_fixed_rings() {
+    let Some(dir) = mesh_dir() else { return };
+    let case = kept_case(&dir, "bunny-back-free-border-refused");
+    let surface = Surface::new(case.dented.clone());
+    let params = FairingParams { border: Border::Free, ..FairingParams::default() };
+    let out =
+        fair(&surface, &case.region, &[case.light], &params, &mut |_| {}, &AtomicBool::new(false)).expect("fairs");
+    let refusal = out.report.free_border_refused.as_ref().expect("the free border's own run left the region");
+    assert!(refusal.choice.as_ref().is_some_and(|c| c.do_no_harm), "{:?}", refusal.choice);
+    assert!(refusal.movable_vertices > out.report.movable_vertices);
+    assert!(!out.report.left_as_is());
+    assert_eq!(out.report.params.border, Border::Free);
+    let ratio = ratio_to_input(&out.positions, &case);
+    assert!(ratio < 0.5, "{ratio}");
+    let fixed = fair_with_defaults(&case);
+    assert_eq!(fixed.positions, out.positions, "the fixed rings' own result");
+    check("bunny-back-free-border-refused", &case);
+}
+
 /// Regression (session 19): on blade-scratch drawn at a new site (`scripts/make_real_cases.py --fresh
 /// 1000`, no choice calibrated on it) the scratch folds two faces of the thin blade, so the guard kept the
 /// closer of result and baseline although neither came close enough to the source (validated at 3.05

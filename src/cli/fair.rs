@@ -319,6 +319,26 @@ pub fn run(args: FairArgs) -> Result<(), CliError> {
             );
         }
     }
+    if let Some(refusal) = &outcome.report.free_border_refused {
+        let used = match outcome.report.target_choice.as_ref() {
+            Some(c) if outcome.report.params.target_source != TargetSource::Baseline => c.chosen.name(),
+            _ => "the bi-Laplacian baseline".to_string(),
+        };
+        let free = match &refusal.choice {
+            Some(c) => format!(
+                "its best source ({}, error {:.4}) could not be shown to improve the region",
+                c.chosen.name(),
+                c.expected_error()
+            ),
+            None => "nothing around the region could check a source on".to_string(),
+        };
+        eprintln!(
+            "sheen: with --free-border {free} on the band past the rings it frees; with the region's outer two \
+             rings kept fixed, as without --free-border, {used} could, on the band next to the region: that \
+             result was written ({} of the {} vertices --free-border frees moved)",
+            outcome.report.movable_vertices, refusal.movable_vertices
+        );
+    }
     for warning in untargeted_warnings(&outcome.report.runs_without_target, args.report.is_some()) {
         eprintln!("{warning}");
     }

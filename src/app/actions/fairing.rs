@@ -160,6 +160,13 @@ impl SheenApp {
                 if let Some(reason) = &report.lines_unavailable {
                     self.notify(format!("{reason}: the region was left as it is; try the bi-Laplacian"), false);
                 }
+                if report.free_border_refused.is_some() {
+                    self.notify(
+                        "free border: no target source was shown to improve the region past the rings it moves; \
+                         the region was faired with its outer two rings fixed instead",
+                        false,
+                    );
+                }
                 if report.unvalidated {
                     self.notify(
                         "nothing around the region to check a target source on: it was left as it is; use the \

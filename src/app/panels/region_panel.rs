@@ -83,6 +83,14 @@ pub(crate) fn region_ui(
                     );
                     (use_baseline, grow) = baseline_or_larger_region(ui);
                 }
+                if p.fixed_border_fallback {
+                    ui.colored_label(
+                        Color32::YELLOW,
+                        "Free border: no target source could be shown to improve the region on the band past \
+                         the rings a free border moves. With the region's outer two rings fixed, one can, on the \
+                         band next to the region: Fair uses it (the marks show the vertices that move).",
+                    );
+                }
                 if let Some(choice) = p.choice.clone() {
                     validation_ui(ui, &choice);
                     let just_faired =

@@ -361,6 +361,9 @@ pub struct PreviewResult {
     pub choice: Option<fairing::choice::TargetChoice>,
     /// The automatic choice found nothing to validate a source on: Fair will leave the region as it is.
     pub unvalidated: bool,
+    /// With a free border, its own choice leaves the region as it is, and the region with its outer rings
+    /// fixed has targets shown to improve it: those are shown, and Fair follows them ([`fairing::fair`]).
+    pub fixed_border_fallback: bool,
     /// Blue curves and movable marks to draw.
     pub lines: Arc<LineData>,
     /// Why the targets could not be built (the movable set may still exist).
@@ -385,6 +388,7 @@ impl PreviewResult {
             prediction: None,
             choice: None,
             unvalidated: false,
+            fixed_border_fallback: false,
             lines: Arc::new(LineData { generation, instances: Vec::new() }),
             error: None,
         }
@@ -412,19 +416,35 @@ pub fn preview_region(job: PreviewJob, cancel: &AtomicBool) -> PreviewResult {
     };
     let mut instances = Vec::new();
     let positions = job.surface.mesh().positions();
-    for &v in movable.iter() {
-        instances.push(LineInstance::point(positions[v as usize], job.origin_world, MOVABLE_COLOR, 0.4));
-    }
-    result.movable = Ok(movable);
+    let mut movable = movable;
     if !job.lights.is_empty() {
-        let prepared = fairing::prepare(&job.surface, &job.region, &job.lights, job.border).and_then(|mut prepared| {
-            if cancel.load(std::sync::atomic::Ordering::Relaxed) {
-                return Err(fairing::FairingError::Cancelled);
+        let resolve = |border: region::Border| {
+            fairing::prepare(&job.surface, &job.region, &job.lights, border).and_then(|mut prepared| {
+                if cancel.load(std::sync::atomic::Ordering::Relaxed) {
+                    return Err(fairing::FairingError::Cancelled);
+                }
+                let resolved =
+                    fairing::resolve_targets(&job.surface, &mut prepared, &job.lights, job.target_source, cancel)?;
+                Ok((prepared, resolved))
+            })
+        };
+        let mut prepared = resolve(job.border);
+        // As `fair` does: where a free border's choice leaves the region as it is, the targets of the
+        // region with its outer rings fixed, if they are shown to improve it, are the ones Fair follows.
+        let free_refused = job.border == region::Border::Free
+            && job.target_source == fairing::TargetSource::Auto
+            && prepared.as_ref().is_ok_and(|(p, _)| p.left_as_is());
+        if free_refused {
+            if let Ok((fixed, resolved)) = resolve(region::Border::Fixed) {
+                if !fixed.left_as_is() {
+                    movable = Arc::new(
+                        fixed.patch.movable.iter().map(|&v| fixed.patch.global_of_local[v as usize]).collect(),
+                    );
+                    result.fixed_border_fallback = true;
+                    prepared = Ok((fixed, resolved));
+                }
             }
-            let resolved =
-                fairing::resolve_targets(&job.surface, &mut prepared, &job.lights, job.target_source, cancel)?;
-            Ok((prepared, resolved))
-        });
+        }
         match prepared {
             Ok((prepared, (mode, prediction))) => {
                 result.crossing_runs = prepared.targets.len() + prepared.untargeted.len();
@@ -466,6 +486,10 @@ pub fn preview_region(job: PreviewJob, cancel: &AtomicBool) -> PreviewResult {
             Err(e) => result.error = Some(e.to_string()),
         }
     }
+    for &v in movable.iter() {
+        instances.push(LineInstance::point(positions[v as usize], job.origin_world, MOVABLE_COLOR, 0.4));
+    }
+    result.movable = Ok(movable);
     result.lines = Arc::new(LineData { generation: job.generation, instances });
     result
 }

@@ -14,8 +14,10 @@ use super::params::{check_params, FairingParams, Method};
 use super::patch::Patch;
 use super::prepare::crease_edges;
 use super::prepare::{prepare, Prepared};
-use super::region::Region;
-use super::report::{FairingOutcome, FairingReport, IterationFigures, Progress, UntargetedRunReport};
+use super::region::{Border, Region};
+use super::report::{
+    FairingOutcome, FairingReport, FreeBorderRefusal, IterationFigures, Progress, UntargetedRunReport,
+};
 use super::resolve::resolve_targets;
 use super::{bilaplacian, choice, FairingError};
 use crate::core::highlight::{HighlightError, HighlightModel};
@@ -39,7 +41,47 @@ const QP_TOLERANCE: f64 = 1e-8;
 ///
 /// `progress` receives every iteration's figures and positions; `cancel` is checked between phases and
 /// inside the solver, and a cancelled run returns [`FairingError::Cancelled`] with nothing changed.
+///
+/// With a free border and the automatic choice, where the free border's run leaves the region as it is
+/// (no source shown to improve it on its band, two rings further out than a fixed border's), the region
+/// is faired again with its outer rings fixed, validated on the band next to it; where that run shows an
+/// improvement, its result is returned ([`FairingReport::free_border_refused`] says so). A free border
+/// allows every surface a fixed one does, so the user gets the best surface either validation stands for.
+/// On the real-mesh and generated cases this changed only rows left as they were, each to below the input
+/// (BENCHMARKS.md, Real meshes, Session 24).
 pub fn fair(
+    surface: &Surface,
+    region: &Region,
+    lights: &[LightArray],
+    params: &FairingParams,
+    progress: &mut dyn FnMut(&Progress),
+    cancel: &AtomicBool,
+) -> Result<FairingOutcome, FairingError> {
+    let outcome = fair_with_border(surface, region, lights, params, progress, cancel)?;
+    let validated = params.method == Method::Highlight && params.target_source == TargetSource::Auto;
+    if !(validated && params.border == Border::Free && outcome.report.left_as_is()) {
+        return Ok(outcome);
+    }
+    let fixed = FairingParams { border: Border::Fixed, ..*params };
+    match fair_with_border(surface, region, lights, &fixed, progress, cancel) {
+        Ok(mut inner) if !inner.report.left_as_is() => {
+            inner.report.free_border_refused = Some(FreeBorderRefusal {
+                choice: outcome.report.target_choice,
+                movable_vertices: outcome.report.movable_vertices,
+            });
+            inner.report.params.border = Border::Free;
+            inner.report.times.total = outcome.report.times.total + inner.report.times.total;
+            Ok(inner)
+        }
+        Err(FairingError::Cancelled) => Err(FairingError::Cancelled),
+        // Left as it is with fixed rings too, or no fixed-border run possible (a region too thin to keep
+        // rings fixed): the free border's verdict stands.
+        _ => Ok(outcome),
+    }
+}
+
+/// [`fair`] with the border `params` asks for, and no other.
+fn fair_with_border(
     surface: &Surface,
     region: &Region,
     lights: &[LightArray],
@@ -85,6 +127,7 @@ pub fn fair(
         reversed_faces: 0,
         lines_unavailable,
         unvalidated: false,
+        free_border_refused: None,
     };
     let movable_global: Vec<u32> =
         prepared.patch.movable.iter().map(|&v| prepared.patch.global_of_local[v as usize]).collect();

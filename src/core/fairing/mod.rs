@@ -39,6 +39,7 @@ pub(crate) use self::prepare::region_side;
 pub use self::prepare::{field_targets, prepare, Prepared, CREASE_ANGLE_DEGREES};
 pub use self::region::{Border, Region, RegionError};
 pub use self::report::{
-    FairingOutcome, FairingReport, IterationFigures, PhaseTimes, PredictionReport, Progress, UntargetedRunReport,
+    FairingOutcome, FairingReport, FreeBorderRefusal, IterationFigures, PhaseTimes, PredictionReport, Progress,
+    UntargetedRunReport,
 };
 pub use self::resolve::{choose_target_source, resolve_targets, FIELD_ELONGATION};

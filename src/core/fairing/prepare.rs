@@ -58,6 +58,14 @@ pub struct Prepared {
     pub times: PhaseTimes,
 }
 
+impl Prepared {
+    /// The resolved choice leaves the region as it is: nothing to validate a source on, or no source shown
+    /// to improve it (do no harm); the result guard may still decide so after the iterations.
+    pub fn left_as_is(&self) -> bool {
+        self.unvalidated || self.choice.as_ref().is_some_and(|c| c.do_no_harm)
+    }
+}
+
 /// Dihedral angle above which an edge counts as a crease.
 pub const CREASE_ANGLE_DEGREES: f64 = 30.0;
 

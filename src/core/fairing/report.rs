@@ -101,6 +101,34 @@ pub struct FairingReport {
     /// no line), so it left the region as it is rather than run a source nothing checked, the baseline
     /// included (on dents made in real parts that baseline made 7 of 14 regions worse).
     pub unvalidated: bool,
+    /// With [`Border::Free`](super::region::Border::Free), the free border's own run showed no source that
+    /// improves the region (its validation band lies two rings further out, past the rings the free border
+    /// moves), so the run kept the region's outer two rings fixed, as without a free border, validated on
+    /// the band next to the region, and that run's result is the one written: a free border allows every
+    /// surface a fixed one does. [`FairingReport::target_choice`] is then the fixed-border run's choice,
+    /// and this the free border's (`None` where it found nothing to validate on).
+    pub free_border_refused: Option<FreeBorderRefusal>,
+}
+
+/// What the free border's own run found where it left the region as it is and the fixed-border run was
+/// used instead ([`FairingReport::free_border_refused`]).
+#[derive(Debug, Clone, Serialize)]
+pub struct FreeBorderRefusal {
+    /// The free border's target choice, where it validated one.
+    pub choice: Option<choice::TargetChoice>,
+    /// Its movable vertices (every vertex of the user's region off the design creases).
+    pub movable_vertices: usize,
+}
+
+impl FairingReport {
+    /// The run left the region as it is: nothing to validate a source on, the lines unavailable, or no
+    /// source (the baseline included) shown to improve the region (do no harm).
+    pub fn left_as_is(&self) -> bool {
+        self.params.method == super::params::Method::Highlight
+            && (self.unvalidated
+                || self.lines_unavailable.is_some()
+                || self.target_choice.as_ref().is_some_and(|c| c.do_no_harm))
+    }
 }
 
 /// How the predicted targets were made and how far the two predictions agreed ([`predict::Prediction`]).
