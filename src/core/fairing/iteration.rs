@@ -70,7 +70,8 @@ pub fn fair(
                 movable_vertices: outcome.report.movable_vertices,
             });
             inner.report.params.border = Border::Free;
-            inner.report.times.total = outcome.report.times.total + inner.report.times.total;
+            // Both runs' time; the phases are the fixed-border run's.
+            inner.report.times.total += outcome.report.times.total;
             Ok(inner)
         }
         Err(FairingError::Cancelled) => Err(FairingError::Cancelled),
