@@ -141,7 +141,7 @@ def main():
             print(f"{name:24s} {row['split']:5s} clean {row['clean_spots']:3d} spots ({far} far from features, "
                   f"max {row['clean_max']:.3f}); dented max {row['dented_max']:.3f}, worst on the defect: "
                   f"{row['hit']}, suggest covers {row['coverage']:.2f}", flush=True)
-    for split in ("tune", "check"):
+    for split in ("tune", "check", "fresh"):
         half = [r for r in rows if r["split"] == split and "error" not in r]
         if not half:
             continue
@@ -155,7 +155,7 @@ def main():
               f"(all spots {spots:.2f}); worst spot on the defect {hits:.2f} of {len(judged)}; "
               f"suggest covers {coverage:.2f}")
     # The threshold by data: false spots and hits at other thresholds, from the spots found at this one.
-    for split in ("tune", "check"):
+    for split in ("tune", "check", "fresh"):
         half = [r for r in rows if r["split"] == split and "error" not in r]
         judged = [r for r in half if r["rms"] >= 0.05]
         if not half:
