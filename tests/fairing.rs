@@ -4,6 +4,7 @@
 use std::sync::atomic::AtomicBool;
 
 use glam::DVec3;
+use sheen::core::fairing::choice::Candidate;
 use sheen::core::fairing::quality::line_deviation;
 use sheen::core::fairing::{fair, FairingError, FairingParams, Method, Region, RegionError};
 use sheen::core::highlight::NodeSite;
@@ -802,4 +803,64 @@ fn the_baseline_is_not_chosen_where_the_defect_reaches_the_fixed_rings_it_rests_
     let baseline = FairingParams { method: Method::Bilaplacian, ..FairingParams::default() };
     let (baseline_ratio, _) = builtin_ratio("panel-gauss", &baseline);
     assert!(ratio < 0.5 * baseline_ratio, "{ratio} against the baseline's {baseline_ratio}");
+}
+
+/// Regression (session 24): a scratch near the panel's corner, as the quality sweep's e2 makes it
+/// (`make_dent.py --mode scratch --center -0.7 0.6 --scratch-angle 60`), here on the built-in generator's
+/// grid (jitter 0.45, seed 4). Every fill's band error sits on a common floor (0.024–0.030 spacings) that
+/// the OGH curves undercut (0.023), and followed they ended at 0.25 of the input, nine times the
+/// baseline's own 0.026. On the sweep's e2 itself: OGH 0.014 against the fills' 0.020, the result 0.072
+/// where every fill scores 0.002–0.011. A line source is now followed over a fill only where it validates
+/// better by the do-no-harm test's margin (`choice::line_source_beats_fill`): here the fill is, and the
+/// result is no worse than the baseline's.
+#[test]
+fn a_line_source_that_barely_undercuts_the_fills_is_not_followed() {
+    let (center, rho) = ((-0.7, 0.6), 0.12);
+    let defect = Defect::Scratch { amp: 0.004, rho, width: 0.2, angle: 60f64.to_radians() };
+    let grid = |dent: bool| {
+        shapes::height_field(120, 120, (-1.0, 1.0), (-1.0, 1.0), 0.45, 4, move |x, y| {
+            shapes::panel_height(x, y) + if dent { defect.dz(center, x, y) } else { 0.0 }
+        })
+        .expect("grid")
+    };
+    let (clean, dented) = (grid(false), grid(true));
+    let inside: Vec<u32> = dented
+        .positions()
+        .iter()
+        .enumerate()
+        .filter(|(_, p)| (p.x - center.0).hypot(p.y - center.1) < 2.2 * rho)
+        .map(|(v, _)| v as u32)
+        .collect();
+    let region = Region::from_vertices(dented.vertex_count(), &inside).expect("region");
+    let light =
+        LightArray::new(DVec3::new(0.0, 0.0, 1.0), DVec3::Z, DVec3::new(1.0, 0.3, 0.0), 0.04, None).expect("light");
+    let reference = Surface::new(clean).highlight_lines(&light).expect("lines");
+    let score = |positions: &[DVec3]| {
+        let surface = Surface::new(Mesh::new(positions.to_vec(), dented.triangles().to_vec()).expect("mesh"));
+        let model = surface.highlight_lines(&light).expect("lines");
+        let inside = |site: NodeSite, topo: &Topology| region.contains_site(site, topo);
+        line_deviation(&model, &reference, inside, surface.topology()).rms / light.spacing()
+    };
+    let input = score(dented.positions());
+    let surface = Surface::new(dented.clone());
+    let run = |params: &FairingParams| {
+        fair(&surface, &region, &[light], params, &mut |_| {}, &AtomicBool::new(false)).expect("fair")
+    };
+    let default = run(&FairingParams::default());
+    let baseline = run(&FairingParams { method: Method::Bilaplacian, ..FairingParams::default() });
+    let choice = default.report.target_choice.as_ref().expect("validated");
+    let ogh = choice
+        .candidates
+        .iter()
+        .find(|c| c.candidate == Candidate::Ogh)
+        .and_then(|c| c.validation_error)
+        .expect("the OGH curves validated");
+    assert!(
+        ogh < choice.validation_error,
+        "the OGH curves undercut the fill: {ogh} against {}",
+        choice.validation_error
+    );
+    assert!(matches!(choice.chosen, Candidate::Fill { .. }), "{:?}", choice.chosen);
+    let (ratio, baseline_ratio) = (score(&default.positions) / input, score(&baseline.positions) / input);
+    assert!(ratio <= baseline_ratio * (1.0 + 1e-9), "default {ratio:.4} against the baseline's {baseline_ratio:.4}");
 }

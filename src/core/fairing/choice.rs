@@ -395,9 +395,37 @@ pub struct Validation {
     pub anisotropy: Anisotropy,
 }
 
-/// The candidate with the smallest validation error.
+/// The candidate with the smallest validation error, except that a line source (the OGH curves or the
+/// field fill) is taken over the best fill of the surface only where it validates better by the margin
+/// [`improves`] asks of any source against the present lines: `2·e_line² < e_fill²`
+/// ([`line_source_beats_fill`]).
 fn pick(scores: &[CandidateScore]) -> Option<(f64, Candidate)> {
-    scores.iter().filter_map(|s| s.validation_error.map(|e| (e, s.candidate))).min_by(|a, b| a.0.total_cmp(&b.0))
+    let validated = |fill: bool| {
+        scores
+            .iter()
+            .filter(move |s| matches!(s.candidate, Candidate::Fill { .. }) == fill)
+            .filter_map(|s| s.validation_error.map(|e| (e, s.candidate)))
+            .min_by(|a, b| a.0.total_cmp(&b.0))
+    };
+    match (validated(true), validated(false)) {
+        (Some(fill), Some(line)) if line_source_beats_fill(line.0, fill.0) => Some(line),
+        (Some(fill), _) => Some(fill),
+        (None, line) => line,
+    }
+}
+
+/// Whether a line source (OGH curves, field fill) validated at `line_error` shows that it predicts the
+/// surroundings better than the best fill of the surface, validated at `fill_error` (spacings): by the
+/// margin the do-no-harm test asks of a source against the present lines ([`improves`]: the squares
+/// differ by the smaller one's again). Why: a fill is a whole surface, one consistent set of lines inside
+/// the region, and its own fill is what the result guard measures beside the result; the OGH curves and
+/// the field are lines alone, which the highlight iterations must then realize. Where every fill's band
+/// error sits on a common floor (the defect's tail in their data), a line source can undercut it and still
+/// end far from the truth: on the generated e2 the OGH curves validated at 0.014 against the fills' 0.020,
+/// and ended at 0.072 of the input where every fill scores 0.002–0.011 (BENCHMARKS.md, Real meshes,
+/// Session 24).
+pub fn line_source_beats_fill(line_error: f64, fill_error: f64) -> bool {
+    2.0 * line_error * line_error < fill_error * fill_error
 }
 
 /// What [`tail_of_baseline`] measured, with the fill it made, so that a run that then chooses that fill
