@@ -486,11 +486,14 @@ pub fn preview_region(job: PreviewJob, cancel: &AtomicBool) -> PreviewResult {
             Err(e) => result.error = Some(e.to_string()),
         }
     }
-    for &v in movable.iter() {
-        instances.push(LineInstance::point(positions[v as usize], job.origin_world, MOVABLE_COLOR, 0.4));
-    }
+    // The movable marks first, under the target curves (the set a free border's fallback moves, if any).
+    let mut marks: Vec<LineInstance> = movable
+        .iter()
+        .map(|&v| LineInstance::point(positions[v as usize], job.origin_world, MOVABLE_COLOR, 0.4))
+        .collect();
+    marks.append(&mut instances);
     result.movable = Ok(movable);
-    result.lines = Arc::new(LineData { generation: job.generation, instances });
+    result.lines = Arc::new(LineData { generation: job.generation, instances: marks });
     result
 }
 
