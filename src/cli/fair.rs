@@ -229,19 +229,13 @@ pub fn run(args: FairArgs) -> Result<(), CliError> {
             );
         }
         // A line source that validated below the fill followed, but not by the margin it must show.
-        let undercut = choice
-            .candidates
-            .iter()
-            .filter(|c| !matches!(c.candidate, crate::core::fairing::choice::Candidate::Fill { .. }))
-            .filter_map(|c| c.validation_error.map(|e| (e, c)))
-            .filter(|&(e, _)| e < choice.validation_error)
-            .min_by(|a, b| a.0.total_cmp(&b.0));
-        if let (Some((e, line)), crate::core::fairing::choice::Candidate::Fill { .. }) = (undercut, choice.chosen) {
+        if let Some(line) = choice.undercut_line_source() {
             eprintln!(
-                "sheen: the {} predicted the lines around the region to {e:.4} spacings, below the {}'s {:.4}, but \
+                "sheen: the {} predicted the lines around the region to {:.4} spacings, below the {}'s {:.4}, but \
                  not by the margin a source must show to be followed over a fill of the surface (twice its \
                  square below the fill's): the fill was used",
                 line.name,
+                line.validation_error.unwrap_or(f64::NAN),
                 choice.chosen.name(),
                 choice.validation_error
             );

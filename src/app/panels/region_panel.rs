@@ -172,12 +172,7 @@ fn validation_ui(ui: &mut egui::Ui, choice: &crate::core::fairing::choice::Targe
                 ));
             }
             // A line source that validated below the fill followed, but not by the margin it must show.
-            let chosen_fill = matches!(choice.chosen, crate::core::fairing::choice::Candidate::Fill { .. });
-            if let Some(line) = choice.candidates.iter().find(|c| {
-                chosen_fill
-                    && !matches!(c.candidate, crate::core::fairing::choice::Candidate::Fill { .. })
-                    && c.validation_error.is_some_and(|e| e < choice.validation_error)
-            }) {
+            if let Some(line) = choice.undercut_line_source() {
                 ui.label(format!(
                     "the {} validated below the fill, but not by the margin a line source must show over a fill \
                      of the surface (twice its square below the fill's): the fill is followed",

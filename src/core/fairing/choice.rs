@@ -187,6 +187,22 @@ impl TargetChoice {
         (self.validation_error * self.validation_error + u * u).sqrt()
     }
 
+    /// The best-validated line source (OGH curves, field fill) where it validated below the fill that was
+    /// chosen but not by the margin [`line_source_beats_fill`] asks: the CLI and the region panel say why
+    /// it was not followed.
+    pub fn undercut_line_source(&self) -> Option<&CandidateScore> {
+        if !matches!(self.chosen, Candidate::Fill { .. }) {
+            return None;
+        }
+        self.candidates
+            .iter()
+            .filter(|c| !matches!(c.candidate, Candidate::Fill { .. }))
+            .filter(|c| c.validation_error.is_some_and(|e| e < self.validation_error))
+            .min_by(|a, b| {
+                a.validation_error.unwrap_or(f64::INFINITY).total_cmp(&b.validation_error.unwrap_or(f64::INFINITY))
+            })
+    }
+
     /// The baseline's fill was struck out because the defect reaches into its data, the region's fixed
     /// outer rings ([`TargetChoice::tail`]): the best fill from a margin moves those rings' lines by more
     /// than √2 times its own error ([`improves`]). A fill of the region from those rings carries the
@@ -420,8 +436,8 @@ fn pick(scores: &[CandidateScore]) -> Option<(f64, Candidate)> {
 /// differ by the smaller one's again). Why: a fill is a whole surface, one consistent set of lines inside
 /// the region, and its own fill is what the result guard measures beside the result; the OGH curves and
 /// the field are lines alone, which the highlight iterations must then realize. Where every fill's band
-/// error sits on a common floor (the defect's tail in their data), a line source can undercut it and still
-/// end far from the truth: on the generated e2 the OGH curves validated at 0.014 against the fills' 0.020,
+/// error sits on a common floor that the region does not share (each fill's own error next to the data it
+/// rests on), a line source can undercut it and still end far from the truth: on the generated e2 the OGH curves validated at 0.014 against the fills' 0.020,
 /// and ended at 0.072 of the input where every fill scores 0.002–0.011 (BENCHMARKS.md, Real meshes,
 /// Session 24).
 pub fn line_source_beats_fill(line_error: f64, fill_error: f64) -> bool {
