@@ -368,6 +368,23 @@ fn a_free_border_that_validates_nothing_falls_back_to_the_fixed_rings() {
     assert!(ratio < 0.5, "{ratio}");
     let fixed = fair_with_defaults(&case);
     assert_eq!(fixed.positions, out.positions, "the fixed rings' own result");
+    // The app's preview shows what Fair will do: the fixed rings' targets and movable vertices.
+    #[cfg(feature = "app")]
+    {
+        let job = sheen::app::PreviewJob {
+            surface: std::sync::Arc::new(surface),
+            region: case.region.clone(),
+            lights: vec![case.light],
+            target_source: sheen::core::fairing::TargetSource::Auto,
+            border: Border::Free,
+            origin_world: glam::DVec3::ZERO,
+            generation: 1,
+        };
+        let preview = sheen::app::preview_region(job, &AtomicBool::new(false));
+        assert!(preview.fixed_border_fallback);
+        assert_eq!(preview.movable.as_ref().map(|m| m.len()).ok(), Some(out.report.movable_vertices));
+        assert!(preview.choice.is_some_and(|c| !c.do_no_harm));
+    }
     check("bunny-back-free-border-refused", &case);
 }
 

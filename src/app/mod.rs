@@ -35,8 +35,8 @@ pub use tools::{LassoStroke, SelectMode, Tool};
 pub use workers::latest_worker::{LatestWorker, Waker};
 pub use workers::recovery::{Recovery, RecoveryRecord};
 pub use workers::scene_jobs::{
-    extract_highlights, heat_color, FeatureOptions, HighlightJob, HighlightResult, HighlightScratch, Irregularities,
-    PreviewResult, SampledTarget,
+    extract_highlights, heat_color, preview_region, FeatureOptions, HighlightJob, HighlightResult, HighlightScratch,
+    Irregularities, PreviewJob, PreviewResult, SampledTarget,
 };
 
 /// The window's options: size, title, and the wgpu renderer.
