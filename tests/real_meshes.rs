@@ -344,17 +344,18 @@ fn a_result_a_spacing_from_its_source_is_not_kept() {
     assert!(ratio <= 1.0 + 1e-9, "{ratio}");
 }
 
-/// Regression (session 24): on bunny-back drawn at a new site (`scripts/make_real_cases.py --fresh 7000`)
-/// the free border's own validation, on a band two rings past the rings it frees, found no source that
-/// could be shown to improve the region (its best, the baseline's fill, expected 1.96 spacings off against
-/// a change of 0.44), and left it as it is, while CGAL's fair reached 0.57 of the input's deviation and
-/// the fixed rings' run, validated on the band next to the region, 0.33. A free border allows every
-/// surface a fixed one does: where its own run leaves the region as it is, the fixed rings' result is
-/// written (`FairingReport::free_border_refused`).
+/// Regression (session 24): on flange-crease drawn at a new site (`scripts/make_real_cases.py --fresh
+/// 8000`) the free border's own validation, on a band two rings past the rings it frees, found no source
+/// that could be shown to improve the region and left it as it is, while the fixed rings' run, validated on
+/// the band next to the region, reached 0.39 of the input's deviation (CGAL's fair 3.9). A free border
+/// allows every surface a fixed one does: where its own run leaves the region as it is and the fixed
+/// rings' result improves it even in the worst case (`TargetChoice::surely_improves`), that result is
+/// written (`FairingReport::free_border_refused`). (First pinned on bunny-back of `--fresh 7000`, whose
+/// fixed rings' result passes only the sum of squares.)
 #[test]
 fn a_free_border_that_validates_nothing_falls_back_to_the_fixed_rings() {
     let Some(dir) = mesh_dir() else { return };
-    let case = kept_case(&dir, "bunny-back-free-border-refused");
+    let case = kept_case(&dir, "flange-crease-free-border-refused");
     let surface = Surface::new(case.dented.clone());
     let params = FairingParams { border: Border::Free, ..FairingParams::default() };
     let out =
@@ -364,6 +365,7 @@ fn a_free_border_that_validates_nothing_falls_back_to_the_fixed_rings() {
     assert!(refusal.movable_vertices > out.report.movable_vertices);
     assert!(!out.report.left_as_is());
     assert_eq!(out.report.params.border, Border::Free);
+    assert!(out.report.target_choice.as_ref().is_some_and(|c| c.surely_improves()));
     let ratio = ratio_to_input(&out.positions, &case);
     assert!(ratio < 0.5, "{ratio}");
     let fixed = fair_with_defaults(&case);
@@ -385,7 +387,30 @@ fn a_free_border_that_validates_nothing_falls_back_to_the_fixed_rings() {
         assert_eq!(preview.movable.as_ref().map(|m| m.len()).ok(), Some(out.report.movable_vertices));
         assert!(preview.choice.is_some_and(|c| !c.do_no_harm));
     }
-    check("bunny-back-free-border-refused", &case);
+    check("flange-crease-free-border-refused", &case);
+}
+
+/// Regression (session 24): on anchor-crease drawn at a new site (`scripts/make_real_cases.py --fresh
+/// 8000`; a shallow dent, 0.03 spacings) the free border's own run left the region as it is; the fixed
+/// rings' run followed the 4-ring fill (validated at 0.058, change 0.225) and kept a result 0.205 from its
+/// lines, which the sum of squares passes (0.205² + 2·0.058² < 0.225²) and which scores 2.8 of the input.
+/// Taken by the free border's fallback it broke "never above the input" there too. The fallback asks for
+/// the worst case (0.205 + 2·0.058 > 0.225): the free border leaves the region as it is.
+#[test]
+fn a_free_border_does_not_take_a_fixed_rings_result_that_may_not_improve() {
+    let Some(dir) = mesh_dir() else { return };
+    let case = kept_case(&dir, "anchor-crease-fixed-rings-unsure");
+    let surface = Surface::new(case.dented.clone());
+    let params = FairingParams { border: Border::Free, ..FairingParams::default() };
+    let out =
+        fair(&surface, &case.region, &[case.light], &params, &mut |_| {}, &AtomicBool::new(false)).expect("fairs");
+    assert!(out.report.free_border_refused.is_none());
+    assert!(out.report.left_as_is());
+    let fixed = fair_with_defaults(&case);
+    let choice = fixed.report.target_choice.as_ref().expect("validated");
+    assert!(!choice.do_no_harm && !choice.surely_improves(), "{choice:?}");
+    let ratio = ratio_to_input(&out.positions, &case);
+    assert!(ratio <= 1.0 + 1e-9, "{ratio}");
 }
 
 /// Regression (session 19): on blade-scratch drawn at a new site (`scripts/make_real_cases.py --fresh

@@ -88,7 +88,8 @@ pub(crate) fn region_ui(
                         Color32::YELLOW,
                         "Free border: no target source could be shown to improve the region on the band past \
                          the rings a free border moves. With the region's outer two rings fixed, one can, on the \
-                         band next to the region: Fair uses it (the marks show the vertices that move).",
+                         band next to the region: Fair follows it and keeps the result where it shows the improvement even in \
+                         the worst case (the marks show the vertices that move).",
                     );
                 }
                 if let Some(choice) = p.choice.clone() {

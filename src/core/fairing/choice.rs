@@ -187,6 +187,20 @@ impl TargetChoice {
         (self.validation_error * self.validation_error + u * u).sqrt()
     }
 
+    /// Whether the surface the run kept is shown to improve the region even in the worst case: its lines'
+    /// distance to the source's `d` (the result's, or the baseline's fill where the guard fell back to it)
+    /// and the source's expected error `e` against the change `c`, by the triangle inequality `d + 2e < c`
+    /// (the result within `d + e` of the true lines, the present ones at least `c − e` from them), where
+    /// [`improves`] adds them in squares. `false` where the region was left as it is or `d` was not
+    /// measured. The free border's fallback to fixed rings asks this of the fixed rings' run
+    /// ([`super::fair`]): a first validation has already found nothing to show.
+    pub fn surely_improves(&self) -> bool {
+        let distance = if self.fell_back_to_baseline { self.baseline_error } else { self.result_error };
+        let (Some(d), Some(c)) = (distance, self.change) else { return false };
+        let e = self.expected_error();
+        !self.do_no_harm && improves(c, e, d) && d + 2.0 * e < c
+    }
+
     /// The best-validated line source (OGH curves, field fill) where it validated below the fill that was
     /// chosen but not by the margin [`line_source_beats_fill`] asks: the CLI and the region panel say why
     /// it was not followed.
