@@ -269,6 +269,13 @@ fn fair_with_defaults(case: &Case) -> sheen::core::fairing::FairingOutcome {
         .expect("fairs")
 }
 
+/// `case` faired with the defaults but a free border.
+fn fair_with_free_border(case: &Case) -> sheen::core::fairing::FairingOutcome {
+    let surface = Surface::new(case.dented.clone());
+    let params = FairingParams { border: Border::Free, ..FairingParams::default() };
+    fair(&surface, &case.region, &[case.light], &params, &mut |_| {}, &AtomicBool::new(false)).expect("fairs")
+}
+
 /// Regression (session 18): on the real flange-face case (`scripts/make_real_cases.py`, tune half) the
 /// default followed a 4-ring fill whose lines inside the region ran to indices up to 1,574 where the
 /// region's own run from −119 to 99: 4,425 of its 5,996 nodes there had no line of their index among the
@@ -356,10 +363,7 @@ fn a_result_a_spacing_from_its_source_is_not_kept() {
 fn a_free_border_that_validates_nothing_falls_back_to_the_fixed_rings() {
     let Some(dir) = mesh_dir() else { return };
     let case = kept_case(&dir, "flange-crease-free-border-refused");
-    let surface = Surface::new(case.dented.clone());
-    let params = FairingParams { border: Border::Free, ..FairingParams::default() };
-    let out =
-        fair(&surface, &case.region, &[case.light], &params, &mut |_| {}, &AtomicBool::new(false)).expect("fairs");
+    let out = fair_with_free_border(&case);
     let refusal = out.report.free_border_refused.as_ref().expect("the free border's own run left the region");
     assert!(refusal.choice.as_ref().is_some_and(|c| c.do_no_harm), "{:?}", refusal.choice);
     assert!(refusal.movable_vertices > out.report.movable_vertices);
@@ -374,7 +378,7 @@ fn a_free_border_that_validates_nothing_falls_back_to_the_fixed_rings() {
     #[cfg(feature = "app")]
     {
         let job = sheen::app::PreviewJob {
-            surface: std::sync::Arc::new(surface),
+            surface: std::sync::Arc::new(Surface::new(case.dented.clone())),
             region: case.region.clone(),
             lights: vec![case.light],
             target_source: sheen::core::fairing::TargetSource::Auto,
@@ -400,10 +404,7 @@ fn a_free_border_that_validates_nothing_falls_back_to_the_fixed_rings() {
 fn a_free_border_does_not_take_a_fixed_rings_result_that_may_not_improve() {
     let Some(dir) = mesh_dir() else { return };
     let case = kept_case(&dir, "anchor-crease-fixed-rings-unsure");
-    let surface = Surface::new(case.dented.clone());
-    let params = FairingParams { border: Border::Free, ..FairingParams::default() };
-    let out =
-        fair(&surface, &case.region, &[case.light], &params, &mut |_| {}, &AtomicBool::new(false)).expect("fairs");
+    let out = fair_with_free_border(&case);
     assert!(out.report.free_border_refused.is_none());
     assert!(out.report.left_as_is());
     let fixed = fair_with_defaults(&case);
