@@ -45,8 +45,9 @@ const QP_TOLERANCE: f64 = 1e-8;
 /// With a free border and the automatic choice, where the free border's run leaves the region as it is
 /// (no source shown to improve it on its band, two rings further out than a fixed border's), the region
 /// is faired again with its outer rings fixed, validated on the band next to it; where that run shows an
-/// improvement even in the worst case ([`choice::TargetChoice::surely_improves`]), its result is returned ([`FairingReport::free_border_refused`] says so). A free border
-/// allows every surface a fixed one does, so the user gets the best surface either validation stands for.
+/// improvement even in the worst case ([`choice::TargetChoice::surely_improves`]), its result is returned
+/// ([`FairingReport::free_border_refused`] says so). A free border allows every surface a fixed one does,
+/// so the user gets the best surface either validation stands for.
 /// On the real-mesh and generated cases this changed only rows left as they were, each to below the input
 /// (BENCHMARKS.md, Real meshes, Session 24).
 pub fn fair(
@@ -67,10 +68,8 @@ pub fn fair(
         // Where the free border's own validation found nothing to show, the fixed rings' run must show its
         // improvement even in the worst case (`TargetChoice::surely_improves`): on a fresh draw the plain
         // test let two of its results through at 2.8 and 1.16 of the input (BENCHMARKS.md, Session 24).
-        Ok(mut inner)
-            if !inner.report.left_as_is()
-                && inner.report.target_choice.as_ref().is_some_and(|c| c.surely_improves()) =>
-        {
+        // (A run left as it is has no such choice: `surely_improves` is false where do-no-harm held.)
+        Ok(mut inner) if inner.report.target_choice.as_ref().is_some_and(|c| c.surely_improves()) => {
             inner.report.free_border_refused = Some(FreeBorderRefusal {
                 choice: outcome.report.target_choice,
                 movable_vertices: outcome.report.movable_vertices,
