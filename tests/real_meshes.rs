@@ -12,6 +12,7 @@
 use std::path::PathBuf;
 use std::sync::atomic::AtomicBool;
 
+use sheen::core::fairing::choice::{improves, shown_to_improve, Candidate};
 use sheen::core::fairing::quality::line_deviation;
 use sheen::core::fairing::region::rings_from;
 use sheen::core::fairing::{fair, Border, FairingParams, Region};
@@ -179,8 +180,8 @@ fn a_smooth_open_part_is_never_made_worse() {
 /// validated at 0.137 spacings on the band and would move the region's lines by 0.808; the highlight
 /// iterations ended 0.790 from it and the baseline's fill 0.746, which the result guard took as closer to
 /// the truth than the input (0.746² + 2·0.137² < 0.808²), where the baseline left the lines 1.153 of the
-/// input's deviation from the clean blade's. A worst-case guard (d + 2e < c) was tried and not kept
-/// (docs/experiments.md, session 15). It passes since session 20, where the validation and the change
+/// input's deviation from the clean blade's. A worst-case guard (d + 2e < c) was tried then and not kept
+/// (docs/experiments.md, session 15; kept in session 25). It passes since session 20, where the validation and the change
 /// count every judged node, one whose line the other set lacks in the patch at its distance to the patch's
 /// border (`line_distance::add_judged_distances`).
 #[test]
@@ -292,7 +293,7 @@ fn a_fill_that_draws_lines_the_region_does_not_have_is_not_followed() {
     let case = kept_case(&dir, "flange-face");
     let out = fair_with_defaults(&case);
     let choice = out.report.target_choice.as_ref().expect("validated");
-    let four_ring = sheen::core::fairing::choice::Candidate::Fill { margin: 4, anisotropic: false };
+    let four_ring = Candidate::Fill { margin: 4, anisotropic: false };
     assert!(
         choice.chosen != four_ring || choice.uncomparable.iter().any(|&(c, coverage)| c == four_ring && coverage < 0.5),
         "the 4-ring fill is followed: {:?}, struck out {:?}",
@@ -398,8 +399,9 @@ fn a_free_border_that_validates_nothing_falls_back_to_the_fixed_rings() {
 /// 8000`; a shallow dent, 0.03 spacings) the free border's own run left the region as it is; the fixed
 /// rings' run followed the 4-ring fill (validated at 0.058, change 0.225) and kept a result 0.205 from its
 /// lines, which the sum of squares passes (0.205² + 2·0.058² < 0.225²) and which scores 2.8 of the input.
-/// Taken by the free border's fallback it broke "never above the input" there too. The fallback asks for
-/// the worst case (0.205 + 2·0.058 > 0.225): the free border leaves the region as it is.
+/// Taken by the free border's fallback it broke "never above the input" there too. The fallback asked for
+/// the worst case (0.205 + 2·0.058 > 0.225) and the free border left the region as it is; since session 25
+/// the result guard itself asks for it (`choice::shown_to_improve`), so the default leaves it too.
 #[test]
 fn a_free_border_does_not_take_a_fixed_rings_result_that_may_not_improve() {
     let Some(dir) = mesh_dir() else { return };
@@ -407,11 +409,40 @@ fn a_free_border_does_not_take_a_fixed_rings_result_that_may_not_improve() {
     let out = fair_with_free_border(&case);
     assert!(out.report.free_border_refused.is_none());
     assert!(out.report.left_as_is());
-    let fixed = fair_with_defaults(&case);
-    let choice = fixed.report.target_choice.as_ref().expect("validated");
-    assert!(!choice.do_no_harm && !choice.surely_improves(), "{choice:?}");
     let ratio = ratio_to_input(&out.positions, &case);
     assert!(ratio <= 1.0 + 1e-9, "{ratio}");
+    let fixed = fair_with_defaults(&case);
+    assert!(fixed.report.left_as_is());
+    let choice = fixed.report.target_choice.as_ref().expect("validated");
+    let (change, distance) = (choice.change.expect("measured"), choice.result_error.expect("measured"));
+    assert!(improves(change, choice.expected_error(), distance), "{choice:?}");
+    assert!(!shown_to_improve(change, choice.expected_error(), distance), "{choice:?}");
+    assert!(!choice.surely_improves());
+    let ratio = ratio_to_input(&fixed.positions, &case);
+    assert!(ratio <= 1.0 + 1e-9, "{ratio}");
+}
+
+/// Regression (session 25): on blade-face drawn at a new site (`scripts/make_real_cases.py --fresh 8000`)
+/// the free border followed the OGH curves (validated at 0.290 spacings on its band, change 0.686) and
+/// kept a result 0.349 from their lines, which the sum of squares passes (0.349² + 2·0.290² < 0.686²): it
+/// bent the thin blade, and its lines scored 254 times the input's deviation (CGAL's fair 277). The result
+/// guard asks for the worst case (0.349 + 2·0.290 > 0.686, `choice::shown_to_improve`): the region is left
+/// as it is, with the free border and (by the fallback) with fixed rings.
+#[test]
+fn a_result_the_worst_case_cannot_show_is_not_kept_on_a_thin_blade() {
+    let Some(dir) = mesh_dir() else { return };
+    let case = kept_case(&dir, "blade-face-free-border-ogh");
+    let out = fair_with_free_border(&case);
+    let ratio = ratio_to_input(&out.positions, &case);
+    assert!(ratio <= 1.0 + 1e-9, "{ratio}");
+    assert!(out.report.left_as_is());
+    assert!(out.report.free_border_refused.is_none());
+    let choice = out.report.target_choice.as_ref().expect("validated");
+    assert_eq!(choice.chosen, Candidate::Ogh, "{choice:?}");
+    let (change, distance) = (choice.change.expect("measured"), choice.result_error.expect("measured"));
+    let error = choice.expected_error();
+    assert!(improves(change, error, distance) && !shown_to_improve(change, error, distance), "{choice:?}");
+    assert_eq!(out.report.reversed_faces, 0);
 }
 
 /// Regression (session 19): on blade-scratch drawn at a new site (`scripts/make_real_cases.py --fresh
@@ -488,7 +519,7 @@ fn a_band_node_without_its_line_in_the_patch_is_measured_where_that_line_runs() 
     let case = kept_case(&dir, "flange-crease-beyond");
     let out = fair_with_defaults(&case);
     let choice = out.report.target_choice.as_ref().expect("validated");
-    let four_ring = sheen::core::fairing::choice::Candidate::Fill { margin: 4, anisotropic: false };
+    let four_ring = Candidate::Fill { margin: 4, anisotropic: false };
     let error = choice.candidates.iter().find(|c| c.candidate == four_ring).and_then(|c| c.validation_error);
     assert!(error.is_some_and(|e| e > 1.0), "the 4-ring fill validates at {error:?}");
     assert_ne!(choice.chosen, four_ring);

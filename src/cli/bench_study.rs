@@ -68,7 +68,7 @@ fn with_positions(dented: &Surface, patch: &Patch, local: &[DVec3], inside: &Reg
 /// it ranks the candidates as the truth does. Beside each fill's truth, the change it would make to the
 /// region's lines as the run measures it ([`source_change`]) and as the score would (the input scored
 /// against the fill as if the fill were the truth), and its unconfirmed claims: whether the do-no-harm
-/// test's sum of squares (change² against the present lines' and the fill's deviations) holds.
+/// test (the change against twice the fill's expected error, `choice::shown_to_improve`) holds.
 pub fn study_candidates(case: &QualityCase, params: &FairingParams) -> Result<(), CliError> {
     let dented = Surface::new(case.dented.clone());
     let clean = Surface::new(case.clean.clone());

@@ -149,7 +149,7 @@ fn baseline_or_larger_region(ui: &mut egui::Ui) -> (bool, bool) {
 
 /// Every candidate's validation error on the band around the region, the chosen one marked.
 fn validation_ui(ui: &mut egui::Ui, choice: &crate::core::fairing::choice::TargetChoice) {
-    use crate::core::fairing::choice::improves;
+    use crate::core::fairing::choice::{improves, shown_to_improve};
     egui::CollapsingHeader::new(format!("validation: {} band nodes", choice.band_nodes)).id_salt("validation").show(
         ui,
         |ui| {
@@ -209,10 +209,10 @@ fn validation_ui(ui: &mut egui::Ui, choice: &crate::core::fairing::choice::Targe
                 }
                 ui.label(if choice.validation_error >= crate::core::fairing::choice::MAX_SOURCE_ERROR {
                     "its validation error is a spacing or more: it cannot tell which line is which"
-                } else if improves(change, choice.expected_error(), 0.0) {
-                    "above √2 × its expected error: it can tell the defect from its surroundings"
+                } else if shown_to_improve(change, choice.expected_error(), 0.0) {
+                    "above 2 × its expected error: it can tell the defect from its surroundings"
                 } else {
-                    "within √2 × its expected error: it cannot tell the defect from its surroundings"
+                    "within 2 × its expected error: it cannot tell the defect from its surroundings"
                 });
             }
             if let Some(distance) = choice.result_error {

@@ -13,10 +13,11 @@
 //! fill, the run is the baseline.
 //!
 //! The same candidate, applied to the region, moves the region's lines by some amount (its change c). Where
-//! c does not exceed √2 times the candidate's own validation error e ([`improves`]: the deviations add in
-//! squares), the defect is within what any prediction can tell from its surroundings, and fairing towards it
-//! is as likely to make the region worse as better: the run says so ([`TargetChoice::do_no_harm`]) and
-//! leaves the region as it is, and the app proposes the baseline or a larger region.
+//! c does not exceed twice the candidate's own validation error e ([`shown_to_improve`]: even a result on
+//! the source's lines could then be no closer to the true lines than the present ones), the defect is within
+//! what any prediction can tell from its surroundings, and fairing towards it may make the region worse:
+//! the run says so ([`TargetChoice::do_no_harm`]) and leaves the region as it is, and the app proposes the
+//! baseline or a larger region.
 
 use std::sync::atomic::AtomicBool;
 
@@ -142,7 +143,7 @@ pub struct TargetChoice {
     /// The same for the baseline's fill, where it was measured beside the result.
     pub baseline_coverage: Option<f64>,
     /// The baseline's fill was kept instead of the result: its lines came closer to the chosen source's and
-    /// close enough ([`improves`]), or the result's did not come close enough and the baseline's did.
+    /// close enough ([`shown_to_improve`]), or the result's did not come close enough and the baseline's did.
     pub fell_back_to_baseline: bool,
     /// The share of the region's nodes on runs with an OGH curve ([`ogh_coverage`]), where the OGH curves
     /// validated best: below [`MIN_COVERAGE`] the next candidate was chosen instead
@@ -176,7 +177,7 @@ pub struct TargetChoice {
 
 impl TargetChoice {
     /// The chosen source's expected distance from the true lines in the region, in spacings, as the
-    /// do-no-harm test and the result guard take it ([`improves`]): its validation error and its
+    /// do-no-harm test and the result guard take it ([`shown_to_improve`]): its validation error and its
     /// unconfirmed claims, their squares added. The band shows how well the source predicts lines the
     /// surface has; lines it draws in the region where the region has no line of their index are, until
     /// the region is shown defective, its error: the test asks whether the present lines are farther from
@@ -187,18 +188,15 @@ impl TargetChoice {
         (self.validation_error * self.validation_error + u * u).sqrt()
     }
 
-    /// Whether the surface the run kept is shown to improve the region even in the worst case: its lines'
-    /// distance to the source's `d` (the result's, or the baseline's fill where the guard fell back to it)
-    /// and the source's expected error `e` against the change `c`, by the triangle inequality `d + 2e < c`
-    /// (the result within `d + e` of the true lines, the present ones at least `c − e` from them), where
-    /// [`improves`] adds them in squares. `false` where the region was left as it is or `d` was not
-    /// measured. The free border's fallback to fixed rings asks this of the fixed rings' run
-    /// ([`super::fair`]): a first validation has already found nothing to show.
+    /// Whether the surface the run kept was shown to improve the region by its lines' distance to the
+    /// source's `d` (the result's, or the baseline's fill where the guard fell back to it), the source's
+    /// expected error and its change ([`shown_to_improve`]). `false` where the region was left as it is or
+    /// `d` was not measured, and where the surface was kept only because it undoes a fold of the input. The
+    /// free border's fallback to fixed rings asks this of the fixed rings' run ([`super::fair`]).
     pub fn surely_improves(&self) -> bool {
         let distance = if self.fell_back_to_baseline { self.baseline_error } else { self.result_error };
         let (Some(d), Some(c)) = (distance, self.change) else { return false };
-        let e = self.expected_error();
-        !self.do_no_harm && improves(c, e, d) && d + 2.0 * e < c
+        !self.do_no_harm && shown_to_improve(c, self.expected_error(), d)
     }
 
     /// The best-validated line source (OGH curves, field fill) where it validated below the fill that was
@@ -264,10 +262,28 @@ impl TargetChoice {
 /// reason neither does a result whose lines lie a spacing or more from the source's: it no longer follows
 /// the source's lines but runs where their neighbours do (on a fresh draw's bunny-large, a result 1.41
 /// spacings from its source passed against a change of 1.97 and ended at 7.5 of the input).
+///
+/// This is the expected case, and the tests of the data a source rests on use it (the tail,
+/// [`TargetChoice::baseline_struck_by_tail`]); whether a source is followed and a result kept asks for the
+/// worst case, [`shown_to_improve`].
 pub fn improves(change: f64, validation_error: f64, distance: f64) -> bool {
     validation_error < MAX_SOURCE_ERROR
         && distance < MAX_SOURCE_ERROR
         && distance * distance + 2.0 * validation_error * validation_error < change * change
+}
+
+/// Whether a result whose lines lie `distance` from the chosen source's lines is shown to be closer to the
+/// true lines than the region as it is even in the worst case, given the source's `change` (how far its
+/// lines lie from the present ones) and its `validation_error` (its distance from the true lines): by the
+/// triangle inequality the result lies within `distance + error` of the true lines and the present lines
+/// at least `change − error` from them, so `distance + 2·error < change` (which implies [`improves`]; its
+/// caps hold too). A source is followed only where its change exceeds twice its error (`distance` 0):
+/// short of that no result can pass. Why the worst case and not the expected one: the independence that
+/// lets [`improves`] add squares fails where the region's lines respond to the source differently from the
+/// band's, and there the results the sum of squares let through ended far above the input (2.8 times on a
+/// CAD part's shallow dent, 254 times on a thin blade; BENCHMARKS.md, Real meshes, Session 25).
+pub fn shown_to_improve(change: f64, validation_error: f64, distance: f64) -> bool {
+    improves(change, validation_error, distance) && distance + 2.0 * validation_error < change
 }
 
 /// The validation error (spacings) from which a source cannot show that it improves a region: one
@@ -446,8 +462,8 @@ fn pick(scores: &[CandidateScore]) -> Option<(f64, Candidate)> {
 
 /// Whether a line source (OGH curves, field fill) validated at `line_error` shows that it predicts the
 /// surroundings better than the best fill of the surface, validated at `fill_error` (spacings): by the
-/// margin the do-no-harm test asks of a source against the present lines ([`improves`]: the squares
-/// differ by the smaller one's again). Why: a fill is a whole surface, one consistent set of lines inside
+/// margin the expected case asks of a source against the present lines ([`improves`]: the squares
+/// differ by the smaller one's again; the do-no-harm test itself asks for the worst case). Why: a fill is a whole surface, one consistent set of lines inside
 /// the region, and its own fill is what the result guard measures beside the result; the OGH curves and
 /// the field are lines alone, which the highlight iterations must then realize. Where every fill's band
 /// error sits on a common floor that the region does not share (each fill's own error next to the data it
@@ -898,5 +914,30 @@ mod tests {
         // Nor does a result a spacing or more from the source, however large the change.
         assert!(improves(100.0, 0.1, 0.99 * MAX_SOURCE_ERROR));
         assert!(!improves(100.0, 0.1, MAX_SOURCE_ERROR));
+    }
+
+    /// The worst case: a source is followed only where its change exceeds twice its error, and a result
+    /// kept only where its distance from the source plus twice the error stays below the change, which
+    /// the sum of squares lets through short of that (the real anchor-crease case of session 24: d 0.205,
+    /// e 0.058, c 0.225, 2.8 times the input's deviation).
+    #[test]
+    fn shown_to_improve_asks_for_the_worst_case() {
+        assert!(shown_to_improve(1.01, 0.5, 0.0));
+        assert!(!shown_to_improve(1.0, 0.5, 0.0));
+        assert!(improves(0.9, 0.5, 0.0) && !shown_to_improve(0.9, 0.5, 0.0));
+        assert!(improves(0.225, 0.058, 0.205) && !shown_to_improve(0.225, 0.058, 0.205));
+        assert!(shown_to_improve(1.0, 0.2, 0.59));
+        assert!(!shown_to_improve(1.0, 0.2, 0.6));
+        // The caps of the sum of squares hold too.
+        assert!(!shown_to_improve(100.0, MAX_SOURCE_ERROR, 0.0));
+        assert!(!shown_to_improve(100.0, 0.1, MAX_SOURCE_ERROR));
+        // Wherever the worst case holds, so does the expected one.
+        for c in [0.1, 0.5, 1.0, 3.0] {
+            for e in [0.0, 0.01, 0.1, 0.4] {
+                for d in [0.0, 0.05, 0.2, 0.9] {
+                    assert!(!shown_to_improve(c, e, d) || improves(c, e, d), "{c} {e} {d}");
+                }
+            }
+        }
     }
 }

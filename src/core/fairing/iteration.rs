@@ -65,9 +65,8 @@ pub fn fair(
     }
     let fixed = FairingParams { border: Border::Fixed, ..*params };
     match fair_with_border(surface, region, lights, &fixed, progress, cancel) {
-        // Where the free border's own validation found nothing to show, the fixed rings' run must show its
-        // improvement even in the worst case (`TargetChoice::surely_improves`): on a fresh draw the plain
-        // test let two of its results through at 2.8 and 1.16 of the input (BENCHMARKS.md, Session 24).
+        // The fixed rings' run must show its improvement by its lines (`TargetChoice::surely_improves`), as
+        // its guard asks: a surface kept there only to undo a fold is not taken over a free border's verdict.
         // (A run left as it is has no such choice: `surely_improves` is false where do-no-harm held.)
         Ok(mut inner) if inner.report.target_choice.as_ref().is_some_and(|c| c.surely_improves()) => {
             inner.report.free_border_refused = Some(FreeBorderRefusal {
@@ -442,8 +441,10 @@ fn orientation_against_input(patch: &Patch, positions: &[DVec3]) -> (usize, usiz
 }
 
 /// The last line of defence of [`TargetSource::Auto`]: of the result and the baseline's fill, the one
-/// whose lines land closer to the chosen source's is kept, provided it came close enough to be expected
-/// closer to the true lines than the region as it is ([`choice::improves`]); where the closer one does not
+/// whose lines land closer to the chosen source's is kept, provided it came close enough to be closer to
+/// the true lines than the region as it is even in the worst case ([`choice::shown_to_improve`]: the
+/// sum of squares let results through at 2.8 and 254 times the input on real parts, BENCHMARKS.md, Real
+/// meshes, Session 25); where the closer one does not
 /// and the other does, the other is kept. A baseline struck out because the defect reaches into its fixed
 /// rings ([`choice::TargetChoice::baseline_struck_by_tail`]) is not among them: its lines can land near
 /// the source's on the indices both draw and still carry the defect's tail (on the real shark-face case
@@ -514,7 +515,7 @@ fn result_guard(
         baseline = Some((positions, baseline_distance, baseline_moved, comparable(baseline_coverage)));
     }
     let result_comparable = comparable(coverage);
-    let passes = |d: Option<f64>| d.is_some_and(|d| choice::improves(change, error, d));
+    let passes = |d: Option<f64>| d.is_some_and(|d| choice::shown_to_improve(change, error, d));
     let closer = |b: Option<f64>| b.is_some_and(|b| !result_comparable || distance.is_none_or(|d| b < d));
     // With a folded input the region is not left as it is, even where the lines cannot show that a
     // candidate improves it, unless undoing the fold costs more than it mends: a candidate kept for the

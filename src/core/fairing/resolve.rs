@@ -276,8 +276,8 @@ fn choose_by_validation(
     }
     // A fold is a defect whatever the lines say: it is always undone.
     let folded = folded_triangles(patch, &patch.moving_triangles()).into_iter().any(|f| f);
-    choice.do_no_harm =
-        !folded && (!comparable || choice.change.is_some_and(|c| !choice::improves(c, choice.expected_error(), 0.0)));
+    choice.do_no_harm = !folded
+        && (!comparable || choice.change.is_some_and(|c| !choice::shown_to_improve(c, choice.expected_error(), 0.0)));
     let (mode, fields) = if choice.do_no_harm && (mode != TargetSource::Baseline || !comparable) {
         // The baseline's fill, for the preview: it is what the run will do.
         let baseline = predict::fill_targets(
