@@ -463,11 +463,12 @@ fn pick(scores: &[CandidateScore]) -> Option<(f64, Candidate)> {
 /// Whether a line source (OGH curves, field fill) validated at `line_error` shows that it predicts the
 /// surroundings better than the best fill of the surface, validated at `fill_error` (spacings): by the
 /// margin the expected case asks of a source against the present lines ([`improves`]: the squares
-/// differ by the smaller one's again; the do-no-harm test itself asks for the worst case). Why: a fill is a whole surface, one consistent set of lines inside
-/// the region, and its own fill is what the result guard measures beside the result; the OGH curves and
-/// the field are lines alone, which the highlight iterations must then realize. Where every fill's band
-/// error sits on a common floor that the region does not share (each fill's own error next to the data it
-/// rests on), a line source can undercut it and still end far from the truth: on the generated e2 the OGH curves validated at 0.014 against the fills' 0.020,
+/// differ by the smaller one's again; the do-no-harm test itself asks for the worst case). Why: a fill is
+/// a whole surface, one consistent set of lines inside the region, and its own fill is what the result
+/// guard measures beside the result; the OGH curves and the field are lines alone, which the highlight
+/// iterations must then realize. Where every fill's band error sits on a common floor that the region does
+/// not share (each fill's own error next to the data it rests on), a line source can undercut it and still
+/// end far from the truth: on the generated e2 the OGH curves validated at 0.014 against the fills' 0.020,
 /// and ended at 0.072 of the input where every fill scores 0.002–0.011 (BENCHMARKS.md, Real meshes,
 /// Session 24).
 pub fn line_source_beats_fill(line_error: f64, fill_error: f64) -> bool {
