@@ -553,8 +553,8 @@ fn a_deep_ripple_whose_loops_the_source_removes_is_faired() {
 /// dent moves the lines). It is a study, run
 /// on request (`cargo test --release --test real_meshes -- --ignored --nocapture sweep`, a few minutes),
 /// and it holds the known failures to their count at the last change that lowered it (session 17's choice
-/// of the baseline by its fixed rings: 23 → 20; session 19's price on undoing a fold: 19): a change that breaks a guarantee on more of these runs
-/// fails it.
+/// of the baseline by its fixed rings: 23 → 20; session 19's price on undoing a fold: 19; session 25's
+/// worst-case guard: 18 → 14): a change that breaks a guarantee on more of these runs fails it.
 #[test]
 #[ignore = "a study of 200 fairing runs on real parts; run on request"]
 fn sweep_of_dents_in_real_parts_breaks_no_more_guarantees_than_known() {
@@ -593,8 +593,8 @@ fn sweep_of_dents_in_real_parts_breaks_no_more_guarantees_than_known() {
     }
     assert!(runs >= 180, "only {runs} runs ran");
     assert!(
-        broken.len() <= 19,
-        "{} runs broke a guarantee (23 at session 15, 20 at session 17, 19 at session 19)",
+        broken.len() <= 14,
+        "{} runs broke a guarantee (23 at session 15, 20 at session 17, 19 at session 19, 14 at session 25)",
         broken.len()
     );
 }
