@@ -181,9 +181,9 @@ fn a_smooth_open_part_is_never_made_worse() {
 /// iterations ended 0.790 from it and the baseline's fill 0.746, which the result guard took as closer to
 /// the truth than the input (0.746² + 2·0.137² < 0.808²), where the baseline left the lines 1.153 of the
 /// input's deviation from the clean blade's. A worst-case guard (d + 2e < c) was tried then and not kept
-/// (docs/experiments.md, session 15; kept in session 25). It passes since session 20, where the validation and the change
-/// count every judged node, one whose line the other set lacks in the patch at its distance to the patch's
-/// border (`line_distance::add_judged_distances`).
+/// (docs/experiments.md, session 15; kept in session 25). It passes since session 20, where the validation
+/// and the change count every judged node, one whose line the other set lacks in the patch at its distance
+/// to the patch's border (`line_distance::add_judged_distances`).
 #[test]
 fn a_thin_blade_is_never_made_worse() {
     let Some(dir) = mesh_dir() else { return };

@@ -442,14 +442,14 @@ fn orientation_against_input(patch: &Patch, positions: &[DVec3]) -> (usize, usiz
 
 /// The last line of defence of [`TargetSource::Auto`]: of the result and the baseline's fill, the one
 /// whose lines land closer to the chosen source's is kept, provided it came close enough to be closer to
-/// the true lines than the region as it is even in the worst case ([`choice::shown_to_improve`]: the
-/// sum of squares let results through at 2.8 and 254 times the input on real parts, BENCHMARKS.md, Real
-/// meshes, Session 25); where the closer one does not
-/// and the other does, the other is kept. A baseline struck out because the defect reaches into its fixed
-/// rings ([`choice::TargetChoice::baseline_struck_by_tail`]) is not among them: its lines can land near
-/// the source's on the indices both draw and still carry the defect's tail (on the real shark-face case
-/// it scored 1.76 of the input). Where neither does (a region across a thin part, lines grazing
-/// the surface, a fairing held back by the fixed rings) the region is left as it is. The report says
+/// the true lines than the region as it is even in the worst case ([`choice::shown_to_improve`]: the sum
+/// of squares let results through at 2.8 and 254 times the input on real parts, BENCHMARKS.md, Real
+/// meshes, Session 25); where the closer one does not and the other does, the other is kept. A baseline
+/// struck out because the defect reaches into its fixed rings
+/// ([`choice::TargetChoice::baseline_struck_by_tail`]) is not among them: its lines can land near the
+/// source's on the indices both draw and still carry the defect's tail (on the real shark-face case it
+/// scored 1.76 of the input). Where neither does (a region across a thin part, lines grazing the surface,
+/// a fairing held back by the fixed rings) the region is left as it is. The report says
 /// which (`target_choice`). A folded input is not left as it is either: the closer of the two is kept even
 /// where it does not pass, provided it leaves fewer faces wrong (still folded, or turned against the input)
 /// than the input has folded (a fill that turns a whole stretch of a thin part inside out to undo two
