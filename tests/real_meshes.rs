@@ -12,7 +12,7 @@
 use std::path::PathBuf;
 use std::sync::atomic::AtomicBool;
 
-use sheen::core::fairing::choice::{improves, shown_to_improve, Candidate};
+use sheen::core::fairing::choice::{improves, shown_to_improve, Candidate, TargetChoice};
 use sheen::core::fairing::quality::line_deviation;
 use sheen::core::fairing::region::rings_from;
 use sheen::core::fairing::{fair, Border, FairingParams, Region};
@@ -414,9 +414,7 @@ fn a_free_border_does_not_take_a_fixed_rings_result_that_may_not_improve() {
     let fixed = fair_with_defaults(&case);
     assert!(fixed.report.left_as_is());
     let choice = fixed.report.target_choice.as_ref().expect("validated");
-    let (change, distance) = (choice.change.expect("measured"), choice.result_error.expect("measured"));
-    assert!(improves(change, choice.expected_error(), distance), "{choice:?}");
-    assert!(!shown_to_improve(change, choice.expected_error(), distance), "{choice:?}");
+    assert!(passes_only_the_expected_case(choice), "{choice:?}");
     assert!(!choice.surely_improves());
     let ratio = ratio_to_input(&fixed.positions, &case);
     assert!(ratio <= 1.0 + 1e-9, "{ratio}");
@@ -439,10 +437,16 @@ fn a_result_the_worst_case_cannot_show_is_not_kept_on_a_thin_blade() {
     assert!(out.report.free_border_refused.is_none());
     let choice = out.report.target_choice.as_ref().expect("validated");
     assert_eq!(choice.chosen, Candidate::Ogh, "{choice:?}");
-    let (change, distance) = (choice.change.expect("measured"), choice.result_error.expect("measured"));
-    let error = choice.expected_error();
-    assert!(improves(change, error, distance) && !shown_to_improve(change, error, distance), "{choice:?}");
+    assert!(passes_only_the_expected_case(choice), "{choice:?}");
     assert_eq!(out.report.reversed_faces, 0);
+}
+
+/// Whether the run's result passes the sum of squares ([`improves`]) but not the worst case
+/// ([`shown_to_improve`]): the results the guard kept until session 25 and leaves now.
+fn passes_only_the_expected_case(choice: &TargetChoice) -> bool {
+    let (Some(change), Some(distance)) = (choice.change, choice.result_error) else { return false };
+    let error = choice.expected_error();
+    improves(change, error, distance) && !shown_to_improve(change, error, distance)
 }
 
 /// Regression (session 19): on blade-scratch drawn at a new site (`scripts/make_real_cases.py --fresh
