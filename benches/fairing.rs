@@ -39,7 +39,7 @@ fn bench(c: &mut Criterion) {
         eprintln!(
             "fairing {} movable: {} iterations, total {:.3} s = setup {:.3} + extraction {:.3} + targets {:.3} + assembly {:.3} + solve {:.3}",
             r.movable_vertices,
-            r.iterations.len() - 1,
+            r.iterations.len().saturating_sub(1),
             r.times.total,
             r.times.setup,
             r.times.extraction,

@@ -11,6 +11,7 @@ use super::bench::{case_from_dir, deviation, ScoreArgs};
 use super::{load_mesh, CliError};
 use crate::core::fairing::anisotropy::Anisotropy;
 use crate::core::fairing::choice::{source_change, surface_lines, Candidate, HIDDEN_RINGS, KEPT_RINGS};
+use crate::core::fairing::fill_memo::FillMemo;
 use crate::core::fairing::line_distance::MeshLines;
 use crate::core::fairing::patch::{Patch, PATCH_RINGS};
 use crate::core::fairing::predict::{band_anisotropy, predicted_positions};
@@ -110,15 +111,16 @@ pub fn study_candidates(case: &QualityCase, params: &FairingParams) -> Result<()
     let opt = |x: Option<f64>| x.map_or("—".to_string(), |e| format!("{e:.4}"));
     let present: Vec<HighlightModel> =
         case.lights.iter().map(|l| prepared.patch.surface.highlight_lines(l).unwrap_or_default()).collect();
-    let mesh_lines: Vec<Option<MeshLines>> =
-        case.lights.iter().map(|l| dented.highlight_lines(l).ok().map(MeshLines::new)).collect();
+    let mesh_lines: Vec<Option<MeshLines>> = case.lights.iter().map(|l| Some(MeshLines::lazy(&dented, l))).collect();
     for c in &choice.candidates {
         let Candidate::Fill { margin, anisotropic } = c.candidate else {
             println!("  {:34} validation {:>8}", c.name, opt(c.validation_error));
             continue;
         };
         let a = if anisotropic { anisotropy } else { Anisotropy::ISOTROPIC };
-        let fill = predicted_positions(&dented, &prepared.region, &prepared.patch, margin, a, &cancel).map_err(err)?;
+        let fill =
+            predicted_positions(&dented, &prepared.region, &prepared.patch, margin, a, &FillMemo::default(), &cancel)
+                .map_err(err)?;
         let truth = match fill {
             Some(local) => {
                 let filled = with_positions(&dented, &prepared.patch, &local, &prepared.region)?;
@@ -145,7 +147,9 @@ pub fn study_candidates(case: &QualityCase, params: &FairingParams) -> Result<()
             }
             None => "—".into(),
         };
-        let held_truth = match predicted_positions(&dented, &held, &vpatch, margin, a, &cancel).map_err(err)? {
+        let held_truth = match predicted_positions(&dented, &held, &vpatch, margin, a, &FillMemo::default(), &cancel)
+            .map_err(err)?
+        {
             Some(local) => {
                 let s = with_positions(&dented, &vpatch, &local, &held)?;
                 format!("region {:.4}, band {:.4}", score(&s, &case.region)?.rms, score(&s, &band)?.rms)

@@ -10,7 +10,9 @@ use super::anisotropy::Anisotropy;
 use super::patch::Patch;
 use super::FairingError;
 use crate::core::mesh::areas::mixed_areas;
-use crate::core::qp::{solve_positive_definite, BoxQp, BoxQpSolver, QpError, QpOptions, SparseSymmetric};
+use crate::core::qp::{
+    solve_positive_definite_shared, BoxQp, BoxQpSolver, QpError, QpOptions, SharedAnalysis, SparseSymmetric,
+};
 
 /// Solves for the movable vertices' positions; returns all patch positions.
 ///
@@ -20,7 +22,8 @@ use crate::core::qp::{solve_positive_definite, BoxQp, BoxQpSolver, QpError, QpOp
 /// system solved by sparse Cholesky, once per coordinate with one factorization.
 pub fn solve(patch: &Patch, cancel: &AtomicBool) -> Result<Vec<DVec3>, FairingError> {
     let p = patch.surface.mesh().positions();
-    fill(patch, p, &patch.variable, patch.movable.len(), Rows::All, Anisotropy::ISOTROPIC, cancel)
+    let analysis = SharedAnalysis::default();
+    fill(patch, p, &patch.variable, patch.movable.len(), Rows::All, Anisotropy::ISOTROPIC, &analysis, cancel)
 }
 
 /// Which vertices' Laplacians the fill's energy sums.
@@ -37,7 +40,9 @@ pub enum Rows {
 /// (`0..n`) get the values minimizing `Σ_i A_i |L_i f|²` (`Δ²f = 0` there), the others keep theirs. The
 /// operator is built on the patch's current geometry, with the Laplacian `L = div(D ∇)` of `anisotropy`
 /// (the cotangent Laplacian where it is isotropic; the energy stays a sum of squares, so the system stays
-/// positive definite either way).
+/// positive definite either way). The system's symbolic analysis goes through `analysis`, which keeps it
+/// for the next fill of the same pattern.
+#[allow(clippy::too_many_arguments)]
 pub fn fill(
     patch: &Patch,
     values: &[DVec3],
@@ -45,6 +50,7 @@ pub fn fill(
     n: usize,
     rows: Rows,
     anisotropy: Anisotropy,
+    analysis: &SharedAnalysis,
     cancel: &AtomicBool,
 ) -> Result<Vec<DVec3>, FairingError> {
     if cancel.load(std::sync::atomic::Ordering::Relaxed) {
@@ -55,7 +61,7 @@ pub fn fill(
     let geometry = mesh.positions();
     let weights = anisotropy.edge_weights(geometry, mesh.triangles(), topo);
     let areas = mixed_areas(geometry, mesh.triangles());
-    fill_with(patch, values, variable, n, rows, &weights, &areas, cancel)
+    fill_with(patch, values, variable, n, rows, &weights, &areas, analysis, cancel)
 }
 
 /// The baseline's fill on a folded patch: the cotangent weights of folded triangles are meaningless (they
@@ -76,7 +82,8 @@ pub fn solve_unfolding(patch: &Patch, cancel: &AtomicBool) -> Result<Vec<DVec3>,
         *a = a.abs().max(1e-3 * mean);
     }
     let p = mesh.positions();
-    fill_with(patch, p, &patch.variable, patch.movable.len(), Rows::All, &weights, &areas, cancel)
+    let analysis = SharedAnalysis::default();
+    fill_with(patch, p, &patch.variable, patch.movable.len(), Rows::All, &weights, &areas, &analysis, cancel)
 }
 
 /// [`fill`] with the operator's edge weights and vertex areas given.
@@ -89,6 +96,7 @@ fn fill_with(
     rows: Rows,
     weights: &[f64],
     areas: &[f64],
+    analysis: &SharedAnalysis,
     cancel: &AtomicBool,
 ) -> Result<Vec<DVec3>, FairingError> {
     let mesh = patch.surface.mesh();
@@ -151,7 +159,7 @@ fn fill_with(
     }
     // Minimizing ½xᵀQx + cᵀx: Q·x = −c for the three coordinates at once.
     let mut rhs: Vec<f64> = c.iter().flat_map(|column| column.iter().map(|&v| -v)).collect();
-    match solve_positive_definite(&q, &mut rhs, 3) {
+    match solve_positive_definite_shared(&q, &mut rhs, 3, analysis) {
         Ok(()) => {
             for (v, &k) in variable.iter().enumerate() {
                 if k != u32::MAX {

@@ -29,6 +29,7 @@ use super::anisotropy::Anisotropy;
 use super::energy::FieldTarget;
 #[cfg(doc)]
 use super::energy::TargetSource;
+use super::fill_memo::FillMemo;
 use super::line_distance::{
     add_distances, add_judged_distances, count_matched, judged_distances, Beyond, LinesByIndex, MeshLines, Rms,
 };
@@ -308,6 +309,7 @@ pub fn validate(
     with_runs: &[bool],
     mean_edge_length: f64,
     mesh_lines: &[Option<MeshLines>],
+    memo: &FillMemo,
     cancel: &AtomicBool,
 ) -> Result<Option<Validation>, FairingError> {
     let topology = surface.topology();
@@ -373,7 +375,7 @@ pub fn validate(
                 .par_iter()
                 .map(|&(g, aniso)| {
                     let a = if aniso { anisotropy } else { Anisotropy::ISOTROPIC };
-                    let predicted = predicted_positions(surface, &held, &vpatch, g, a, cancel)?;
+                    let predicted = predicted_positions(surface, &held, &vpatch, g, a, memo, cancel)?;
                     Ok(predicted.and_then(|p| band_error(&surface_lines(&vpatch, &p, lights, with))))
                 })
                 .collect::<Vec<Result<Option<(f64, usize)>, FairingError>>>()
@@ -510,6 +512,7 @@ pub fn tail_of_baseline(
     models: &[HighlightModel],
     lights: &[LightArray],
     with_runs: &[bool],
+    memo: &FillMemo,
     cancel: &AtomicBool,
 ) -> Result<Option<BaselineTail>, FairingError> {
     let best_margin = choice
@@ -522,7 +525,9 @@ pub fn tail_of_baseline(
         .min_by(|a, b| a.0.total_cmp(&b.0));
     let Some((error, margin, anisotropic)) = best_margin else { return Ok(None) };
     let a = if anisotropic { anisotropy } else { Anisotropy::ISOTROPIC };
-    let Some(predicted) = predicted_positions(surface, region, patch, margin, a, cancel)? else { return Ok(None) };
+    let Some(predicted) = predicted_positions(surface, region, patch, margin, a, memo, cancel)? else {
+        return Ok(None);
+    };
     let with = |k: usize| with_runs.get(k).copied().unwrap_or(false);
     let lines = surface_lines(patch, &predicted, lights, with);
     let fill = Candidate::Fill { margin, anisotropic };

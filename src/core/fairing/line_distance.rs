@@ -8,12 +8,15 @@
 //! small loops inside the region: there a small change of the distance moves or removes a whole line.
 
 use std::collections::HashMap;
+use std::sync::OnceLock;
 
 use glam::DVec3;
 
 use super::patch::Patch;
 use super::quality::point_segment_distance;
 use crate::core::highlight::{HighlightModel, NodeSite};
+use crate::core::light::LightArray;
+use crate::core::mesh::surface::Surface;
 
 /// Most nodes an edge may carry for them to count as lines in a measure. An edge crossed by more lines
 /// than this lies where the normal all but lies in the light plane: its ends' distances differ by that
@@ -166,17 +169,27 @@ impl LinesByIndex {
 }
 
 /// A mesh's whole lines for one array, grouped by index: where a line that a patch lacks runs on the
-/// rest of the mesh ([`Beyond`]).
-#[derive(Debug, Clone, Default)]
-pub struct MeshLines {
+/// rest of the mesh ([`Beyond`]). Drawn on first use ([`MeshLines::lazy`]): most runs never ask for a
+/// line their patches lack, and on a large part under a dense array the whole mesh's lines cost most of
+/// the run (a 116k-triangle hull: 10.9 million nodes, seconds for a 53-vertex region).
+#[derive(Debug)]
+pub struct MeshLines<'a> {
+    /// The surface and array to draw the lines of, where they are drawn on first use.
+    source: Option<(&'a Surface, LightArray)>,
+    /// The lines by index, once drawn; `None` where they cannot be (too many nodes, say).
+    grouped: OnceLock<Option<GroupedLines>>,
+}
+
+/// A model's measured segments by index.
+#[derive(Debug)]
+struct GroupedLines {
     model: HighlightModel,
     /// Per index, the measured segments ([`is_measured`]).
     by_m: HashMap<i64, Vec<u32>>,
 }
 
-impl MeshLines {
-    /// Groups `model` (the lines of the whole mesh) by index.
-    pub fn new(model: HighlightModel) -> Self {
+impl GroupedLines {
+    fn new(model: HighlightModel) -> Self {
         let mut by_m: HashMap<i64, Vec<u32>> = HashMap::new();
         for (k, s) in model.segments.iter().enumerate() {
             if is_measured(&model, s.nodes[0] as usize) && is_measured(&model, s.nodes[1] as usize) {
@@ -184,6 +197,28 @@ impl MeshLines {
             }
         }
         Self { model, by_m }
+    }
+}
+
+impl<'a> MeshLines<'a> {
+    /// Groups `model` (the lines of the whole mesh) by index.
+    pub fn new(model: HighlightModel) -> Self {
+        Self { source: None, grouped: OnceLock::from(Some(GroupedLines::new(model))) }
+    }
+
+    /// The lines of `light` on the whole of `surface`, drawn when first asked for.
+    pub fn lazy(surface: &'a Surface, light: &LightArray) -> Self {
+        Self { source: Some((surface, *light)), grouped: OnceLock::new() }
+    }
+
+    /// The lines by index; `None` where they cannot be drawn.
+    fn grouped(&self) -> Option<&GroupedLines> {
+        self.grouped
+            .get_or_init(|| {
+                let (surface, light) = self.source.as_ref()?;
+                surface.highlight_lines(light).ok().map(GroupedLines::new)
+            })
+            .as_ref()
     }
 }
 
@@ -196,7 +231,7 @@ impl MeshLines {
 /// are gathered on first use, as few indices are asked for.
 pub struct Beyond<'a> {
     /// The whole mesh's lines, its triangles, and the patch whose interior is left out.
-    lines: Option<(&'a MeshLines, &'a [[u32; 3]], &'a Patch)>,
+    lines: Option<(&'a MeshLines<'a>, &'a [[u32; 3]], &'a Patch)>,
     /// The patch's border vertices.
     border: Vec<DVec3>,
     cache: std::sync::Mutex<HashMap<i64, Option<Line>>>,
@@ -205,7 +240,7 @@ pub struct Beyond<'a> {
 impl<'a> Beyond<'a> {
     /// The lines outside `patch`'s interior of `lines` (the mesh's lines, on `triangles`), and the patch's
     /// border; without `lines`, the border only.
-    pub fn new(patch: &'a Patch, lines: Option<(&'a MeshLines, &'a [[u32; 3]])>) -> Self {
+    pub fn new(patch: &'a Patch, lines: Option<(&'a MeshLines<'a>, &'a [[u32; 3]])>) -> Self {
         let positions = patch.surface.mesh().positions();
         let topology = patch.surface.topology();
         let border = (0..positions.len()).filter(|&v| topology.is_boundary_vertex(v)).map(|v| positions[v]).collect();
@@ -221,6 +256,7 @@ impl<'a> Beyond<'a> {
     /// The distance from `p` to line `m` beyond the patch's interior (or to the patch's border).
     fn distance(&self, p: DVec3, m: i64) -> f64 {
         let on_lines = self.lines.and_then(|(lines, triangles, patch)| {
+            let lines = lines.grouped()?;
             let mut cache = self.cache.lock().unwrap_or_else(std::sync::PoisonError::into_inner);
             let line = cache.entry(m).or_insert_with(|| {
                 let interior = |t: u32| {

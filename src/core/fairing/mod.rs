@@ -9,7 +9,8 @@
 //! [`iteration`] (the run), [`report`] (what it says). The rest are the pieces they use: the region and
 //! its rings ([`region`], [`patch`]), the targets ([`targets`], [`predict`], [`anisotropy`],
 //! [`contours`]), the energies and their derivatives ([`energy`], [`derivatives`]), the fills
-//! (`bilaplacian`), and the measures of the lines ([`line_distance`], [`quality`]).
+//! (`bilaplacian`, each made once per run through [`fill_memo`]), and the measures of the lines
+//! ([`line_distance`], [`quality`]).
 
 pub mod anisotropy;
 mod bilaplacian;
@@ -18,6 +19,7 @@ pub mod contours;
 pub mod derivatives;
 pub mod energy;
 mod error;
+pub mod fill_memo;
 pub mod iteration;
 pub mod line_distance;
 pub mod ogh;

@@ -24,6 +24,7 @@ use super::bilaplacian::{self, Rows};
 use super::energy::FieldTarget;
 #[cfg(doc)]
 use super::energy::TargetSource;
+use super::fill_memo::FillMemo;
 use super::patch::{Patch, PATCH_RINGS};
 use super::region::{distance_to_outside, movable_off_features, rings_from, rings_from_blocked, Region};
 use super::{region_side, FairingError};
@@ -94,6 +95,7 @@ pub fn predict_targets(
     patch: &Patch,
     lights: &[LightArray],
     with_runs: &[bool],
+    memo: &FillMemo,
     cancel: &AtomicBool,
 ) -> Result<Option<Prediction>, FairingError> {
     let depth = distance_to_outside(&patch.region, patch.surface.topology());
@@ -106,8 +108,8 @@ pub fn predict_targets(
     let anisotropy = band_anisotropy(patch, deepest);
     // The two fills are independent: one per core.
     let (near, far) = rayon::join(
-        || predicted_positions(surface, region, patch, grow_rings, anisotropy, cancel),
-        || predicted_positions(surface, region, patch, 2 * grow_rings, anisotropy, cancel),
+        || predicted_positions(surface, region, patch, grow_rings, anisotropy, memo, cancel),
+        || predicted_positions(surface, region, patch, 2 * grow_rings, anisotropy, memo, cancel),
     );
     let (Some(near), Some(far)) = (near?, far?) else { return Ok(None) };
     if cancel.load(std::sync::atomic::Ordering::Relaxed) {
@@ -202,9 +204,10 @@ pub fn fill_targets(
     with_runs: &[bool],
     grow_rings: u32,
     anisotropy: Anisotropy,
+    memo: &FillMemo,
     cancel: &AtomicBool,
 ) -> Result<Option<(Vec<FieldTarget>, Vec<DVec3>)>, FairingError> {
-    let Some(predicted) = predicted_positions(surface, region, patch, grow_rings, anisotropy, cancel)? else {
+    let Some(predicted) = predicted_positions(surface, region, patch, grow_rings, anisotropy, memo, cancel)? else {
         return Ok(None);
     };
     let fields = fields_of_predicted(patch, lights, with_runs, &predicted);
@@ -251,13 +254,14 @@ pub fn fields_of_predicted(
 /// only ([`Rows::Interior`]); every vertex outside that as it is. Like any fill of this crate it keeps the
 /// grown region's outer two rings fixed ([`movable_vertices`]), so the data it rests on lie
 /// `grow_rings − 2` to `grow_rings` rings past the region. `Ok(None)` where the grown region cannot be
-/// filled.
+/// filled. A fill `memo` already holds is not made again.
 pub fn predicted_positions(
     surface: &Surface,
     region: &Region,
     patch: &Patch,
     grow_rings: u32,
     anisotropy: Anisotropy,
+    memo: &FillMemo,
     cancel: &AtomicBool,
 ) -> Result<Option<Vec<DVec3>>, FairingError> {
     let topology = surface.topology();
@@ -284,21 +288,23 @@ pub fn predicted_positions(
         Ok(r) => r,
         Err(e) => return usable(e.into()),
     };
-    let wide = match movable_off_features(&grown, topology, &sharp)
-        .and_then(|m| Patch::new(mesh, topology, &grown, &m, PATCH_RINGS))
-    {
-        Ok(w) => w,
+    let movable = match movable_off_features(&grown, topology, &sharp) {
+        Ok(m) => m,
         Err(e) => return usable(e.into()),
     };
-    let p = wide.surface.mesh().positions();
-    let filled =
-        match bilaplacian::fill(&wide, p, &wide.variable, wide.movable.len(), Rows::Interior, anisotropy, cancel) {
-            Ok(f) => f,
-            Err(e) => return usable(e),
-        };
-    if filled.iter().any(|p| !p.is_finite()) {
-        return Ok(None);
-    }
+    let made =
+        memo.grown(grown_vertices, movable.clone(), || Patch::new(mesh, topology, &grown, &movable, PATCH_RINGS).ok());
+    let Some(wide) = &made.patch else { return Ok(None) };
+    let filled = made.fill(anisotropy, || {
+        let p = wide.surface.mesh().positions();
+        let n = wide.movable.len();
+        match bilaplacian::fill(wide, p, &wide.variable, n, Rows::Interior, anisotropy, &made.analysis, cancel) {
+            Ok(f) if f.iter().all(|p| p.is_finite()) => Ok(Some(f)),
+            Ok(_) => Ok(None),
+            Err(e) => usable(e),
+        }
+    })?;
+    let Some(filled) = filled else { return Ok(None) };
     let mut predicted = patch.surface.mesh().positions().to_vec();
     for &v in &wide.movable {
         if let Some(l) = patch.local(wide.global_of_local[v as usize]) {
@@ -349,9 +355,10 @@ mod tests {
         let region = Region::from_sphere(surface.mesh().positions(), DVec3::ZERO, 0.25).expect("region");
         let patch = patch_of(&surface, &region);
         let cancel = AtomicBool::new(false);
-        let predicted = predicted_positions(&surface, &region, &patch, 4, Anisotropy::ISOTROPIC, &cancel)
-            .expect("fill")
-            .expect("usable");
+        let predicted =
+            predicted_positions(&surface, &region, &patch, 4, Anisotropy::ISOTROPIC, &FillMemo::default(), &cancel)
+                .expect("fill")
+                .expect("usable");
         let input = patch.surface.mesh().positions();
         let mut moved = 0;
         for (v, (p, q)) in input.iter().zip(&predicted).enumerate() {
@@ -369,18 +376,22 @@ mod tests {
         assert!(moved > patch.movable.len());
         let light =
             LightArray::new(DVec3::new(0.0, 0.0, 1.0), DVec3::Z, DVec3::new(1.0, 0.3, 0.0), 0.04, None).expect("light");
-        let prediction =
-            predict_targets(&surface, &region, &patch, &[light], &[true], &cancel).expect("predict").expect("some");
+        let prediction = predict_targets(&surface, &region, &patch, &[light], &[true], &FillMemo::default(), &cancel)
+            .expect("predict")
+            .expect("some");
         assert!(prediction.trusted(), "spread {}", prediction.spread);
         assert_eq!(prediction.fields.len(), 1);
         assert!(!prediction.fields[0].vertices.is_empty());
         // An array without runs through the region gets no field and does not stop the prediction.
-        let both = predict_targets(&surface, &region, &patch, &[light, light], &[false, true], &cancel)
-            .expect("predict")
-            .expect("some");
+        let both =
+            predict_targets(&surface, &region, &patch, &[light, light], &[false, true], &FillMemo::default(), &cancel)
+                .expect("predict")
+                .expect("some");
         assert_eq!(both.fields.len(), 1);
         assert_eq!(both.fields[0].light, 1);
-        assert!(predict_targets(&surface, &region, &patch, &[light], &[false], &cancel).expect("predict").is_none());
+        assert!(predict_targets(&surface, &region, &patch, &[light], &[false], &FillMemo::default(), &cancel)
+            .expect("predict")
+            .is_none());
     }
 
     /// Next to the mesh's border the margin is given up: vertices within [`BORDER_RINGS`] of it keep their
@@ -392,9 +403,10 @@ mod tests {
         let region = Region::from_sphere(p, DVec3::new(0.62, 0.0, plane(0.62, 0.0)), 0.25).expect("region");
         let patch = patch_of(&surface, &region);
         let cancel = AtomicBool::new(false);
-        let predicted = predicted_positions(&surface, &region, &patch, 8, Anisotropy::ISOTROPIC, &cancel)
-            .expect("fill")
-            .expect("usable");
+        let predicted =
+            predicted_positions(&surface, &region, &patch, 8, Anisotropy::ISOTROPIC, &FillMemo::default(), &cancel)
+                .expect("fill")
+                .expect("usable");
         let topology = surface.topology();
         let border: Vec<u32> = (0..p.len() as u32).filter(|&v| topology.is_boundary_vertex(v as usize)).collect();
         let from_border = rings_from(topology, border, BORDER_RINGS);

@@ -190,6 +190,8 @@ pub fn field_targets(
 ) -> Result<Vec<FieldTarget>, FairingError> {
     let depth = region::distance_to_outside(&patch.region, patch.surface.topology());
     let mut fields = Vec::new();
+    // Every light's fill has the same unknowns on the same patch, so one pattern.
+    let analysis = crate::core::qp::SharedAnalysis::default();
     for (k, light) in lights.iter().enumerate() {
         let model = patch.surface.highlight_lines(light)?;
         let field = &model.field;
@@ -210,6 +212,7 @@ pub fn field_targets(
             vertices.len(),
             bilaplacian::Rows::All,
             anisotropy::Anisotropy::ISOTROPIC,
+            &analysis,
             cancel,
         )?;
         let target = vertices.iter().map(|&v| filled[v as usize].x).collect();

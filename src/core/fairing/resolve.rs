@@ -5,6 +5,7 @@
 use std::sync::atomic::AtomicBool;
 
 use super::energy::TargetSource;
+use super::fill_memo::FillMemo;
 use super::iteration::folded_triangles;
 use super::line_distance::MeshLines;
 use super::patch::Patch;
@@ -69,6 +70,8 @@ pub fn resolve_targets(
     requested: TargetSource,
     cancel: &AtomicBool,
 ) -> Result<(TargetSource, Option<PredictionReport>), FairingError> {
+    // The fills the choice makes, each made once (the validation's and the chosen source's can coincide).
+    let memo = FillMemo::default();
     prepared.fields.clear();
     prepared.present_lines.clear();
     prepared.choice = None;
@@ -79,7 +82,7 @@ pub fn resolve_targets(
         .collect();
     if requested == TargetSource::Auto {
         if !lights.is_empty() {
-            if let Some(mode) = choose_by_validation(surface, prepared, lights, &with_runs, cancel)? {
+            if let Some(mode) = choose_by_validation(surface, prepared, lights, &with_runs, &memo, cancel)? {
                 return Ok((mode, None));
             }
         }
@@ -95,6 +98,7 @@ pub fn resolve_targets(
             &with_runs,
             0,
             anisotropy::Anisotropy::ISOTROPIC,
+            &memo,
             cancel,
         )?;
         prepared.fields = baseline.map(|(fields, _)| fields).unwrap_or_default();
@@ -102,7 +106,7 @@ pub fn resolve_targets(
         return Ok((TargetSource::Baseline, None));
     }
     let prediction = if requested == TargetSource::Predicted && !lights.is_empty() {
-        predict::predict_targets(surface, &prepared.region, &prepared.patch, lights, &with_runs, cancel)?
+        predict::predict_targets(surface, &prepared.region, &prepared.patch, lights, &with_runs, &memo, cancel)?
     } else {
         None
     };
@@ -149,12 +153,13 @@ fn choose_by_validation(
     prepared: &mut Prepared,
     lights: &[LightArray],
     with_runs: &[bool],
+    memo: &FillMemo,
     cancel: &AtomicBool,
 ) -> Result<Option<TargetSource>, FairingError> {
     use choice::Candidate;
-    // The whole mesh's lines: where a line the patches lack runs, as the score finds it.
-    let mesh_lines: Vec<Option<MeshLines>> =
-        lights.iter().map(|l| surface.highlight_lines(l).ok().map(MeshLines::new)).collect();
+    // The whole mesh's lines: where a line the patches lack runs, as the score finds it (drawn only if a
+    // patch lacks one).
+    let mesh_lines: Vec<Option<MeshLines>> = lights.iter().map(|l| Some(MeshLines::lazy(surface, l))).collect();
     let Some(validation) = choice::validate(
         surface,
         &prepared.region,
@@ -163,6 +168,7 @@ fn choose_by_validation(
         with_runs,
         prepared.mean_edge_length,
         &mesh_lines,
+        memo,
         cancel,
     )?
     else {
@@ -185,6 +191,7 @@ fn choose_by_validation(
             &models,
             lights,
             with_runs,
+            memo,
             cancel,
         )?;
         choice.tail = made.as_ref().map(|t| (t.change, t.error));
@@ -237,6 +244,7 @@ fn choose_by_validation(
                             with_runs,
                             margin,
                             a,
+                            memo,
                             cancel,
                         )? {
                             Some((fields, predicted)) => {
@@ -288,6 +296,7 @@ fn choose_by_validation(
             with_runs,
             0,
             anisotropy::Anisotropy::ISOTROPIC,
+            memo,
             cancel,
         )?;
         (TargetSource::Baseline, baseline.map(|(fields, _)| fields).unwrap_or_default())

@@ -2,7 +2,7 @@
 //! factorization for all right-hand sides, without the active-set machinery an unconstrained problem does
 //! not need.
 
-use super::factor::{Factor, BLOCK_COLUMNS};
+use super::factor::{Factor, SharedAnalysis, BLOCK_COLUMNS};
 use super::matrix::SparseSymmetric;
 use super::QpError;
 
@@ -13,6 +13,17 @@ use super::QpError;
 /// accurate (non-finite, or a relative residual above 1e-8), so the caller can fall back to the box QP
 /// solver, which handles semidefinite Q; with [`QpError::InvalidInput`] on mismatched sizes.
 pub fn solve_positive_definite(q: &SparseSymmetric, rhs: &mut [f64], columns: usize) -> Result<(), QpError> {
+    solve_positive_definite_shared(q, rhs, columns, &SharedAnalysis::default())
+}
+
+/// [`solve_positive_definite`] through `shared`, which keeps the symbolic analysis for the next system of
+/// the same pattern (bit-identical to a fresh analysis).
+pub fn solve_positive_definite_shared(
+    q: &SparseSymmetric,
+    rhs: &mut [f64],
+    columns: usize,
+    shared: &SharedAnalysis,
+) -> Result<(), QpError> {
     let n = q.n();
     if columns == 0 || columns > BLOCK_COLUMNS || rhs.len() != n * columns {
         return Err(QpError::InvalidInput(format!(
@@ -23,7 +34,7 @@ pub fn solve_positive_definite(q: &SparseSymmetric, rhs: &mut [f64], columns: us
     if n == 0 {
         return Ok(());
     }
-    let mut factor = Factor::new(q)?;
+    let mut factor = Factor::new_shared(q, shared)?;
     factor
         .factor(q, &vec![false; n], &vec![0.0; n])
         .map_err(|_| QpError::NotConvex("the matrix is not numerically positive definite".into()))?;

@@ -14,6 +14,7 @@ use faer::sparse::linalg::cholesky::{
 };
 use faer::sparse::{SparseColMatRef, SymbolicSparseColMatRef};
 use faer::{Conj, MatMut, Par, Side};
+use std::sync::{Arc, Mutex};
 
 use super::matrix::SparseSymmetric;
 use super::QpError;
@@ -30,18 +31,22 @@ pub(crate) enum FactorFailure {
 
 /// The symbolic factorization of one sparsity pattern, plus the buffers its numeric factorizations reuse.
 pub(crate) struct Factor {
-    symbolic: SymbolicCholesky<usize>,
-    col_ptr: Vec<usize>,
-    row_idx: Vec<usize>,
+    analysis: Arc<Analysis>,
     k_values: Vec<f64>,
     l_values: Vec<f64>,
     mem: MemBuffer,
     factored: bool,
 }
 
-impl Factor {
-    /// Analyses the pattern of `pattern` (AMD ordering, elimination tree, supernodes).
-    pub(crate) fn new(pattern: &SparseSymmetric) -> Result<Self, QpError> {
+/// One sparsity pattern with its symbolic Cholesky analysis (AMD ordering, elimination tree, supernodes).
+struct Analysis {
+    symbolic: SymbolicCholesky<usize>,
+    col_ptr: Vec<usize>,
+    row_idx: Vec<usize>,
+}
+
+impl Analysis {
+    fn new(pattern: &SparseSymmetric) -> Result<Self, QpError> {
         let n = pattern.n();
         let col_ptr = pattern.col_ptr().to_vec();
         let row_idx = pattern.row_idx().to_vec();
@@ -49,6 +54,58 @@ impl Factor {
         let symbolic =
             factorize_symbolic_cholesky(sym, Side::Upper, SymmetricOrdering::Amd, CholeskySymbolicParams::default())
                 .map_err(|e| QpError::Factorization(format!("symbolic Cholesky analysis failed: {e:?}")))?;
+        Ok(Self { symbolic, col_ptr, row_idx })
+    }
+
+    fn matches(&self, q: &SparseSymmetric) -> bool {
+        q.col_ptr() == self.col_ptr.as_slice() && q.row_idx() == self.row_idx.as_slice()
+    }
+}
+
+/// The symbolic analysis of the last pattern factored through it, kept for the next matrix of the same
+/// pattern: fills of one region with different weights (isotropic and anisotropic) have one pattern, and
+/// the analysis costs about as much as the numeric factorization. Shared between threads; a matrix of
+/// another pattern is analysed afresh and replaces it. The analysis depends on the pattern alone, so a
+/// solve through a kept one is bit-identical to a fresh one.
+#[derive(Default)]
+pub struct SharedAnalysis {
+    last: Mutex<Option<Arc<Analysis>>>,
+}
+
+impl std::fmt::Debug for SharedAnalysis {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let kept = self.last.lock().map(|a| a.as_ref().map(|a| a.col_ptr.len().saturating_sub(1))).ok().flatten();
+        f.debug_struct("SharedAnalysis").field("kept_n", &kept).finish()
+    }
+}
+
+impl SharedAnalysis {
+    /// The analysis of `q`'s pattern: the kept one where it matches, a fresh one (then kept) otherwise.
+    fn of(&self, q: &SparseSymmetric) -> Result<Arc<Analysis>, QpError> {
+        if let Some(kept) = self.last.lock().ok().and_then(|last| last.clone()).filter(|a| a.matches(q)) {
+            return Ok(kept);
+        }
+        let fresh = Arc::new(Analysis::new(q)?);
+        if let Ok(mut last) = self.last.lock() {
+            *last = Some(fresh.clone());
+        }
+        Ok(fresh)
+    }
+}
+
+impl Factor {
+    /// Analyses the pattern of `pattern` (AMD ordering, elimination tree, supernodes).
+    pub(crate) fn new(pattern: &SparseSymmetric) -> Result<Self, QpError> {
+        Self::with_analysis(Arc::new(Analysis::new(pattern)?))
+    }
+
+    /// [`Factor::new`] through `shared`, which keeps the analysis for the next matrix of the same pattern.
+    pub(crate) fn new_shared(pattern: &SparseSymmetric, shared: &SharedAnalysis) -> Result<Self, QpError> {
+        Self::with_analysis(shared.of(pattern)?)
+    }
+
+    fn with_analysis(analysis: Arc<Analysis>) -> Result<Self, QpError> {
+        let symbolic = &analysis.symbolic;
         let req = StackReq::any_of(&[
             symbolic.factorize_numeric_llt_scratch::<f64>(Par::Seq, Default::default()),
             symbolic.solve_in_place_scratch::<f64>(BLOCK_COLUMNS, Par::Seq),
@@ -61,13 +118,13 @@ impl Factor {
             .try_reserve_exact(l_len)
             .map_err(|_| QpError::Factorization(format!("cannot allocate a Cholesky factor of {l_len} entries")))?;
         l_values.resize(l_len, 0.0);
-        let k_values = vec![0.0; row_idx.len()];
-        Ok(Self { symbolic, col_ptr, row_idx, k_values, l_values, mem, factored: false })
+        let k_values = vec![0.0; analysis.row_idx.len()];
+        Ok(Self { analysis, k_values, l_values, mem, factored: false })
     }
 
     /// Whether `q` has the pattern this factor was analysed for.
     pub(crate) fn matches(&self, q: &SparseSymmetric) -> bool {
-        q.col_ptr() == self.col_ptr.as_slice() && q.row_idx() == self.row_idx.as_slice()
+        self.analysis.matches(q)
     }
 
     /// Stored entries of the Cholesky factor (a measure of the cost of one factorization).
@@ -81,23 +138,24 @@ impl Factor {
     pub(crate) fn factor(&mut self, q: &SparseSymmetric, active: &[bool], shift: &[f64]) -> Result<(), FactorFailure> {
         self.factored = false;
         let q_values = q.values();
+        let Analysis { symbolic, col_ptr, row_idx } = &*self.analysis;
         for j in 0..q.n() {
-            let (start, diag) = (self.col_ptr[j], self.col_ptr[j + 1] - 1);
+            let (start, diag) = (col_ptr[j], col_ptr[j + 1] - 1);
             if active[j] {
                 self.k_values[start..diag].fill(0.0);
                 self.k_values[diag] = 1.0;
             } else {
                 for p in start..diag {
-                    self.k_values[p] = if active[self.row_idx[p]] { 0.0 } else { q_values[p] };
+                    self.k_values[p] = if active[row_idx[p]] { 0.0 } else { q_values[p] };
                 }
                 self.k_values[diag] = q_values[diag] + shift[j];
             }
         }
         let n = q.n();
-        let sym = SymbolicSparseColMatRef::new_checked(n, n, &self.col_ptr, None, &self.row_idx);
+        let sym = SymbolicSparseColMatRef::new_checked(n, n, col_ptr, None, row_idx);
         let k = SparseColMatRef::new(sym, &self.k_values);
         let stack = MemStack::new(&mut self.mem);
-        match self.symbolic.factorize_numeric_llt::<f64>(
+        match symbolic.factorize_numeric_llt::<f64>(
             &mut self.l_values,
             k,
             Side::Upper,
@@ -124,7 +182,7 @@ impl Factor {
             return;
         }
         let n = rhs.len() / k;
-        let llt = LltRef::new(&self.symbolic, &self.l_values);
+        let llt = LltRef::new(&self.analysis.symbolic, &self.l_values);
         let stack = MemStack::new(&mut self.mem);
         llt.solve_in_place_with_conj(Conj::No, MatMut::from_column_major_slice_mut(rhs, n, k), Par::Seq, stack);
     }
@@ -133,7 +191,7 @@ impl Factor {
     pub(crate) fn solve(&mut self, rhs: &mut [f64]) {
         debug_assert!(self.factored, "solve before a successful factorization");
         let n = rhs.len();
-        let llt = LltRef::new(&self.symbolic, &self.l_values);
+        let llt = LltRef::new(&self.analysis.symbolic, &self.l_values);
         let stack = MemStack::new(&mut self.mem);
         llt.solve_in_place_with_conj(Conj::No, MatMut::from_column_major_slice_mut(rhs, n, 1), Par::Seq, stack);
     }

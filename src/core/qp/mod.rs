@@ -87,7 +87,8 @@ mod run;
 mod solver;
 mod update;
 
-pub use direct::solve_positive_definite;
+pub use direct::{solve_positive_definite, solve_positive_definite_shared};
+pub use factor::SharedAnalysis;
 pub use matrix::SparseSymmetric;
 pub use solver::BoxQpSolver;
 
