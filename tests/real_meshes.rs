@@ -441,6 +441,36 @@ fn a_result_the_worst_case_cannot_show_is_not_kept_on_a_thin_blade() {
     assert_eq!(out.report.reversed_faces, 0);
 }
 
+/// Regression (session 26): on the real fandisk-shallow case (`scripts/make_real_cases.py`, tune half) the
+/// light grazes the part beside the region, so the lines of the fairing's target patch would need more
+/// than the node budget (2.88 million nodes, edges spanning thousands of levels next to the silhouette):
+/// the run left the region as it is ("lines unavailable"), 1.0 of the input where CGAL's fair, scored by
+/// `hleval.py`, reaches 0.0. The run now draws every line with the least fallback cut-off that fits
+/// (`iteration::GRAZING_FALLBACK_DEGREES`, here 1°), says so, and fairs the dent; scored here with the
+/// same cut-off (the whole mesh's lines need it too), hleval.py gives 0.085 without one.
+#[test]
+fn lines_grazing_the_part_are_drawn_with_the_least_cut_off_that_fits() {
+    let Some(dir) = mesh_dir() else { return };
+    let case = kept_case(&dir, "fandisk-shallow-grazing");
+    let plain = Surface::new(case.dented.clone()).highlight_lines(&case.light);
+    assert!(
+        matches!(plain, Err(sheen::core::highlight::HighlightError::TooManyNodes { .. })),
+        "the case's lines must exceed the node budget without a cut-off"
+    );
+    for out in [fair_with_defaults(&case), fair_with_free_border(&case)] {
+        let report = &out.report;
+        assert_eq!(report.grazing_cut_off, Some(1.0), "{report:?}");
+        assert!(report.lines_unavailable.is_none() && !report.left_as_is(), "{report:?}");
+        let cut = Case {
+            light: case.light.with_grazing(1.0).expect("cut-off"),
+            ..kept_case(&dir, "fandisk-shallow-grazing")
+        };
+        let ratio = ratio_to_input(&out.positions, &cut);
+        assert!(ratio < 0.5, "{ratio}");
+        assert_eq!(report.reversed_faces, 0);
+    }
+}
+
 /// Whether the run's result passes the sum of squares ([`improves`]) but not the worst case
 /// ([`shown_to_improve`]): the results the guard kept until session 25 and leaves now.
 fn passes_only_the_expected_case(choice: &TargetChoice) -> bool {

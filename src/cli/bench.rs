@@ -7,10 +7,11 @@ use clap::{Args, Subcommand};
 use glam::DVec3;
 
 use super::{fair::load_region, load_light, load_mesh, CliError};
+use crate::core::fairing::iteration::GRAZING_FALLBACK_DEGREES;
 use crate::core::fairing::quality::{line_deviation, Deviation};
 use crate::core::fairing::region::movable_vertices;
 use crate::core::fairing::{fair, Border, FairingParams, Method, Region};
-use crate::core::highlight::NodeSite;
+use crate::core::highlight::{HighlightError, HighlightModel, NodeSite};
 use crate::core::io::{write_files_atomically, OutputFile};
 use crate::core::light::LightArray;
 use crate::core::mesh::surface::Surface;
@@ -166,8 +167,7 @@ pub(super) fn deviation(
     let mut all = Vec::new();
     let reachable = |v: u32| movable.is_none_or(|m| m.binary_search(&v).is_ok());
     for light in lights {
-        let model = surface.highlight_lines(light).map_err(|e| CliError(e.to_string()))?;
-        let reference = clean.highlight_lines(light).map_err(|e| CliError(e.to_string()))?;
+        let (model, reference) = scored_lines(surface, clean, light)?;
         let inside = |site: NodeSite, topo: &crate::core::Topology| match site {
             NodeSite::Vertex(v) => region.contains(v) && reachable(v),
             NodeSite::Edge(e) => {
@@ -185,6 +185,28 @@ pub(super) fn deviation(
         max: all.iter().map(|d| d.max).fold(0.0, f64::max),
         count,
     })
+}
+
+/// The lines of `light` on `surface` and on `clean`, for a score: where either cannot be drawn within the
+/// node budget (the light grazes the part somewhere), both are drawn with the least cut-off of
+/// [`GRAZING_FALLBACK_DEGREES`] that draws them, as the fairing draws its lines then.
+fn scored_lines(
+    surface: &Surface,
+    clean: &Surface,
+    light: &LightArray,
+) -> Result<(HighlightModel, HighlightModel), CliError> {
+    let both = |l: &LightArray| Ok::<_, HighlightError>((surface.highlight_lines(l)?, clean.highlight_lines(l)?));
+    let mut outcome = both(light);
+    for &degrees in &GRAZING_FALLBACK_DEGREES {
+        match outcome {
+            Err(HighlightError::TooManyNodes { .. }) if light.grazing_degrees() < degrees => {
+                let cut = light.with_grazing(degrees).map_err(|e| CliError(e.to_string()))?;
+                outcome = both(&cut);
+            }
+            _ => break,
+        }
+    }
+    outcome.map_err(|e| CliError(e.to_string()))
 }
 
 /// What to run besides the default and the restricted bi-Laplacian.

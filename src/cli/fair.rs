@@ -191,6 +191,12 @@ pub fn run(args: FairArgs) -> Result<(), CliError> {
             crate::core::fairing::CREASE_ANGLE_DEGREES
         );
     }
+    if let Some(degrees) = outcome.report.grazing_cut_off {
+        eprintln!(
+            "sheen: note: the light grazes the part near the region: its lines were drawn with a {degrees}° grazing \
+             cut-off (the least that fits the node budget)"
+        );
+    }
     if let Some(reason) = &outcome.report.lines_unavailable {
         if outcome.report.params.method == Method::Bilaplacian {
             eprintln!("sheen: warning: {reason}; the baseline needs no lines and ran");

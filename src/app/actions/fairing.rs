@@ -157,6 +157,15 @@ impl SheenApp {
                 if !report.runs_without_target.is_empty() {
                     self.notify(format!("{} runs had no target", report.runs_without_target.len()), false);
                 }
+                if let Some(degrees) = report.grazing_cut_off {
+                    self.notify(
+                        format!(
+                            "the light grazes the part near the region: the fairing drew its lines with a {degrees}° \
+                             cut-off"
+                        ),
+                        false,
+                    );
+                }
                 if let Some(reason) = &report.lines_unavailable {
                     self.notify(format!("{reason}: the region was left as it is; try the bi-Laplacian"), false);
                 }

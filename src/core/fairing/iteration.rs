@@ -85,6 +85,12 @@ pub fn fair(
     }
 }
 
+/// The grazing cut-offs (degrees) tried, least first, where the lines around a region cannot be drawn
+/// without one within the node budget; the least that fits is used. Not tuned on any case: a ladder from
+/// the least a near-silhouette needs up to the app's default view (15°, chosen by looking at real models:
+/// README), above which whole flanks of a part lose their lines.
+pub const GRAZING_FALLBACK_DEGREES: [f64; 5] = [1.0, 2.0, 5.0, 10.0, 15.0];
+
 /// [`fair`] with the border `params` asks for, and no other.
 fn fair_with_border(
     surface: &Surface,
@@ -99,20 +105,47 @@ fn fair_with_border(
         return Err(FairingError::NoLight);
     }
     let start = Instant::now();
-    // Lines that graze the surface around the region cannot be drawn within the node budget. The baseline
-    // needs no lines. The automatic choice then has nothing to validate a source on, so, as wherever no
-    // source can be shown to help, it leaves the region as it is and says why; an explicit source fails.
+    // Lines that graze the surface around the region cannot be drawn within the node budget: near a
+    // silhouette an edge can span millions of levels. They are then drawn with the least grazing cut-off
+    // ([`GRAZING_FALLBACK_DEGREES`]) that fits the budget, for every line of the run alike; such lines
+    // cross few triangles each and carry nothing a fairing could follow. Where none fits, the baseline
+    // (which needs no lines) still runs, and the automatic choice, with nothing to validate a source on,
+    // leaves the region as it is and says why; an explicit source fails.
     let mut lines_unavailable = None;
+    let mut grazing_cut_off = None;
+    let mut cut_lights: Vec<LightArray> = Vec::new();
     let mut prepared = match prepare(surface, region, lights, params.border) {
         Ok(prepared) => prepared,
-        Err(FairingError::Highlight(e @ HighlightError::TooManyNodes { .. }))
-            if params.method == Method::Bilaplacian || params.target_source == TargetSource::Auto =>
-        {
-            lines_unavailable = Some(e.to_string());
-            prepare(surface, region, &[], params.border)?
+        Err(FairingError::Highlight(e @ HighlightError::TooManyNodes { .. })) => {
+            let mut fitted = None;
+            for &degrees in GRAZING_FALLBACK_DEGREES.iter().filter(|&&d| lights.iter().all(|l| l.grazing_degrees() < d))
+            {
+                let cut: Vec<LightArray> = lights.iter().filter_map(|l| l.with_grazing(degrees).ok()).collect();
+                match prepare(surface, region, &cut, params.border) {
+                    Ok(prepared) => {
+                        fitted = Some((degrees, cut, prepared));
+                        break;
+                    }
+                    Err(FairingError::Highlight(HighlightError::TooManyNodes { .. })) => {}
+                    Err(other) => return Err(other),
+                }
+            }
+            match fitted {
+                Some((degrees, cut, prepared)) => {
+                    grazing_cut_off = Some(degrees);
+                    cut_lights = cut;
+                    prepared
+                }
+                None if params.method == Method::Bilaplacian || params.target_source == TargetSource::Auto => {
+                    lines_unavailable = Some(e.to_string());
+                    prepare(surface, region, &[], params.border)?
+                }
+                None => return Err(e.into()),
+            }
         }
         Err(e) => return Err(e),
     };
+    let lights = if grazing_cut_off.is_some() { &cut_lights[..] } else { lights };
     let mut report = FairingReport {
         params: *params,
         region_vertices: region.len(),
@@ -131,6 +164,7 @@ fn fair_with_border(
         folded_input_faces: 0,
         reversed_faces: 0,
         lines_unavailable,
+        grazing_cut_off,
         unvalidated: false,
         free_border_refused: None,
     };

@@ -96,6 +96,11 @@ pub struct FairingReport {
     /// exceed the node budget), where that happened: the automatic choice then left the region as it is
     /// (the baseline, which needs no lines, still runs).
     pub lines_unavailable: Option<String>,
+    /// The grazing cut-off (degrees) the run drew every line with, where they could not be drawn without
+    /// one within the node budget: the least of
+    /// [`GRAZING_FALLBACK_DEGREES`](super::iteration::GRAZING_FALLBACK_DEGREES) that fits. Nodes where the
+    /// normal lies closer to the light plane than that are left out, lines split there.
+    pub grazing_cut_off: Option<f64>,
     /// [`TargetSource::Auto`] found no band of known lines around the region to validate a source on (the
     /// region and its band reach the mesh's border all round, touch non-manifold edges, or the band holds
     /// no line), so it left the region as it is rather than run a source nothing checked, the baseline
