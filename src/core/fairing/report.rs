@@ -92,9 +92,9 @@ pub struct FairingReport {
     /// one the input hid from the fold test (folded deep enough to turn its corners' normals with it) that
     /// it undid. The CLI and the app say so where it is not 0.
     pub reversed_faces: usize,
-    /// Why the highlight lines could not be drawn around the region (they graze the surface there and would
-    /// exceed the node budget), where that happened: the automatic choice then left the region as it is
-    /// (the baseline, which needs no lines, still runs).
+    /// Why the highlight lines could not be drawn around the region (they would exceed the node budget even
+    /// with the largest fallback cut-off, [`FairingReport::grazing_cut_off`]), where that happened: the
+    /// automatic choice then left the region as it is (the baseline, which needs no lines, still runs).
     pub lines_unavailable: Option<String>,
     /// The grazing cut-off (degrees) the run drew every line with, where they could not be drawn without
     /// one within the node budget: the least of
