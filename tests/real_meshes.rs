@@ -457,6 +457,11 @@ fn lines_grazing_the_part_are_drawn_with_the_least_cut_off_that_fits() {
         matches!(plain, Err(sheen::core::highlight::HighlightError::TooManyNodes { .. })),
         "the case's lines must exceed the node budget without a cut-off"
     );
+    // What `sheen inspect` draws without --grazing: the same least cut-off.
+    let (model, drawn) = Surface::new(case.dented.clone())
+        .highlight_lines_within_budget(&case.light, &sheen::core::fairing::iteration::GRAZING_FALLBACK_DEGREES)
+        .expect("drawn with a cut-off");
+    assert!((drawn.grazing_degrees() - 1.0).abs() < 1e-9 && !model.polylines.is_empty());
     for out in [fair_with_defaults(&case), fair_with_free_border(&case)] {
         let report = &out.report;
         assert_eq!(report.grazing_cut_off, Some(1.0), "{report:?}");

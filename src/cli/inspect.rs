@@ -6,6 +6,7 @@ use std::path::{Path, PathBuf};
 use clap::Args;
 
 use super::{check_outputs, load_light, load_mesh, write_outputs, CliError};
+use crate::core::fairing::iteration::GRAZING_FALLBACK_DEGREES;
 use crate::core::highlight::HighlightModel;
 use crate::core::io::OutputFile;
 use crate::core::irregularity::{
@@ -101,10 +102,23 @@ pub fn run(args: InspectArgs) -> Result<(), CliError> {
         None => default_features(&surface),
     };
     let mut scored: Vec<(HighlightModel, LineScores)> = Vec::new();
-    for (path, light) in args.light.iter().zip(&lights) {
-        let model = surface
-            .highlight_lines(light)
+    for (path, light) in args.light.iter().zip(lights.iter_mut()) {
+        // Without --grazing, lines the node budget cannot hold (a light grazing the part somewhere) are drawn
+        // with the least cut-off that fits, as the fairing draws them.
+        let fallback: &[f64] = if args.grazing.is_none() { &GRAZING_FALLBACK_DEGREES } else { &[] };
+        let (model, drawn) = surface
+            .highlight_lines_within_budget(light, fallback)
             .map_err(|e| CliError(format!("{} with {}: {e}", args.mesh.display(), path.display())))?;
+        if drawn.grazing_degrees() > light.grazing_degrees() {
+            eprintln!(
+                "sheen: note: {}: its lines exceed the node budget without a cut-off; drawn with a {:.0}° grazing \
+                 cut-off (--grazing sets one)",
+                path.display(),
+                drawn.grazing_degrees()
+            );
+        }
+        // The suggestion's crossing arrays take their cut-off from these.
+        *light = drawn;
         let scores = score_lines_with(mesh.positions(), surface.topology(), surface.normals(), &model, &features);
         scored.push((model, scores));
     }

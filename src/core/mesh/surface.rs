@@ -76,6 +76,28 @@ impl Surface {
         highlight::extract(self.mesh.positions(), self.mesh.triangles(), &self.topology, &self.normals, light)
     }
 
+    /// [`Surface::highlight_lines`], or, where the lines exceed the node budget (the light grazes the part
+    /// somewhere), the lines with the least grazing cut-off of `fallback_degrees` (ascending, those above
+    /// the light's own) that fits; returns them with the array they were drawn with. Where none fits, the
+    /// budget's error.
+    pub fn highlight_lines_within_budget(
+        &self,
+        light: &LightArray,
+        fallback_degrees: &[f64],
+    ) -> Result<(HighlightModel, LightArray), HighlightError> {
+        let mut outcome = self.highlight_lines(light).map(|m| (m, *light));
+        for &degrees in fallback_degrees.iter().filter(|&&d| light.grazing_degrees() < d) {
+            match outcome {
+                Err(HighlightError::TooManyNodes { .. }) => {
+                    let Ok(cut) = light.with_grazing(degrees) else { continue };
+                    outcome = self.highlight_lines(&cut).map(|m| (m, cut));
+                }
+                _ => break,
+            }
+        }
+        outcome
+    }
+
     /// [`Surface::highlight_lines`] into `model`'s buffers ([`highlight::extract_into`]): what a light sweep
     /// calls, so that it allocates nothing per frame.
     pub fn highlight_lines_into(&self, light: &LightArray, model: &mut HighlightModel) -> Result<(), HighlightError> {
