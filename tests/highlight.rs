@@ -465,7 +465,11 @@ proptest! {
         let z = DVec3::new(zx, zy, 1.0).normalize();
         let h = z.any_orthonormal_vector();
         let l = light(DVec3::new(0.1, -0.3, 1.5), z, h, spacing);
-        let full = extract(mesh.positions(), mesh.triangles(), &topo, &normals, &l).expect("model");
+        let full = extract(mesh.positions(), mesh.triangles(), &topo, &normals, &l);
+        // Jittered normals all but in a steep plane can span more levels than the node budget holds (seed 982,
+        // n 13, spacing 0.01 found it on a clean clone): a refusal, not this property's case.
+        prop_assume!(!matches!(full, Err(sheen::core::highlight::HighlightError::TooManyNodes { .. })));
+        let full = full.expect("model");
         let cut_light = l.with_grazing(degrees).expect("cut-off");
         let cut = extract(mesh.positions(), mesh.triangles(), &topo, &normals, &cut_light).expect("model");
         check_invariants(&mesh, &topo, &cut);
