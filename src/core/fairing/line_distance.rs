@@ -211,14 +211,20 @@ impl<'a> MeshLines<'a> {
         Self { source: Some((surface, *light)), grouped: OnceLock::new() }
     }
 
-    /// The lines by index; `None` where they cannot be drawn.
+    /// The lines by index; `None` where they cannot be drawn. Never waits for another thread drawing
+    /// them: they are asked for inside the validation's parallel tasks, and the drawing runs parallel
+    /// passes of its own, so a thread waiting here (or, while it draws them, one that picks up another
+    /// task asking for them) could hold up the very workers the drawing needs. A second thread that finds
+    /// them not yet drawn draws them too (the same lines, bit for bit); the first kept is used.
     fn grouped(&self) -> Option<&GroupedLines> {
-        self.grouped
-            .get_or_init(|| {
-                let (surface, light) = self.source.as_ref()?;
-                surface.highlight_lines(light).ok().map(GroupedLines::new)
-            })
-            .as_ref()
+        if let Some(kept) = self.grouped.get() {
+            return kept.as_ref();
+        }
+        let (surface, light) = self.source.as_ref()?;
+        let drawn = surface.highlight_lines(light).ok().map(GroupedLines::new);
+        // Whichever thread set them first, they are the same lines.
+        let _ = self.grouped.set(drawn);
+        self.grouped.get().and_then(Option::as_ref)
     }
 }
 
