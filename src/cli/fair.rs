@@ -286,17 +286,6 @@ pub fn run(args: FairArgs) -> Result<(), CliError> {
                 outcome.report.folded_input_faces,
                 choice.chosen.name()
             );
-        } else if choice.do_no_harm
-            && choice.result_error.is_none()
-            && choice.validation_error >= crate::core::fairing::choice::MAX_SOURCE_ERROR
-        {
-            eprintln!(
-                "sheen: warning: the best target source ({}) misplaces the lines around the region by {:.4} \
-                 spacings, a spacing or more, so it cannot tell which line is which: the region was left as it is; \
-                 try a light array whose lines lie less densely here, or a larger region",
-                choice.chosen.name(),
-                choice.validation_error
-            );
         } else if choice.do_no_harm && choice.result_error.is_none() {
             eprintln!(
                 "sheen: warning: the best target source ({}) predicts the lines around the region to {:.4} \
@@ -342,20 +331,42 @@ pub fn run(args: FairArgs) -> Result<(), CliError> {
             Some(c) if outcome.report.params.target_source != TargetSource::Baseline => c.chosen.name(),
             _ => "the bi-Laplacian baseline".to_string(),
         };
-        let free = match &refusal.choice {
-            Some(c) => format!(
-                "its best source ({}, error {:.4}) could not be shown to improve the region",
-                c.chosen.name(),
-                c.expected_error()
-            ),
-            None => "nothing around the region could check a source on".to_string(),
-        };
-        eprintln!(
-            "sheen: with --free-border {free} on the band past the rings it frees; with the region's outer two \
-             rings kept fixed, as without --free-border, {used} could, on the band next to the region: that \
-             result was written ({} of the {} vertices --free-border frees moved)",
-            outcome.report.movable_vertices, refusal.movable_vertices
-        );
+        match (&refusal.choice, refusal.next_band_error) {
+            (Some(c), Some(next)) => {
+                let written = if outcome.report.left_as_is() {
+                    "the region was left as it is".to_string()
+                } else {
+                    format!(
+                        "with the region's outer two rings kept fixed, as without --free-border, {used} could: that \
+                         result was written ({} of the {} vertices --free-border frees moved)",
+                        outcome.report.movable_vertices, refusal.movable_vertices
+                    )
+                };
+                eprintln!(
+                    "sheen: with --free-border the best source ({}) predicts the band past the rings it frees to \
+                     {:.4} spacings but the band next to the region to {next:.4}, and with the larger error its \
+                     result could not be shown to improve the region: {written}",
+                    c.chosen.name(),
+                    c.expected_error()
+                );
+            }
+            (choice, _) => {
+                let free = match choice {
+                    Some(c) => format!(
+                        "its best source ({}, error {:.4}) could not be shown to improve the region",
+                        c.chosen.name(),
+                        c.expected_error()
+                    ),
+                    None => "nothing around the region could check a source on".to_string(),
+                };
+                eprintln!(
+                    "sheen: with --free-border {free} on the band past the rings it frees; with the region's outer \
+                     two rings kept fixed, as without --free-border, {used} could, on the band next to the region: \
+                     that result was written ({} of the {} vertices --free-border frees moved)",
+                    outcome.report.movable_vertices, refusal.movable_vertices
+                );
+            }
+        }
     }
     for warning in untargeted_warnings(&outcome.report.runs_without_target, args.report.is_some()) {
         eprintln!("{warning}");

@@ -169,12 +169,25 @@ impl SheenApp {
                 if let Some(reason) = &report.lines_unavailable {
                     self.notify(format!("{reason}: the region was left as it is; try the bi-Laplacian"), false);
                 }
-                if report.free_border_refused.is_some() {
-                    self.notify(
+                match report.free_border_refused.as_ref().map(|r| r.next_band_error) {
+                    Some(Some(next)) => self.notify(
+                        format!(
+                            "free border: its source predicts the band next to the region only to {next:.4} \
+                             spacings, and with that error its result was not shown to improve the region; {}",
+                            if report.left_as_is() {
+                                "the region was left as it is"
+                            } else {
+                                "the region was faired with its outer two rings fixed instead"
+                            }
+                        ),
+                        false,
+                    ),
+                    Some(None) => self.notify(
                         "free border: no target source was shown to improve the region past the rings it moves; \
                          the region was faired with its outer two rings fixed instead",
                         false,
-                    );
+                    ),
+                    None => {}
                 }
                 if report.unvalidated {
                     self.notify(

@@ -83,7 +83,17 @@ pub(crate) fn region_ui(
                     );
                     (use_baseline, grow) = baseline_or_larger_region(ui);
                 }
-                if p.fixed_border_fallback {
+                if let Some(next) = p.next_band_error {
+                    ui.colored_label(
+                        Color32::YELLOW,
+                        format!(
+                            "Free border: its target source predicts the band next to the region only to {next:.4} \
+                             spacings, and with that error even a result on its lines would not show an \
+                             improvement. Fair keeps the region's outer two rings fixed instead{}.",
+                            if p.fixed_border_fallback { "" } else { ", and leaves the region as it is" }
+                        ),
+                    );
+                } else if p.fixed_border_fallback {
                     ui.colored_label(
                         Color32::YELLOW,
                         "Free border: no target source could be shown to improve the region on the band past \
@@ -207,9 +217,7 @@ fn validation_ui(ui: &mut egui::Ui, choice: &crate::core::fairing::choice::Targe
                         choice.expected_error()
                     ));
                 }
-                ui.label(if choice.validation_error >= crate::core::fairing::choice::MAX_SOURCE_ERROR {
-                    "its validation error is a spacing or more: it cannot tell which line is which"
-                } else if shown_to_improve(change, choice.expected_error(), 0.0) {
+                ui.label(if shown_to_improve(change, choice.expected_error(), 0.0) {
                     "above 2 × its expected error: it can tell the defect from its surroundings"
                 } else {
                     "within 2 × its expected error: it cannot tell the defect from its surroundings"

@@ -364,6 +364,10 @@ pub struct PreviewResult {
     /// With a free border, its own choice leaves the region as it is, and the region with its outer rings
     /// fixed has targets shown to improve it: those are shown, and Fair follows them ([`fairing::fair`]).
     pub fixed_border_fallback: bool,
+    /// With a free border, its own choice would keep a result, but its source's error on the band next to
+    /// the region (the fixed rings' validation of it, this figure in spacings) does not let it show the
+    /// improvement: the fixed rings' targets are shown (or the region is left as it is), as Fair does.
+    pub next_band_error: Option<f64>,
     /// Blue curves and movable marks to draw.
     pub lines: Arc<LineData>,
     /// Why the targets could not be built (the movable set may still exist).
@@ -389,6 +393,7 @@ impl PreviewResult {
             choice: None,
             unvalidated: false,
             fixed_border_fallback: false,
+            next_band_error: None,
             lines: Arc::new(LineData { generation, instances: Vec::new() }),
             error: None,
         }
@@ -429,19 +434,31 @@ pub fn preview_region(job: PreviewJob, cancel: &AtomicBool) -> PreviewResult {
             })
         };
         let mut prepared = resolve(job.border);
-        // As `fair` does: where a free border's choice leaves the region as it is, the targets of the
-        // region with its outer rings fixed, if they are shown to improve it, are the ones Fair follows.
-        let free_refused = job.border == region::Border::Free
-            && job.target_source == fairing::TargetSource::Auto
-            && prepared.as_ref().is_ok_and(|(p, _)| p.left_as_is());
-        if free_refused {
-            if let Ok((fixed, resolved)) = resolve(region::Border::Fixed) {
-                if !fixed.left_as_is() {
-                    movable = Arc::new(
-                        fixed.patch.movable.iter().map(|&v| fixed.patch.global_of_local[v as usize]).collect(),
-                    );
-                    result.fixed_border_fallback = true;
-                    prepared = Ok((fixed, resolved));
+        // As `fair` does: with a free border the region with its outer rings fixed is resolved too. Where
+        // the free border's choice leaves the region as it is, the fixed rings' targets, if they are shown
+        // to improve it, are the ones Fair follows; where the free border's source cannot show an
+        // improvement with its error on the band next to the region (even a result on its lines), Fair
+        // follows the fixed rings' targets or leaves the region as it is.
+        if job.border == region::Border::Free && job.target_source == fairing::TargetSource::Auto {
+            if let Ok((free, _)) = prepared.as_ref() {
+                let left = free.left_as_is();
+                if let Ok((fixed, resolved)) = resolve(region::Border::Fixed) {
+                    let next = match (free.choice.as_ref(), fixed.choice.as_ref()) {
+                        (Some(c), Some(f)) if !left => f.error_of(c.chosen).filter(|&e| {
+                            c.change.is_some_and(|change| {
+                                !fairing::choice::shown_to_improve(change, c.expected_error().max(e), 0.0)
+                            })
+                        }),
+                        _ => None,
+                    };
+                    if (left || next.is_some()) && (!fixed.left_as_is() || next.is_some()) {
+                        movable = Arc::new(
+                            fixed.patch.movable.iter().map(|&v| fixed.patch.global_of_local[v as usize]).collect(),
+                        );
+                        result.fixed_border_fallback = !fixed.left_as_is();
+                        result.next_band_error = next;
+                        prepared = Ok((fixed, resolved));
+                    }
                 }
             }
         }

@@ -195,9 +195,21 @@ impl TargetChoice {
     /// `d` was not measured, and where the surface was kept only because it undoes a fold of the input. The
     /// free border's fallback to fixed rings asks this of the fixed rings' run ([`super::fair`]).
     pub fn surely_improves(&self) -> bool {
+        self.surely_improves_with(self.expected_error())
+    }
+
+    /// [`TargetChoice::surely_improves`] with the source's error taken as `error` where that is larger
+    /// than its own expected error: the free border asks it with the same source's error on the band
+    /// next to the region, as the fixed rings' validation measured it ([`super::fair`]).
+    pub fn surely_improves_with(&self, error: f64) -> bool {
         let distance = if self.fell_back_to_baseline { self.baseline_error } else { self.result_error };
         let (Some(d), Some(c)) = (distance, self.change) else { return false };
-        !self.do_no_harm && shown_to_improve(c, self.expected_error(), d)
+        !self.do_no_harm && shown_to_improve(c, self.expected_error().max(error), d)
+    }
+
+    /// The validation error of `candidate` in this choice, where it could predict the band.
+    pub fn error_of(&self, candidate: Candidate) -> Option<f64> {
+        self.candidates.iter().find(|s| s.candidate == candidate).and_then(|s| s.validation_error)
     }
 
     /// The best-validated line source (OGH curves, field fill) where it validated below the fill that was
@@ -277,23 +289,29 @@ pub fn improves(change: f64, validation_error: f64, distance: f64) -> bool {
 /// true lines than the region as it is even in the worst case, given the source's `change` (how far its
 /// lines lie from the present ones) and its `validation_error` (its distance from the true lines): by the
 /// triangle inequality the result lies within `distance + error` of the true lines and the present lines
-/// at least `change − error` from them, so `distance + 2·error < change` (which implies [`improves`]; its
-/// caps hold too). A source is followed only where its change exceeds twice its error (`distance` 0):
-/// short of that no result can pass. Why the worst case and not the expected one: the independence that
+/// at least `change − error` from them, so `distance + 2·error < change` (which implies the sum of squares
+/// of [`improves`]). A source is followed only where its change exceeds twice its error (`distance` 0):
+/// short of that no result can pass. The cap on the result's distance ([`MAX_SOURCE_ERROR`]) holds; the
+/// cap on the source's error does not (since session 27): the validation measures each line's distance
+/// to the known line of the same index, so the triangle inequality holds at any error, and where a deep
+/// dent moves the region's lines by more than twice an error of several spacings, the source shows it
+/// (on a fresh draw's helmet: error 3.43, change 9.88, the baseline's fill 0.16 of the input where the
+/// region had been left as it is and CGAL's fair reaches 0.32). Why the worst case and not the expected one: the independence that
 /// lets [`improves`] add squares fails where the region's lines respond to the source differently from the
 /// band's, and there the results the sum of squares let through ended far above the input (2.8 times on a
 /// CAD part's shallow dent, 254 times on a thin blade; BENCHMARKS.md, Real meshes, Session 25).
 pub fn shown_to_improve(change: f64, validation_error: f64, distance: f64) -> bool {
-    improves(change, validation_error, distance) && distance + 2.0 * validation_error < change
+    distance < MAX_SOURCE_ERROR && distance + 2.0 * validation_error < change
 }
 
-/// The validation error (spacings) from which a source cannot show that it improves a region: one
-/// spacing, the period of the lines. A source that misplaces the band's lines by a spacing or more draws
-/// each line where its neighbour runs, so its lines cannot be told from the true ones shifted by an index,
-/// and distances measured across lines that far apart no longer add as independent deviations. Not set on
-/// any case: it is the lines' own scale. On a fresh draw of the real cases (`make_real_cases.py --fresh
-/// 1000`) the only sources followed with errors above it (9.2 and 2.4 spacings, near-grazing lines on the
-/// helmet) ended at 17.9 and 3.6 of the input (BENCHMARKS.md, Real meshes, Session 19).
+/// The distance (spacings) from which a result no longer follows its source's lines but runs where their
+/// neighbours do: one spacing, the period of the lines; such a result is never kept ([`shown_to_improve`]).
+/// The expected case ([`improves`], which the tests of a source's data use) caps the source's validation
+/// error there too, since distances measured across lines that far apart no longer add as independent
+/// deviations. Not set on any case: it is the lines' own scale. On a fresh draw of the real cases
+/// (`make_real_cases.py --fresh 1000`) the only sources followed with errors above it (9.2 and 2.4
+/// spacings, near-grazing lines on the helmet) ended at 17.9 and 3.6 of the input under the sum of squares
+/// (BENCHMARKS.md, Real meshes, Session 19); the worst case, which does not cap the error, leaves both.
 pub const MAX_SOURCE_ERROR: f64 = 1.0;
 
 /// Validates the candidates for the region `region` (the fairing's working region on the full mesh) of
@@ -934,10 +952,13 @@ mod tests {
         assert!(improves(0.225, 0.058, 0.205) && !shown_to_improve(0.225, 0.058, 0.205));
         assert!(shown_to_improve(1.0, 0.2, 0.59));
         assert!(!shown_to_improve(1.0, 0.2, 0.6));
-        // The caps of the sum of squares hold too.
-        assert!(!shown_to_improve(100.0, MAX_SOURCE_ERROR, 0.0));
+        // The cap on the result's distance holds; an error of a spacing or more does not bar a change
+        // above twice it (lines of the same index compared: the triangle inequality holds at any error).
         assert!(!shown_to_improve(100.0, 0.1, MAX_SOURCE_ERROR));
-        // Wherever the worst case holds, so does the expected one.
+        assert!(shown_to_improve(9.88, 3.43, 0.0));
+        assert!(!shown_to_improve(6.8, 3.43, 0.0));
+        assert!(!improves(9.88, 3.43, 0.0));
+        // Wherever the worst case holds with an error below a spacing, so does the expected one.
         for c in [0.1, 0.5, 1.0, 3.0] {
             for e in [0.0, 0.01, 0.1, 0.4] {
                 for d in [0.0, 0.05, 0.2, 0.9] {

@@ -42,14 +42,22 @@ const QP_TOLERANCE: f64 = 1e-8;
 /// `progress` receives every iteration's figures and positions; `cancel` is checked between phases and
 /// inside the solver, and a cancelled run returns [`FairingError::Cancelled`] with nothing changed.
 ///
-/// With a free border and the automatic choice, where the free border's run leaves the region as it is
-/// (no source shown to improve it on its band, two rings further out than a fixed border's), the region
-/// is faired again with its outer rings fixed, validated on the band next to it; where that run shows an
-/// improvement even in the worst case ([`choice::TargetChoice::surely_improves`]), its result is returned
-/// ([`FairingReport::free_border_refused`] says so). A free border allows every surface a fixed one does,
-/// so the user gets the best surface either validation stands for.
-/// On the real-mesh and generated cases this changed only rows left as they were, each to below the input
-/// (BENCHMARKS.md, Real meshes, Session 24).
+/// With a free border and the automatic choice the region is also faired with its outer rings fixed,
+/// validated on the band next to it, and that run is used where the free border's verdict does not stand:
+/// - where the free border's run leaves the region as it is (no source shown to improve it on its band,
+///   two rings further out than a fixed border's) and the fixed rings' run shows an improvement even in
+///   the worst case ([`choice::TargetChoice::surely_improves`]); a free border allows every surface a
+///   fixed one does, so the user gets the best surface either validation stands for (session 24: only
+///   rows left as they were changed, each to below the input);
+/// - where the free border's run keeps a result that its source's error on the band next to the region
+///   (the fixed rings' validation of the same source) does not let it show as an improvement
+///   ([`choice::TargetChoice::surely_improves_with`]): both bands are clean data the source predicts, and
+///   the worst case takes the larger error. The fixed rings' result is then written where it surely
+///   improves the region, else the region is left as it is. On a fresh draw's shallow dent in a CAD part
+///   the free border's fill validated at 0.18 spacings on its own band against 0.40 on the nearer one, and
+///   ended at 8.7 times the input (BENCHMARKS.md, Real meshes, Session 27).
+///
+/// [`FairingReport::free_border_refused`] says so.
 pub fn fair(
     surface: &Surface,
     region: &Region,
@@ -60,29 +68,56 @@ pub fn fair(
 ) -> Result<FairingOutcome, FairingError> {
     let outcome = fair_with_border(surface, region, lights, params, progress, cancel)?;
     let validated = params.method == Method::Highlight && params.target_source == TargetSource::Auto;
-    if !(validated && params.border == Border::Free && outcome.report.left_as_is()) {
+    if !(validated && params.border == Border::Free) {
+        return Ok(outcome);
+    }
+    let left = outcome.report.left_as_is();
+    if !left && outcome.report.target_choice.is_none() {
         return Ok(outcome);
     }
     let fixed = FairingParams { border: Border::Fixed, ..*params };
-    match fair_with_border(surface, region, lights, &fixed, progress, cancel) {
-        // The fixed rings' run must show its improvement by its lines (`TargetChoice::surely_improves`), as
-        // its guard asks: a surface kept there only to undo a fold is not taken over a free border's verdict.
-        // (A run left as it is has no such choice: `surely_improves` is false where do-no-harm held.)
-        Ok(mut inner) if inner.report.target_choice.as_ref().is_some_and(|c| c.surely_improves()) => {
-            inner.report.free_border_refused = Some(FreeBorderRefusal {
-                choice: outcome.report.target_choice,
-                movable_vertices: outcome.report.movable_vertices,
-            });
-            inner.report.params.border = Border::Free;
-            // Both runs' time; the phases are the fixed-border run's.
-            inner.report.times.total += outcome.report.times.total;
-            Ok(inner)
+    // Where the free border kept a result, the fixed rings' run is a check whose frames are not shown.
+    let mut quiet = |_: &Progress| {};
+    let fixed_progress: &mut dyn FnMut(&Progress) = if left { progress } else { &mut quiet };
+    let inner = match fair_with_border(surface, region, lights, &fixed, fixed_progress, cancel) {
+        Ok(inner) => inner,
+        Err(FairingError::Cancelled) => return Err(FairingError::Cancelled),
+        // No fixed-border run possible (a region too thin to keep rings fixed): the free border's verdict
+        // stands.
+        Err(_) => return Ok(outcome),
+    };
+    // The fixed rings' run must show its improvement by its lines (`TargetChoice::surely_improves`), as
+    // its guard asks: a surface kept there only to undo a fold is not taken over a free border's verdict.
+    // (A run left as it is has no such choice: `surely_improves` is false where do-no-harm held.)
+    let inner_improves = inner.report.target_choice.as_ref().is_some_and(|c| c.surely_improves());
+    let next_band_error = if left {
+        None
+    } else {
+        let Some(free) = outcome.report.target_choice.as_ref() else { return Ok(outcome) };
+        let next = inner.report.target_choice.as_ref().and_then(|c| c.error_of(free.chosen));
+        match next {
+            Some(e) if !free.surely_improves_with(e) => Some(e),
+            // No error on the nearer band, or the result holds against it.
+            _ => return Ok(outcome),
         }
-        Err(FairingError::Cancelled) => Err(FairingError::Cancelled),
-        // Left as it is with fixed rings too, or no fixed-border run possible (a region too thin to keep
-        // rings fixed): the free border's verdict stands.
-        _ => Ok(outcome),
+    };
+    // Refused by the nearer band, the free border's result gives way to the fixed rings' where that
+    // surely improves the region, and to the region as it is (the fixed run left it so) otherwise; a fixed
+    // run that kept a surface for another reason (a fold undone) does not overrule the free border.
+    let use_inner = inner_improves || (next_band_error.is_some() && inner.report.left_as_is());
+    if !use_inner {
+        return Ok(outcome);
     }
+    let mut inner = inner;
+    inner.report.free_border_refused = Some(FreeBorderRefusal {
+        choice: outcome.report.target_choice,
+        movable_vertices: outcome.report.movable_vertices,
+        next_band_error,
+    });
+    inner.report.params.border = Border::Free;
+    // Both runs' time; the phases are the fixed-border run's.
+    inner.report.times.total += outcome.report.times.total;
+    Ok(inner)
 }
 
 /// The grazing cut-offs (degrees) tried, least first, where the lines around a region cannot be drawn

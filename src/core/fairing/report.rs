@@ -115,14 +115,19 @@ pub struct FairingReport {
     pub free_border_refused: Option<FreeBorderRefusal>,
 }
 
-/// What the free border's own run found where it left the region as it is and the fixed-border run was
-/// used instead ([`FairingReport::free_border_refused`]).
+/// What the free border's own run found where its verdict was not used and the fixed-border run's was
+/// instead ([`FairingReport::free_border_refused`]): it left the region as it is, or its result did not
+/// hold against its source's error on the band next to the region.
 #[derive(Debug, Clone, Serialize)]
 pub struct FreeBorderRefusal {
     /// The free border's target choice, where it validated one.
     pub choice: Option<choice::TargetChoice>,
     /// Its movable vertices (every vertex of the user's region off the design creases).
     pub movable_vertices: usize,
+    /// Where the free border's run kept a result: its source's validation error on the band next to the
+    /// region (the fixed rings' band), in spacings, with which the result could not be shown to improve
+    /// the region. `None` where the free border's run left the region as it is.
+    pub next_band_error: Option<f64>,
 }
 
 impl FairingReport {
