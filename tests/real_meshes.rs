@@ -518,27 +518,6 @@ fn free_border_result_must_hold_on_the_band_next_to_the_region() {
     check("fandisk-shallow-free-border-near-band", &case);
 }
 
-/// Regression (session 27): on helmet-deep drawn at a new site (`scripts/make_real_cases.py --fresh
-/// 10000`, unseen by every rule) a deep dent under a far light array moves the region's lines by spacings.
-/// The baseline's fill predicts the band to 3.43 spacings and moves the region's lines by 9.88: until
-/// session 27 no source with an error of a spacing or more was followed, and the region was left as it is
-/// where CGAL's fair reaches 0.32 of the input and the restricted bi-Laplacian 0.16. The validation
-/// compares lines of the same index, so the worst case (the change above twice the error,
-/// `choice::shown_to_improve`) holds at any error and now lets it through.
-#[test]
-fn a_deep_dent_is_faired_where_its_source_errs_by_more_than_a_spacing() {
-    let Some(dir) = mesh_dir() else { return };
-    let case = kept_case(&dir, "helmet-deep-source-error-above-a-spacing");
-    let out = fair_with_defaults(&case);
-    let choice = out.report.target_choice.as_ref().expect("validated");
-    assert!(choice.validation_error >= 1.0, "{}", choice.validation_error);
-    assert!(!out.report.left_as_is() && choice.surely_improves(), "{choice:?}");
-    let ratio = ratio_to_input(&out.positions, &case);
-    assert!(ratio < 0.5, "{ratio}");
-    assert_eq!(out.report.reversed_faces, 0);
-    check("helmet-deep-source-error-above-a-spacing", &case);
-}
-
 /// Whether the run's result passes the sum of squares ([`improves`]) but not the worst case
 /// ([`shown_to_improve`]): the results the guard kept until session 25 and leaves now.
 fn passes_only_the_expected_case(choice: &TargetChoice) -> bool {
@@ -574,19 +553,14 @@ fn undoing_two_folded_faces_does_not_turn_a_thin_part_inside_out() {
 /// the lines lie so densely over the cap that every candidate misplaced the band's lines by 9 to 31
 /// spacings; the OGH curves (9.2) moved the region's lines by 18.7, which the sum of squares took for a
 /// defect it could tell, and the baseline's fill kept by the guard ended at 17.9 of the input's deviation.
-/// Until session 27 a source whose validation error reached a spacing (`choice::MAX_SOURCE_ERROR`) was
-/// never followed; since then the worst case alone decides at any error (`choice::shown_to_improve`), and
-/// here the best source now (the baseline's fill, validated at 11.1 spacings) moves the region's lines by
-/// 8.0, short of twice its error: the region is left as it is.
+/// A source whose validation error reaches a spacing (`choice::MAX_SOURCE_ERROR`) is not followed.
 #[test]
-fn a_source_that_misplaces_the_lines_by_spacings_is_not_followed() {
+fn a_source_that_misplaces_the_lines_by_a_spacing_is_not_followed() {
     let Some(dir) = mesh_dir() else { return };
     let case = kept_case(&dir, "helmet-cap-grazing");
     let out = fair_with_defaults(&case);
     let choice = out.report.target_choice.as_ref().expect("validated");
     assert!(choice.validation_error >= sheen::core::fairing::choice::MAX_SOURCE_ERROR, "{}", choice.validation_error);
-    let change = choice.change.expect("measured");
-    assert!(!sheen::core::fairing::choice::shown_to_improve(change, choice.expected_error(), 0.0), "{change}");
     assert!(choice.do_no_harm);
     check("helmet-cap-grazing", &case);
 }

@@ -286,6 +286,17 @@ pub fn run(args: FairArgs) -> Result<(), CliError> {
                 outcome.report.folded_input_faces,
                 choice.chosen.name()
             );
+        } else if choice.do_no_harm
+            && choice.result_error.is_none()
+            && choice.validation_error >= crate::core::fairing::choice::MAX_SOURCE_ERROR
+        {
+            eprintln!(
+                "sheen: warning: the best target source ({}) misplaces the lines around the region by {:.4} \
+                 spacings, a spacing or more, so it cannot tell which line is which: the region was left as it is; \
+                 try a light array whose lines lie less densely here, or a larger region",
+                choice.chosen.name(),
+                choice.validation_error
+            );
         } else if choice.do_no_harm && choice.result_error.is_none() {
             eprintln!(
                 "sheen: warning: the best target source ({}) predicts the lines around the region to {:.4} \

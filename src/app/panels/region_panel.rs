@@ -217,7 +217,9 @@ fn validation_ui(ui: &mut egui::Ui, choice: &crate::core::fairing::choice::Targe
                         choice.expected_error()
                     ));
                 }
-                ui.label(if shown_to_improve(change, choice.expected_error(), 0.0) {
+                ui.label(if choice.validation_error >= crate::core::fairing::choice::MAX_SOURCE_ERROR {
+                    "its validation error is a spacing or more: it cannot tell which line is which"
+                } else if shown_to_improve(change, choice.expected_error(), 0.0) {
                     "above 2 × its expected error: it can tell the defect from its surroundings"
                 } else {
                     "within 2 × its expected error: it cannot tell the defect from its surroundings"

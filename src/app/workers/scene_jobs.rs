@@ -444,11 +444,9 @@ pub fn preview_region(job: PreviewJob, cancel: &AtomicBool) -> PreviewResult {
                 let left = free.left_as_is();
                 if let Ok((fixed, resolved)) = resolve(region::Border::Fixed) {
                     let next = match (free.choice.as_ref(), fixed.choice.as_ref()) {
-                        (Some(c), Some(f)) if !left => f.error_of(c.chosen).filter(|&e| {
-                            c.change.is_some_and(|change| {
-                                !fairing::choice::shown_to_improve(change, c.expected_error().max(e), 0.0)
-                            })
-                        }),
+                        (Some(c), Some(f)) if !left => {
+                            f.error_of(c.chosen).filter(|&e| c.change.is_some_and(|change| 2.0 * e >= change))
+                        }
                         _ => None,
                     };
                     if (left || next.is_some()) && (!fixed.left_as_is() || next.is_some()) {

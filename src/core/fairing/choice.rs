@@ -195,16 +195,17 @@ impl TargetChoice {
     /// `d` was not measured, and where the surface was kept only because it undoes a fold of the input. The
     /// free border's fallback to fixed rings asks this of the fixed rings' run ([`super::fair`]).
     pub fn surely_improves(&self) -> bool {
-        self.surely_improves_with(self.expected_error())
+        self.surely_improves_with(0.0)
     }
 
-    /// [`TargetChoice::surely_improves`] with the source's error taken as `error` where that is larger
-    /// than its own expected error: the free border asks it with the same source's error on the band
-    /// next to the region, as the fixed rings' validation measured it ([`super::fair`]).
+    /// [`TargetChoice::surely_improves`], and the worst case holding with `error` as the source's error
+    /// too (`d + 2·error < c`): the free border asks it with the same source's error on the band next to
+    /// the region, as the fixed rings' validation measured it ([`super::fair`]). The second error enters
+    /// the worst case only; the caps of [`improves`] stay on the source's own validation.
     pub fn surely_improves_with(&self, error: f64) -> bool {
         let distance = if self.fell_back_to_baseline { self.baseline_error } else { self.result_error };
         let (Some(d), Some(c)) = (distance, self.change) else { return false };
-        !self.do_no_harm && shown_to_improve(c, self.expected_error().max(error), d)
+        !self.do_no_harm && shown_to_improve(c, self.expected_error(), d) && d + 2.0 * error < c
     }
 
     /// The validation error of `candidate` in this choice, where it could predict the band.
@@ -289,29 +290,23 @@ pub fn improves(change: f64, validation_error: f64, distance: f64) -> bool {
 /// true lines than the region as it is even in the worst case, given the source's `change` (how far its
 /// lines lie from the present ones) and its `validation_error` (its distance from the true lines): by the
 /// triangle inequality the result lies within `distance + error` of the true lines and the present lines
-/// at least `change − error` from them, so `distance + 2·error < change` (which implies the sum of squares
-/// of [`improves`]). A source is followed only where its change exceeds twice its error (`distance` 0):
-/// short of that no result can pass. The cap on the result's distance ([`MAX_SOURCE_ERROR`]) holds; the
-/// cap on the source's error does not (since session 27): the validation measures each line's distance
-/// to the known line of the same index, so the triangle inequality holds at any error, and where a deep
-/// dent moves the region's lines by more than twice an error of several spacings, the source shows it
-/// (on a fresh draw's helmet: error 3.43, change 9.88, the baseline's fill 0.16 of the input where the
-/// region had been left as it is and CGAL's fair reaches 0.32). Why the worst case and not the expected one: the independence that
+/// at least `change − error` from them, so `distance + 2·error < change` (which implies [`improves`]; its
+/// caps hold too). A source is followed only where its change exceeds twice its error (`distance` 0):
+/// short of that no result can pass. Why the worst case and not the expected one: the independence that
 /// lets [`improves`] add squares fails where the region's lines respond to the source differently from the
 /// band's, and there the results the sum of squares let through ended far above the input (2.8 times on a
 /// CAD part's shallow dent, 254 times on a thin blade; BENCHMARKS.md, Real meshes, Session 25).
 pub fn shown_to_improve(change: f64, validation_error: f64, distance: f64) -> bool {
-    distance < MAX_SOURCE_ERROR && distance + 2.0 * validation_error < change
+    improves(change, validation_error, distance) && distance + 2.0 * validation_error < change
 }
 
-/// The distance (spacings) from which a result no longer follows its source's lines but runs where their
-/// neighbours do: one spacing, the period of the lines; such a result is never kept ([`shown_to_improve`]).
-/// The expected case ([`improves`], which the tests of a source's data use) caps the source's validation
-/// error there too, since distances measured across lines that far apart no longer add as independent
-/// deviations. Not set on any case: it is the lines' own scale. On a fresh draw of the real cases
-/// (`make_real_cases.py --fresh 1000`) the only sources followed with errors above it (9.2 and 2.4
-/// spacings, near-grazing lines on the helmet) ended at 17.9 and 3.6 of the input under the sum of squares
-/// (BENCHMARKS.md, Real meshes, Session 19); the worst case, which does not cap the error, leaves both.
+/// The validation error (spacings) from which a source cannot show that it improves a region: one
+/// spacing, the period of the lines. A source that misplaces the band's lines by a spacing or more draws
+/// each line where its neighbour runs, so its lines cannot be told from the true ones shifted by an index,
+/// and distances measured across lines that far apart no longer add as independent deviations. Not set on
+/// any case: it is the lines' own scale. On a fresh draw of the real cases (`make_real_cases.py --fresh
+/// 1000`) the only sources followed with errors above it (9.2 and 2.4 spacings, near-grazing lines on the
+/// helmet) ended at 17.9 and 3.6 of the input (BENCHMARKS.md, Real meshes, Session 19).
 pub const MAX_SOURCE_ERROR: f64 = 1.0;
 
 /// Validates the candidates for the region `region` (the fairing's working region on the full mesh) of
@@ -940,6 +935,52 @@ mod tests {
         assert!(!improves(100.0, 0.1, MAX_SOURCE_ERROR));
     }
 
+    /// The free border's second opinion (the same source's error on the band next to the region) enters
+    /// the worst case only: the fresh-10000 fandisk's free border (its own band 0.176, the nearer 0.402,
+    /// change 0.436) is refused, and a nearer error of a spacing or more does not refuse what the worst case
+    /// still shows (wigley-side of the tune half: 0.102 and 1.757, change 6.495, result 0.029 from its
+    /// lines).
+    #[test]
+    fn a_second_error_enters_the_worst_case_only() {
+        let fill = Candidate::Fill { margin: 0, anisotropic: false };
+        let choice = |e: f64, c: f64, d: f64| TargetChoice {
+            candidates: vec![CandidateScore {
+                candidate: fill,
+                name: fill.name(),
+                validation_error: Some(e),
+                samples: 100,
+            }],
+            chosen: fill,
+            validation_error: e,
+            change_coverage: Some(1.0),
+            change: Some(c),
+            do_no_harm: false,
+            band_nodes: 100,
+            result_change: None,
+            result_error: Some(d),
+            baseline_error: None,
+            result_coverage: Some(1.0),
+            baseline_coverage: None,
+            fell_back_to_baseline: false,
+            ogh_coverage: None,
+            tail: None,
+            uncomparable: Vec::new(),
+            unfold_refused: None,
+            fold_needs_larger_region: false,
+            unconfirmed: None,
+        };
+        let fandisk = choice(0.176, 0.436, 0.0);
+        assert!(fandisk.surely_improves() && !fandisk.surely_improves_with(0.402));
+        assert_eq!(fandisk.error_of(fill), Some(0.176));
+        assert_eq!(fandisk.error_of(Candidate::Ogh), None);
+        let wigley = choice(0.102, 6.495, 0.029);
+        assert!(wigley.surely_improves_with(1.757));
+        // A smaller second error changes nothing.
+        assert!(wigley.surely_improves_with(0.01));
+        let refused = TargetChoice { do_no_harm: true, ..choice(0.1, 1.0, 0.0) };
+        assert!(!refused.surely_improves_with(0.0));
+    }
+
     /// The worst case: a source is followed only where its change exceeds twice its error, and a result
     /// kept only where its distance from the source plus twice the error stays below the change, which
     /// the sum of squares lets through short of that (the real anchor-crease case of session 24: d 0.205,
@@ -952,13 +993,10 @@ mod tests {
         assert!(improves(0.225, 0.058, 0.205) && !shown_to_improve(0.225, 0.058, 0.205));
         assert!(shown_to_improve(1.0, 0.2, 0.59));
         assert!(!shown_to_improve(1.0, 0.2, 0.6));
-        // The cap on the result's distance holds; an error of a spacing or more does not bar a change
-        // above twice it (lines of the same index compared: the triangle inequality holds at any error).
+        // The caps of the sum of squares hold too.
+        assert!(!shown_to_improve(100.0, MAX_SOURCE_ERROR, 0.0));
         assert!(!shown_to_improve(100.0, 0.1, MAX_SOURCE_ERROR));
-        assert!(shown_to_improve(9.88, 3.43, 0.0));
-        assert!(!shown_to_improve(6.8, 3.43, 0.0));
-        assert!(!improves(9.88, 3.43, 0.0));
-        // Wherever the worst case holds with an error below a spacing, so does the expected one.
+        // Wherever the worst case holds, so does the expected one.
         for c in [0.1, 0.5, 1.0, 3.0] {
             for e in [0.0, 0.01, 0.1, 0.4] {
                 for d in [0.0, 0.05, 0.2, 0.9] {

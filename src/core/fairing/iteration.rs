@@ -93,12 +93,17 @@ pub fn fair(
     let next_band_error = if left {
         None
     } else {
-        let Some(free) = outcome.report.target_choice.as_ref() else { return Ok(outcome) };
-        let next = inner.report.target_choice.as_ref().and_then(|c| c.error_of(free.chosen));
-        match next {
-            Some(e) if !free.surely_improves_with(e) => Some(e),
-            // No error on the nearer band, or the result holds against it.
-            _ => return Ok(outcome),
+        let free = outcome.report.target_choice.as_ref();
+        let next = free.and_then(|f| inner.report.target_choice.as_ref().and_then(|c| c.error_of(f.chosen)));
+        match (free, next) {
+            (Some(free), Some(e)) if !free.surely_improves_with(e) => Some(e),
+            // No error on the nearer band, or the result holds against it: the free border's result, which
+            // took both runs' time.
+            _ => {
+                let mut outcome = outcome;
+                outcome.report.times.total += inner.report.times.total;
+                return Ok(outcome);
+            }
         }
     };
     // Refused by the nearer band, the free border's result gives way to the fixed rings' where that
