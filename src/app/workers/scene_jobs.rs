@@ -434,6 +434,9 @@ pub fn preview_region(job: PreviewJob, cancel: &AtomicBool) -> PreviewResult {
             })
         };
         let mut prepared = resolve(job.border);
+        let folded = |p: &fairing::Prepared| {
+            fairing::iteration::folded_triangles(&p.patch, &p.patch.moving_triangles()).into_iter().any(|f| f)
+        };
         // As `fair` does: with a free border the region with its outer rings fixed is resolved too. Where
         // the free border's choice leaves the region as it is, the fixed rings' targets, if they are shown
         // to improve it, are the ones Fair follows; where the free border's source cannot show an
@@ -444,7 +447,8 @@ pub fn preview_region(job: PreviewJob, cancel: &AtomicBool) -> PreviewResult {
                 let left = free.left_as_is();
                 if let Ok((fixed, resolved)) = resolve(region::Border::Fixed) {
                     let next = match (free.choice.as_ref(), fixed.choice.as_ref()) {
-                        (Some(c), Some(f)) if !left => {
+                        // A result kept to undo a fold of the input is not judged again (as `fair`).
+                        (Some(c), Some(f)) if !left && !folded(free) => {
                             f.error_of(c.chosen).filter(|&e| c.change.is_some_and(|change| 2.0 * e >= change))
                         }
                         _ => None,

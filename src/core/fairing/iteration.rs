@@ -49,10 +49,10 @@ const QP_TOLERANCE: f64 = 1e-8;
 ///   the worst case ([`choice::TargetChoice::surely_improves`]); a free border allows every surface a
 ///   fixed one does, so the user gets the best surface either validation stands for (session 24: only
 ///   rows left as they were changed, each to below the input);
-/// - where the free border's run keeps a result that its source's error on the band next to the region
-///   (the fixed rings' validation of the same source) does not let it show as an improvement
-///   ([`choice::TargetChoice::surely_improves_with`]): both bands are clean data the source predicts, and
-///   the worst case takes the larger error. The fixed rings' result is then written where it surely
+/// - where the free border's run keeps a result by its worst case that its source's error on the band
+///   next to the region (the fixed rings' validation of the same source) does not let it show as an
+///   improvement ([`choice::TargetChoice::surely_improves_with`]): both bands are clean data the source
+///   predicts, and the worst case takes the larger error. A result kept to undo a fold of the input stays. The fixed rings' result is then written where it surely
 ///   improves the region, else the region is left as it is. On a fresh draw's shallow dent in a CAD part
 ///   the free border's fill validated at 0.18 spacings on its own band against 0.40 on the nearer one, and
 ///   ended at 8.7 times the input (BENCHMARKS.md, Real meshes, Session 27).
@@ -96,7 +96,9 @@ pub fn fair(
         let free = outcome.report.target_choice.as_ref();
         let next = free.and_then(|f| inner.report.target_choice.as_ref().and_then(|c| c.error_of(f.chosen)));
         match (free, next) {
-            (Some(free), Some(e)) if !free.surely_improves_with(e) => Some(e),
+            // Only a result the free border kept by its worst case is judged again: one kept to undo a fold
+            // of the input (a fold is never left) stays.
+            (Some(free), Some(e)) if free.surely_improves() && !free.surely_improves_with(e) => Some(e),
             // No error on the nearer band, or the result holds against it: the free border's result, which
             // took both runs' time.
             _ => {
