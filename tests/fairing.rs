@@ -734,27 +734,9 @@ fn ogh_curves_that_reach_few_of_the_regions_lines_are_not_followed() {
         samples: 100,
     };
     let fill = |margin: u32| Candidate::Fill { margin, anisotropic: false };
-    let mut choice = TargetChoice {
-        candidates: vec![scored(fill(0), 0.03), scored(fill(4), 0.05), scored(Candidate::Ogh, 0.001)],
-        chosen: Candidate::Ogh,
-        validation_error: 0.001,
-        change_coverage: None,
-        change: None,
-        do_no_harm: false,
-        band_nodes: 100,
-        result_change: None,
-        result_error: None,
-        baseline_error: None,
-        result_coverage: None,
-        baseline_coverage: None,
-        fell_back_to_baseline: false,
-        ogh_coverage: Some(0.03),
-        tail: None,
-        uncomparable: Vec::new(),
-        unfold_refused: None,
-        fold_needs_larger_region: false,
-        unconfirmed: None,
-    };
+    let candidates = vec![scored(fill(0), 0.03), scored(fill(4), 0.05), scored(Candidate::Ogh, 0.001)];
+    let mut choice =
+        TargetChoice { ogh_coverage: Some(0.03), ..TargetChoice::validated(candidates, Candidate::Ogh, 0.001, 100) };
     assert!(choice.choose_excluding(&[Candidate::Ogh]));
     assert_eq!((choice.chosen, choice.validation_error), (fill(0), 0.03));
     // The source's unconfirmed claims add to its validation error in squares (session 21).

@@ -277,6 +277,21 @@ fn fair_with_free_border(case: &Case) -> sheen::core::fairing::FairingOutcome {
     fair(&surface, &case.region, &[case.light], &params, &mut |_| {}, &AtomicBool::new(false)).expect("fairs")
 }
 
+/// The app's preview of `case` with a free border and the automatic choice: what Fair will do.
+#[cfg(feature = "app")]
+fn free_border_preview(case: &Case) -> sheen::app::PreviewResult {
+    let job = sheen::app::PreviewJob {
+        surface: std::sync::Arc::new(Surface::new(case.dented.clone())),
+        region: case.region.clone(),
+        lights: vec![case.light],
+        target_source: sheen::core::fairing::TargetSource::Auto,
+        border: Border::Free,
+        origin_world: glam::DVec3::ZERO,
+        generation: 1,
+    };
+    sheen::app::preview_region(job, &AtomicBool::new(false))
+}
+
 /// Regression (session 18): on the real flange-face case (`scripts/make_real_cases.py`, tune half) the
 /// default followed a 4-ring fill whose lines inside the region ran to indices up to 1,574 where the
 /// region's own run from −119 to 99: 4,425 of its 5,996 nodes there had no line of their index among the
@@ -378,16 +393,7 @@ fn a_free_border_that_validates_nothing_falls_back_to_the_fixed_rings() {
     // The app's preview shows what Fair will do: the fixed rings' targets and movable vertices.
     #[cfg(feature = "app")]
     {
-        let job = sheen::app::PreviewJob {
-            surface: std::sync::Arc::new(Surface::new(case.dented.clone())),
-            region: case.region.clone(),
-            lights: vec![case.light],
-            target_source: sheen::core::fairing::TargetSource::Auto,
-            border: Border::Free,
-            origin_world: glam::DVec3::ZERO,
-            generation: 1,
-        };
-        let preview = sheen::app::preview_region(job, &AtomicBool::new(false));
+        let preview = free_border_preview(&case);
         assert!(preview.fixed_border_fallback);
         assert_eq!(preview.movable.as_ref().map(|m| m.len()).ok(), Some(out.report.movable_vertices));
         assert!(preview.choice.is_some_and(|c| !c.do_no_harm));
@@ -501,16 +507,7 @@ fn free_border_result_must_hold_on_the_band_next_to_the_region() {
     // The app's preview says so before Fair: the fixed rings' choice, which leaves the region as it is.
     #[cfg(feature = "app")]
     {
-        let job = sheen::app::PreviewJob {
-            surface: std::sync::Arc::new(Surface::new(case.dented.clone())),
-            region: case.region.clone(),
-            lights: vec![case.light],
-            target_source: sheen::core::fairing::TargetSource::Auto,
-            border: Border::Free,
-            origin_world: glam::DVec3::ZERO,
-            generation: 1,
-        };
-        let preview = sheen::app::preview_region(job, &AtomicBool::new(false));
+        let preview = free_border_preview(&case);
         assert!(preview.next_band_error.is_some_and(|e| (e - next).abs() < 1e-12), "{:?}", preview.next_band_error);
         assert!(!preview.fixed_border_fallback);
         assert!(preview.choice.is_some_and(|c| c.do_no_harm));

@@ -177,6 +177,38 @@ pub struct TargetChoice {
 }
 
 impl TargetChoice {
+    /// What the validation alone found: every candidate's score, the one chosen and its error, over
+    /// `band_nodes` band nodes; what the run measures later (the change, the result's distances, the
+    /// tail) is not measured yet.
+    pub fn validated(
+        candidates: Vec<CandidateScore>,
+        chosen: Candidate,
+        validation_error: f64,
+        band_nodes: usize,
+    ) -> Self {
+        Self {
+            candidates,
+            chosen,
+            validation_error,
+            change_coverage: None,
+            change: None,
+            do_no_harm: false,
+            band_nodes,
+            result_change: None,
+            result_error: None,
+            baseline_error: None,
+            result_coverage: None,
+            baseline_coverage: None,
+            fell_back_to_baseline: false,
+            ogh_coverage: None,
+            tail: None,
+            uncomparable: Vec::new(),
+            unfold_refused: None,
+            fold_needs_larger_region: false,
+            unconfirmed: None,
+        }
+    }
+
     /// The chosen source's expected distance from the true lines in the region, in spacings, as the
     /// do-no-harm test and the result guard take it ([`shown_to_improve`]): its validation error and its
     /// unconfirmed claims, their squares added. The band shows how well the source predicts lines the
@@ -420,30 +452,7 @@ pub fn validate(
         return Err(FairingError::Cancelled);
     }
     let Some((validation_error, chosen)) = pick(&scores) else { return Ok(None) };
-    Ok(Some(Validation {
-        choice: TargetChoice {
-            candidates: scores,
-            chosen,
-            validation_error,
-            change_coverage: None,
-            change: None,
-            do_no_harm: false,
-            band_nodes,
-            result_change: None,
-            result_error: None,
-            baseline_error: None,
-            result_coverage: None,
-            baseline_coverage: None,
-            fell_back_to_baseline: false,
-            ogh_coverage: None,
-            tail: None,
-            uncomparable: Vec::new(),
-            unfold_refused: None,
-            fold_needs_larger_region: false,
-            unconfirmed: None,
-        },
-        anisotropy,
-    }))
+    Ok(Some(Validation { choice: TargetChoice::validated(scores, chosen, validation_error, band_nodes), anisotropy }))
 }
 
 /// What [`validate`] found, with what is needed to build the chosen targets.
@@ -943,31 +952,10 @@ mod tests {
     #[test]
     fn a_second_error_enters_the_worst_case_only() {
         let fill = Candidate::Fill { margin: 0, anisotropic: false };
-        let choice = |e: f64, c: f64, d: f64| TargetChoice {
-            candidates: vec![CandidateScore {
-                candidate: fill,
-                name: fill.name(),
-                validation_error: Some(e),
-                samples: 100,
-            }],
-            chosen: fill,
-            validation_error: e,
-            change_coverage: Some(1.0),
-            change: Some(c),
-            do_no_harm: false,
-            band_nodes: 100,
-            result_change: None,
-            result_error: Some(d),
-            baseline_error: None,
-            result_coverage: Some(1.0),
-            baseline_coverage: None,
-            fell_back_to_baseline: false,
-            ogh_coverage: None,
-            tail: None,
-            uncomparable: Vec::new(),
-            unfold_refused: None,
-            fold_needs_larger_region: false,
-            unconfirmed: None,
+        let choice = |e: f64, c: f64, d: f64| {
+            let score = CandidateScore { candidate: fill, name: fill.name(), validation_error: Some(e), samples: 100 };
+            let validated = TargetChoice::validated(vec![score], fill, e, 100);
+            TargetChoice { change: Some(c), result_error: Some(d), result_coverage: Some(1.0), ..validated }
         };
         let fandisk = choice(0.176, 0.436, 0.0);
         assert!(fandisk.surely_improves() && !fandisk.surely_improves_with(0.402));

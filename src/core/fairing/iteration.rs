@@ -52,8 +52,9 @@ const QP_TOLERANCE: f64 = 1e-8;
 /// - where the free border's run keeps a result by its worst case that its source's error on the band
 ///   next to the region (the fixed rings' validation of the same source) does not let it show as an
 ///   improvement ([`choice::TargetChoice::surely_improves_with`]): both bands are clean data the source
-///   predicts, and the worst case takes the larger error. A result kept to undo a fold of the input stays. The fixed rings' result is then written where it surely
-///   improves the region, else the region is left as it is. On a fresh draw's shallow dent in a CAD part
+///   predicts, and the worst case takes the larger error. A result kept to undo a fold of the input
+///   stays. The fixed rings' result is then written where it surely improves the region, else the region
+///   is left as it is. On a fresh draw's shallow dent in a CAD part
 ///   the free border's fill validated at 0.18 spacings on its own band against 0.40 on the nearer one, and
 ///   ended at 8.7 times the input (BENCHMARKS.md, Real meshes, Session 27).
 ///
