@@ -361,8 +361,9 @@ pub struct PreviewResult {
     pub choice: Option<fairing::choice::TargetChoice>,
     /// The automatic choice found nothing to validate a source on: Fair will leave the region as it is.
     pub unvalidated: bool,
-    /// With a free border, its own choice leaves the region as it is, and the region with its outer rings
-    /// fixed has targets shown to improve it: those are shown, and Fair follows them ([`fairing::fair`]).
+    /// With a free border, its own choice leaves the region as it is (or does not hold on the band next to
+    /// the region, [`PreviewResult::next_band_error`]), and the region with its outer rings fixed has
+    /// targets shown to improve it: those are shown, and Fair follows them ([`fairing::fair`]).
     pub fixed_border_fallback: bool,
     /// With a free border, its own choice would keep a result, but its source's error on the band next to
     /// the region (the fixed rings' validation of it, this figure in spacings) does not let it show the
