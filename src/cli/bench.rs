@@ -196,17 +196,10 @@ fn scored_lines(
     light: &LightArray,
 ) -> Result<(HighlightModel, HighlightModel), CliError> {
     let both = |l: &LightArray| Ok::<_, HighlightError>((surface.highlight_lines(l)?, clean.highlight_lines(l)?));
-    let mut outcome = both(light);
-    for &degrees in &GRAZING_FALLBACK_DEGREES {
-        match outcome {
-            Err(HighlightError::TooManyNodes { .. }) if light.grazing_degrees() < degrees => {
-                let cut = light.with_grazing(degrees).map_err(|e| CliError(e.to_string()))?;
-                outcome = both(&cut);
-            }
-            _ => break,
-        }
-    }
-    outcome.map_err(|e| CliError(e.to_string()))
+    light
+        .within_node_budget(&GRAZING_FALLBACK_DEGREES, both)
+        .map(|(lines, _)| lines)
+        .map_err(|e| CliError(e.to_string()))
 }
 
 /// What to run besides the default and the restricted bi-Laplacian.

@@ -183,6 +183,29 @@ impl LightArray {
         Ok(self)
     }
 
+    /// What `draw` gives with this array, or, where its lines exceed the node budget (the light grazes the
+    /// part somewhere), with the least grazing cut-off of `fallback_degrees` (ascending; those above the
+    /// array's own) with which they fit; returns it with the array it was drawn with. Where none fits, the
+    /// last budget's error. One walk of the ladder for every caller that draws lines for one array (`sheen
+    /// inspect`, the quality benchmark's scoring); the fairing walks it for all of a run's arrays at once.
+    pub fn within_node_budget<T>(
+        &self,
+        fallback_degrees: &[f64],
+        mut draw: impl FnMut(&LightArray) -> Result<T, crate::core::highlight::HighlightError>,
+    ) -> Result<(T, LightArray), crate::core::highlight::HighlightError> {
+        let mut outcome = draw(self).map(|t| (t, *self));
+        for &degrees in fallback_degrees.iter().filter(|&&d| self.grazing_degrees() < d) {
+            match outcome {
+                Err(crate::core::highlight::HighlightError::TooManyNodes { .. }) => {
+                    let Ok(cut) = self.with_grazing(degrees) else { continue };
+                    outcome = draw(&cut).map(|t| (t, cut));
+                }
+                _ => break,
+            }
+        }
+        outcome
+    }
+
     /// The same array with `other`'s grazing cut-off: for arrays derived from a user's (turned, swept), which
     /// must cut their lines where the user's do.
     pub fn with_grazing_of(mut self, other: &LightArray) -> Self {

@@ -85,17 +85,7 @@ impl Surface {
         light: &LightArray,
         fallback_degrees: &[f64],
     ) -> Result<(HighlightModel, LightArray), HighlightError> {
-        let mut outcome = self.highlight_lines(light).map(|m| (m, *light));
-        for &degrees in fallback_degrees.iter().filter(|&&d| light.grazing_degrees() < d) {
-            match outcome {
-                Err(HighlightError::TooManyNodes { .. }) => {
-                    let Ok(cut) = light.with_grazing(degrees) else { continue };
-                    outcome = self.highlight_lines(&cut).map(|m| (m, cut));
-                }
-                _ => break,
-            }
-        }
-        outcome
+        light.within_node_budget(fallback_degrees, |l| self.highlight_lines(l))
     }
 
     /// [`Surface::highlight_lines`] into `model`'s buffers ([`highlight::extract_into`]): what a light sweep
