@@ -102,10 +102,10 @@ pub fn run(args: InspectArgs) -> Result<(), CliError> {
         None => default_features(&surface),
     };
     let mut scored: Vec<(HighlightModel, LineScores)> = Vec::new();
+    // Without --grazing, lines the node budget cannot hold (a light grazing the part somewhere) are drawn
+    // with the least cut-off that fits, as the fairing draws them.
+    let fallback: &[f64] = if args.grazing.is_none() { &GRAZING_FALLBACK_DEGREES } else { &[] };
     for (path, light) in args.light.iter().zip(lights.iter_mut()) {
-        // Without --grazing, lines the node budget cannot hold (a light grazing the part somewhere) are drawn
-        // with the least cut-off that fits, as the fairing draws them.
-        let fallback: &[f64] = if args.grazing.is_none() { &GRAZING_FALLBACK_DEGREES } else { &[] };
         let (model, drawn) = surface
             .highlight_lines_within_budget(light, fallback)
             .map_err(|e| CliError(format!("{} with {}: {e}", args.mesh.display(), path.display())))?;
