@@ -497,6 +497,30 @@ fn a_free_border_moves_the_whole_region_and_nothing_outside() {
     }
 }
 
+/// A free border's check on the band next to the region reads the fixed rings' validation alone
+/// (`fairing::validate_candidates`), not their whole run: it must score every candidate exactly as the
+/// fixed rings' run does, or the free border's verdict would change with the shortcut.
+#[test]
+fn the_validation_alone_scores_the_candidates_as_the_whole_run_does() {
+    use sheen::core::fairing::{prepare, validate_candidates, Border, TargetSource};
+    let case = dent_case(40, 1.0);
+    let surface = Surface::new(case.dented.clone());
+    let cancel = AtomicBool::new(false);
+    let params = FairingParams { target_source: TargetSource::Auto, ..FairingParams::default() };
+    let run = fair(&surface, &case.region, &[case.light], &params, &mut |_| {}, &cancel).expect("fair");
+    let reported = run.report.target_choice.expect("the run validated its candidates");
+    let prepared = prepare(&surface, &case.region, &[case.light], Border::Fixed).expect("prepare");
+    let alone = validate_candidates(&surface, &prepared, &[case.light], &cancel).expect("validate").expect("scores");
+    assert!(!reported.candidates.is_empty());
+    assert_eq!(alone.candidates.len(), reported.candidates.len());
+    for (a, r) in alone.candidates.iter().zip(&reported.candidates) {
+        assert_eq!(a.candidate, r.candidate);
+        // Bit for bit: the same fills, the same lines, the same sums.
+        assert_eq!(a.validation_error.map(f64::to_bits), r.validation_error.map(f64::to_bits), "{:?}", a.candidate);
+        assert_eq!(a.samples, r.samples, "{:?}", a.candidate);
+    }
+}
+
 /// A crease of the part that runs through the region (a roof ridge, 90°) is the design: its vertices stay
 /// where they are while the dent beside it is faired.
 #[test]

@@ -446,15 +446,23 @@ pub fn preview_region(job: PreviewJob, cancel: &AtomicBool) -> PreviewResult {
         if job.border == region::Border::Free && job.target_source == fairing::TargetSource::Auto {
             if let Ok((free, _)) = prepared.as_ref() {
                 let left = free.left_as_is();
-                if let Ok((fixed, resolved)) = resolve(region::Border::Fixed) {
-                    let next = match (free.choice.as_ref(), fixed.choice.as_ref()) {
-                        // A result kept to undo a fold of the input is not judged again (as `fair`).
-                        (Some(c), Some(f)) if !left && !folded(free) => {
-                            f.error_of(c.chosen).filter(|&e| c.change.is_some_and(|change| 2.0 * e >= change))
-                        }
-                        _ => None,
-                    };
-                    if (left || next.is_some()) && (!fixed.left_as_is() || next.is_some()) {
+                // The free border's source on the band next to the region: the fixed rings' validation
+                // alone, as `fair` reads it. A result kept to undo a fold of the input is not judged again.
+                let next = match free.choice.as_ref() {
+                    Some(c) if !left && !folded(free) => {
+                        fairing::prepare(&job.surface, &job.region, &job.lights, region::Border::Fixed)
+                            .and_then(|fixed| fairing::validate_candidates(&job.surface, &fixed, &job.lights, cancel))
+                            .ok()
+                            .flatten()
+                            .and_then(|f| f.error_of(c.chosen))
+                            .filter(|&e| c.change.is_some_and(|change| 2.0 * e >= change))
+                    }
+                    _ => None,
+                };
+                // The fixed rings' targets are resolved only where Fair may follow them.
+                let fixed = if left || next.is_some() { resolve(region::Border::Fixed).ok() } else { None };
+                if let Some((fixed, resolved)) = fixed {
+                    if !fixed.left_as_is() || next.is_some() {
                         movable = Arc::new(
                             fixed.patch.movable.iter().map(|&v| fixed.patch.global_of_local[v as usize]).collect(),
                         );

@@ -42,8 +42,9 @@ const QP_TOLERANCE: f64 = 1e-8;
 /// `progress` receives every iteration's figures and positions; `cancel` is checked between phases and
 /// inside the solver, and a cancelled run returns [`FairingError::Cancelled`] with nothing changed.
 ///
-/// With a free border and the automatic choice the region is also faired with its outer rings fixed,
-/// validated on the band next to it, and that run is used where the free border's verdict does not stand:
+/// With a free border and the automatic choice the region is also validated with its outer rings fixed,
+/// on the band next to it, and faired so (the fixed rings' run) where the free border's verdict does not
+/// stand:
 /// - where the free border's run leaves the region as it is (no source shown to improve it on its band,
 ///   two rings further out than a fixed border's) and the fixed rings' run shows an improvement even in
 ///   the worst case ([`choice::TargetChoice::surely_improves`]); a free border allows every surface a
@@ -54,7 +55,8 @@ const QP_TOLERANCE: f64 = 1e-8;
 ///   improvement ([`choice::TargetChoice::surely_improves_with`]): both bands are clean data the source
 ///   predicts, and the worst case takes the larger error. A result kept to undo a fold of the input
 ///   stays. The fixed rings' result is then written where it surely improves the region, else the region
-///   is left as it is. On a fresh draw's shallow dent in a CAD part
+///   is left as it is. Where the result holds, only the fixed rings' validation is made, not their
+///   whole run ([`fixed_rings_validation`]). On a fresh draw's shallow dent in a CAD part
 ///   the free border's fill validated at 0.18 spacings on its own band against 0.40 on the nearer one, and
 ///   ended at 8.7 times the input (BENCHMARKS.md, Real meshes, Session 27).
 ///
@@ -67,16 +69,38 @@ pub fn fair(
     progress: &mut dyn FnMut(&Progress),
     cancel: &AtomicBool,
 ) -> Result<FairingOutcome, FairingError> {
-    let outcome = fair_with_border(surface, region, lights, params, progress, cancel)?;
+    let mut outcome = fair_with_border(surface, region, lights, params, progress, cancel)?;
     let validated = params.method == Method::Highlight && params.target_source == TargetSource::Auto;
     if !(validated && params.border == Border::Free) {
         return Ok(outcome);
     }
     let left = outcome.report.left_as_is();
-    if !left && outcome.report.target_choice.is_none() {
-        return Ok(outcome);
-    }
     let fixed = FairingParams { border: Border::Fixed, ..*params };
+    let next_band_error = if left {
+        None
+    } else {
+        // Only a result the free border kept by its worst case is judged again: one kept to undo a fold of
+        // the input (a fold is never left) stays, and so does a run without a choice.
+        let Some(free) = outcome.report.target_choice.as_ref().filter(|c| c.surely_improves()) else {
+            return Ok(outcome);
+        };
+        // The fixed rings' validation alone tells the source's error on the band next to the region; their
+        // whole run is made only where that error refuses the result.
+        let t = Instant::now();
+        let next = match fixed_rings_validation(surface, region, lights, &fixed, cancel) {
+            Ok(choice) => choice.and_then(|c| c.error_of(free.chosen)),
+            Err(FairingError::Cancelled) => return Err(FairingError::Cancelled),
+            // No fixed-border validation possible (a region too thin to keep rings fixed): the free
+            // border's verdict stands.
+            Err(_) => None,
+        };
+        outcome.report.times.total += t.elapsed().as_secs_f64();
+        match next {
+            Some(e) if !free.surely_improves_with(e) => Some(e),
+            // No error on the nearer band, or the result holds against it: the free border's result.
+            _ => return Ok(outcome),
+        }
+    };
     // Where the free border kept a result, the fixed rings' run is a check whose frames are not shown.
     let mut quiet = |_: &Progress| {};
     let fixed_progress: &mut dyn FnMut(&Progress) = if left { progress } else { &mut quiet };
@@ -91,24 +115,6 @@ pub fn fair(
     // its guard asks: a surface kept there only to undo a fold is not taken over a free border's verdict.
     // (A run left as it is has no such choice: `surely_improves` is false where do-no-harm held.)
     let inner_improves = inner.report.target_choice.as_ref().is_some_and(|c| c.surely_improves());
-    let next_band_error = if left {
-        None
-    } else {
-        let free = outcome.report.target_choice.as_ref();
-        let next = free.and_then(|f| inner.report.target_choice.as_ref().and_then(|c| c.error_of(f.chosen)));
-        match (free, next) {
-            // Only a result the free border kept by its worst case is judged again: one kept to undo a fold
-            // of the input (a fold is never left) stays.
-            (Some(free), Some(e)) if free.surely_improves() && !free.surely_improves_with(e) => Some(e),
-            // No error on the nearer band, or the result holds against it: the free border's result, which
-            // took both runs' time.
-            _ => {
-                let mut outcome = outcome;
-                outcome.report.times.total += inner.report.times.total;
-                return Ok(outcome);
-            }
-        }
-    };
     // Refused by the nearer band, the free border's result gives way to the fixed rings' where that
     // surely improves the region, and to the region as it is (the fixed run left it so) otherwise; a fixed
     // run that kept a surface for another reason (a fold undone) does not overrule the free border.
@@ -134,6 +140,80 @@ pub fn fair(
 /// README), above which whole flanks of a part lose their lines.
 pub const GRAZING_FALLBACK_DEGREES: [f64; 5] = [1.0, 2.0, 5.0, 10.0, 15.0];
 
+/// A run's preparation with its lines drawn within the node budget ([`prepare_within_budget`]).
+struct Budgeted {
+    prepared: Prepared,
+    /// The arrays with the grazing cut-off the lines were drawn with, where one was needed.
+    cut_lights: Vec<LightArray>,
+    /// That cut-off (degrees), where one was needed.
+    grazing_cut_off: Option<f64>,
+    /// Why no lines could be drawn at all (the run then has none), where so.
+    lines_unavailable: Option<String>,
+}
+
+/// [`prepare`] for `params`' border. Lines that graze the surface around the region cannot be drawn
+/// within the node budget: near a silhouette an edge can span millions of levels. They are then drawn with
+/// the least grazing cut-off ([`GRAZING_FALLBACK_DEGREES`]) that fits the budget, for every line of the
+/// run alike; such lines cross few triangles each and carry nothing a fairing could follow. Where none
+/// fits, the baseline (which needs no lines) still runs, and the automatic choice, with nothing to
+/// validate a source on, leaves the region as it is and says why; an explicit source fails.
+fn prepare_within_budget(
+    surface: &Surface,
+    region: &Region,
+    lights: &[LightArray],
+    params: &FairingParams,
+) -> Result<Budgeted, FairingError> {
+    let (prepared, cut_lights, grazing_cut_off, lines_unavailable) =
+        match prepare(surface, region, lights, params.border) {
+            Ok(prepared) => (prepared, Vec::new(), None, None),
+            Err(FairingError::Highlight(e @ HighlightError::TooManyNodes { .. })) => {
+                let mut fitted = None;
+                for &degrees in
+                    GRAZING_FALLBACK_DEGREES.iter().filter(|&&d| lights.iter().all(|l| l.grazing_degrees() < d))
+                {
+                    let cut: Vec<LightArray> = lights.iter().filter_map(|l| l.with_grazing(degrees).ok()).collect();
+                    match prepare(surface, region, &cut, params.border) {
+                        Ok(prepared) => {
+                            fitted = Some((degrees, cut, prepared));
+                            break;
+                        }
+                        Err(FairingError::Highlight(HighlightError::TooManyNodes { .. })) => {}
+                        Err(other) => return Err(other),
+                    }
+                }
+                match fitted {
+                    Some((degrees, cut, prepared)) => (prepared, cut, Some(degrees), None),
+                    None if params.method == Method::Bilaplacian || params.target_source == TargetSource::Auto => {
+                        (prepare(surface, region, &[], params.border)?, Vec::new(), None, Some(e.to_string()))
+                    }
+                    None => return Err(e.into()),
+                }
+            }
+            Err(e) => return Err(e),
+        };
+    Ok(Budgeted { prepared, cut_lights, grazing_cut_off, lines_unavailable })
+}
+
+/// The automatic choice's validation of a run with `params` (its border fixed, from [`fair`]), prepared as
+/// that run would be ([`prepare_within_budget`]): the same scores its report would hold. `Ok(None)` where
+/// it has no lines to validate on.
+fn fixed_rings_validation(
+    surface: &Surface,
+    region: &Region,
+    lights: &[LightArray],
+    params: &FairingParams,
+    cancel: &AtomicBool,
+) -> Result<Option<choice::TargetChoice>, FairingError> {
+    check_params(params)?;
+    let Budgeted { prepared, cut_lights, grazing_cut_off, lines_unavailable } =
+        prepare_within_budget(surface, region, lights, params)?;
+    if lines_unavailable.is_some() {
+        return Ok(None);
+    }
+    let lights = if grazing_cut_off.is_some() { &cut_lights[..] } else { lights };
+    super::resolve::validate_candidates(surface, &prepared, lights, cancel)
+}
+
 /// [`fair`] with the border `params` asks for, and no other.
 fn fair_with_border(
     surface: &Surface,
@@ -148,46 +228,8 @@ fn fair_with_border(
         return Err(FairingError::NoLight);
     }
     let start = Instant::now();
-    // Lines that graze the surface around the region cannot be drawn within the node budget: near a
-    // silhouette an edge can span millions of levels. They are then drawn with the least grazing cut-off
-    // ([`GRAZING_FALLBACK_DEGREES`]) that fits the budget, for every line of the run alike; such lines
-    // cross few triangles each and carry nothing a fairing could follow. Where none fits, the baseline
-    // (which needs no lines) still runs, and the automatic choice, with nothing to validate a source on,
-    // leaves the region as it is and says why; an explicit source fails.
-    let mut lines_unavailable = None;
-    let mut grazing_cut_off = None;
-    let mut cut_lights: Vec<LightArray> = Vec::new();
-    let mut prepared = match prepare(surface, region, lights, params.border) {
-        Ok(prepared) => prepared,
-        Err(FairingError::Highlight(e @ HighlightError::TooManyNodes { .. })) => {
-            let mut fitted = None;
-            for &degrees in GRAZING_FALLBACK_DEGREES.iter().filter(|&&d| lights.iter().all(|l| l.grazing_degrees() < d))
-            {
-                let cut: Vec<LightArray> = lights.iter().filter_map(|l| l.with_grazing(degrees).ok()).collect();
-                match prepare(surface, region, &cut, params.border) {
-                    Ok(prepared) => {
-                        fitted = Some((degrees, cut, prepared));
-                        break;
-                    }
-                    Err(FairingError::Highlight(HighlightError::TooManyNodes { .. })) => {}
-                    Err(other) => return Err(other),
-                }
-            }
-            match fitted {
-                Some((degrees, cut, prepared)) => {
-                    grazing_cut_off = Some(degrees);
-                    cut_lights = cut;
-                    prepared
-                }
-                None if params.method == Method::Bilaplacian || params.target_source == TargetSource::Auto => {
-                    lines_unavailable = Some(e.to_string());
-                    prepare(surface, region, &[], params.border)?
-                }
-                None => return Err(e.into()),
-            }
-        }
-        Err(e) => return Err(e),
-    };
+    let Budgeted { mut prepared, cut_lights, grazing_cut_off, lines_unavailable } =
+        prepare_within_budget(surface, region, lights, params)?;
     let lights = if grazing_cut_off.is_some() { &cut_lights[..] } else { lights };
     let mut report = FairingReport {
         params: *params,

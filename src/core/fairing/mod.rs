@@ -44,4 +44,4 @@ pub use self::report::{
     FairingOutcome, FairingReport, FreeBorderRefusal, IterationFigures, PhaseTimes, PredictionReport, Progress,
     UntargetedRunReport,
 };
-pub use self::resolve::{choose_target_source, resolve_targets, FIELD_ELONGATION};
+pub use self::resolve::{choose_target_source, resolve_targets, validate_candidates, FIELD_ELONGATION};

@@ -76,10 +76,7 @@ pub fn resolve_targets(
     prepared.present_lines.clear();
     prepared.choice = None;
     prepared.unvalidated = false;
-    // The arrays with runs through the region (with a target or not).
-    let with_runs: Vec<bool> = (0..lights.len())
-        .map(|k| prepared.targets.iter().any(|t| t.light == k) || prepared.untargeted.iter().any(|u| u.light == k))
-        .collect();
+    let with_runs = arrays_with_runs(prepared, lights);
     if requested == TargetSource::Auto {
         if !lights.is_empty() {
             if let Some(mode) = choose_by_validation(surface, prepared, lights, &with_runs, &memo, cancel)? {
@@ -142,6 +139,45 @@ pub fn resolve_targets(
         }
     }
     Ok((mode, figures))
+}
+
+/// The arrays of `lights` with runs through the region of `prepared` (with a target or not).
+fn arrays_with_runs(prepared: &Prepared, lights: &[LightArray]) -> Vec<bool> {
+    (0..lights.len())
+        .map(|k| prepared.targets.iter().any(|t| t.light == k) || prepared.untargeted.iter().any(|u| u.light == k))
+        .collect()
+}
+
+/// The automatic choice's validation alone: every candidate's score on the hidden band, exactly as
+/// [`resolve_targets`] with [`TargetSource::Auto`] first computes them for `prepared` (bit for bit: the
+/// same fills, made afresh), without building the winner's targets. `Ok(None)` where nothing can be
+/// validated (no array, or the band cannot be hidden or holds no line). A free border's run reads the
+/// error of its source on the band next to the region from it, where the fixed rings' whole run would
+/// cost a fairing more (`iteration::fair`).
+pub fn validate_candidates(
+    surface: &Surface,
+    prepared: &Prepared,
+    lights: &[LightArray],
+    cancel: &AtomicBool,
+) -> Result<Option<choice::TargetChoice>, FairingError> {
+    if lights.is_empty() {
+        return Ok(None);
+    }
+    let with_runs = arrays_with_runs(prepared, lights);
+    let mesh_lines: Vec<Option<MeshLines>> = lights.iter().map(|l| Some(MeshLines::lazy(surface, l))).collect();
+    let memo = FillMemo::default();
+    let validation = choice::validate(
+        surface,
+        &prepared.region,
+        &prepared.patch,
+        lights,
+        &with_runs,
+        prepared.mean_edge_length,
+        &mesh_lines,
+        &memo,
+        cancel,
+    )?;
+    Ok(validation.map(|v| v.choice))
 }
 
 /// [`TargetSource::Auto`] by validation ([`choice`]): scores every candidate on the hidden band, builds the
