@@ -290,7 +290,7 @@ fn auto_targets_predict_on_smooth_panels_and_along_the_fender_ridge() {
         assert_eq!(mode, TargetSource::Predicted, "{name}: {choice:?}");
         let choice = choice.expect("a validated choice");
         // Every candidate was scored on the hidden band, and the chosen one scored best, or second to the
-        // baseline's fill where the defect reaches the fixed rings it rests on (choice::tail_of_baseline).
+        // baseline's fill where the defect reaches the fixed rings it rests on (validation::tail_of_baseline).
         assert!(choice.candidates.len() >= 5, "{name}: {choice:?}");
         assert!(
             !choice.do_no_harm && choice.change.is_some_and(|c| c > 3.0 * choice.validation_error),
@@ -733,7 +733,8 @@ fn a_grazing_bunch_is_left_out_of_the_line_measures() {
 /// that the next candidate is chosen, as if the curves had not validated.
 #[test]
 fn ogh_curves_that_reach_few_of_the_regions_lines_are_not_followed() {
-    use sheen::core::fairing::choice::{ogh_coverage, Candidate, CandidateScore, TargetChoice, MIN_COVERAGE};
+    use sheen::core::fairing::choice::{Candidate, CandidateScore, TargetChoice, MIN_COVERAGE};
+    use sheen::core::fairing::line_change::ogh_coverage;
     use sheen::core::fairing::{prepare, Border};
     let case = dent_case(50, 1.0);
     let surface = Surface::new(case.dented.clone());

@@ -612,7 +612,7 @@ fn a_band_node_without_its_line_in_the_patch_is_measured_where_that_line_runs() 
 /// makes left those present nodes out (no line of their index in the source): it measured 0.52 against the
 /// baseline fill's validation error of 0.40, and the region was left as it is, where the baseline ends at
 /// 0.05 of the input's deviation (CGAL 0.09). Every present node now counts, one without its line at its
-/// distance to the patch's border (`choice::source_change`; since session 22 where that line runs on the
+/// distance to the patch's border (`line_change::source_change`; since session 22 where that line runs on the
 /// rest of the mesh): the change was 1.6 in session 20, and the region is faired.
 #[test]
 fn a_deep_ripple_whose_loops_the_source_removes_is_faired() {

@@ -10,12 +10,14 @@ use glam::DVec3;
 use super::bench::{case_from_dir, deviation, ScoreArgs};
 use super::{load_mesh, CliError};
 use crate::core::fairing::anisotropy::Anisotropy;
-use crate::core::fairing::choice::{source_change, surface_lines, Candidate, HIDDEN_RINGS, KEPT_RINGS};
+use crate::core::fairing::choice::Candidate;
 use crate::core::fairing::fill_memo::FillMemo;
+use crate::core::fairing::line_change::{source_change, surface_lines};
 use crate::core::fairing::line_distance::MeshLines;
 use crate::core::fairing::patch::{Patch, PATCH_RINGS};
 use crate::core::fairing::predict::{band_anisotropy, predicted_positions};
 use crate::core::fairing::region::{distance_to_outside, movable_off_features};
+use crate::core::fairing::validation::{HIDDEN_RINGS, KEPT_RINGS};
 use crate::core::fairing::{fair, prepare, FairingError, FairingParams, Region};
 use crate::core::highlight::HighlightModel;
 use crate::core::mesh::surface::Surface;
@@ -87,7 +89,7 @@ pub fn study_candidates(case: &QualityCase, params: &FairingParams) -> Result<()
     let depth = distance_to_outside(&prepared.patch.region, prepared.patch.surface.topology());
     let anisotropy =
         band_anisotropy(&prepared.patch, depth.iter().copied().filter(|&d| d != u32::MAX).max().unwrap_or(0));
-    // The validation's hole and its band, as `choice::validate` makes them.
+    // The validation's hole and its band, as `validation::validate` makes them.
     let (mut held, mut band) = (prepared.region.clone(), prepared.region.clone());
     for k in 0..HIDDEN_RINGS + KEPT_RINGS {
         held.grow(topology);

@@ -19,7 +19,7 @@ use super::report::{
     FairingOutcome, FairingReport, FreeBorderRefusal, IterationFigures, Progress, UntargetedRunReport,
 };
 use super::resolve::resolve_targets;
-use super::{bilaplacian, choice, FairingError};
+use super::{bilaplacian, choice, line_change, FairingError};
 use crate::core::highlight::{HighlightError, HighlightModel};
 use crate::core::light::LightArray;
 use crate::core::mesh::normals::triangle_cross;
@@ -56,7 +56,7 @@ const QP_TOLERANCE: f64 = 1e-8;
 ///   predicts, and the worst case takes the larger error. A result kept to undo a fold of the input
 ///   stays. The fixed rings' result is then written where it surely improves the region, else the region
 ///   is left as it is. Where the result holds, only the fixed rings' validation is made, not their
-///   whole run ([`fixed_rings_validation`]). On a fresh draw's shallow dent in a CAD part
+///   whole run ([`super::resolve::validate_candidates`]). On a fresh draw's shallow dent in a CAD part
 ///   the free border's fill validated at 0.18 spacings on its own band against 0.40 on the nearer one, and
 ///   ended at 8.7 times the input (BENCHMARKS.md, Real meshes, Session 27).
 ///
@@ -600,18 +600,18 @@ fn result_guard(
     // the share of its and the source's nodes that have a line of their index in the other: below
     // MIN_COVERAGE it draws lines the source does not, and its distance says nothing of them.
     let distance_to_source = |positions: &[DVec3]| {
-        let lines: Vec<HighlightModel> = choice::surface_lines(patch, positions, lights, |_| true)
+        let lines: Vec<HighlightModel> = line_change::surface_lines(patch, positions, lights, |_| true)
             .into_iter()
             .map(Option::unwrap_or_default)
             .collect();
         let (distance, coverage) = match choice.chosen {
-            Candidate::Ogh => (choice::ogh_change(patch, &lines, &prepared.targets, lights), None),
+            Candidate::Ogh => (line_change::ogh_change(patch, &lines, &prepared.targets, lights), None),
             _ => {
-                let compared = choice::lines_compared(patch, &lines, &prepared.source_lines, lights);
+                let compared = line_change::lines_compared(patch, &lines, &prepared.source_lines, lights);
                 (compared.change, compared.coverage)
             }
         };
-        let moved = choice::lines_change(patch, models, &lines.into_iter().map(Some).collect::<Vec<_>>(), lights);
+        let moved = line_change::lines_change(patch, models, &lines.into_iter().map(Some).collect::<Vec<_>>(), lights);
         (distance, moved, coverage)
     };
     let comparable = |coverage: Option<f64>| coverage.is_none_or(|c| c >= choice::MIN_COVERAGE);

@@ -5,7 +5,8 @@
 //! baseline (what CGAL's `Polygon_mesh_processing::fair` computes) sits beside it in the same API.
 //!
 //! Reading order: [`params`] (what a run is asked to do), [`prepare`] (the region, its patch and the OGH
-//! targets), [`resolve`] (which target source a run uses, chosen by validation in [`choice`]),
+//! targets), [`resolve`] (which target source a run uses: the rules in [`choice`], the validation in
+//! [`validation`], the measures of a source's change in [`line_change`]),
 //! [`iteration`] (the run), [`report`] (what it says). The rest are the pieces they use: the region and
 //! its rings ([`region`], [`patch`]), the targets ([`targets`], [`predict`], [`anisotropy`],
 //! [`contours`]), the energies and their derivatives ([`energy`], [`derivatives`]), the fills
@@ -21,6 +22,7 @@ pub mod energy;
 mod error;
 pub mod fill_memo;
 pub mod iteration;
+pub mod line_change;
 pub mod line_distance;
 pub mod ogh;
 pub mod params;
@@ -32,6 +34,7 @@ pub mod region;
 pub mod report;
 pub mod resolve;
 pub mod targets;
+pub mod validation;
 
 pub use self::energy::{FairMode, FieldTarget, Residual, TargetSource};
 pub use self::error::{FairingError, FAIRING_LENGTHS};

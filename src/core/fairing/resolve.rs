@@ -12,7 +12,7 @@ use super::patch::Patch;
 use super::prepare::{field_targets, Prepared};
 use super::report::PredictionReport;
 use super::targets::RunTarget;
-use super::{anisotropy, choice, predict, region, FairingError};
+use super::{anisotropy, choice, line_change, predict, region, validation, FairingError};
 use crate::core::light::LightArray;
 use crate::core::mesh::surface::Surface;
 
@@ -166,7 +166,7 @@ pub fn validate_candidates(
     let with_runs = arrays_with_runs(prepared, lights);
     let mesh_lines: Vec<Option<MeshLines>> = lights.iter().map(|l| Some(MeshLines::lazy(surface, l))).collect();
     let memo = FillMemo::default();
-    let validation = choice::validate(
+    let validation = validation::validate(
         surface,
         &prepared.region,
         &prepared.patch,
@@ -196,7 +196,7 @@ fn choose_by_validation(
     // The whole mesh's lines: where a line the patches lack runs, as the score finds it (drawn only if a
     // patch lacks one).
     let mesh_lines: Vec<Option<MeshLines>> = lights.iter().map(|l| Some(MeshLines::lazy(surface, l))).collect();
-    let Some(validation) = choice::validate(
+    let Some(validation) = validation::validate(
         surface,
         &prepared.region,
         &prepared.patch,
@@ -215,10 +215,10 @@ fn choose_by_validation(
     let models: Vec<crate::core::highlight::HighlightModel> =
         lights.iter().map(|l| patch.surface.highlight_lines(l).unwrap_or_default()).collect();
     // The fill the tail test made, kept in case it is the one chosen.
-    let mut made: Option<choice::BaselineTail> = None;
+    let mut made: Option<validation::BaselineTail> = None;
     if prepared.border == region::Border::Fixed && choice.chosen.is_baseline() {
         // The baseline's data are the region's own fixed rings, which the validation cannot judge.
-        made = choice::tail_of_baseline(
+        made = validation::tail_of_baseline(
             surface,
             &prepared.region,
             patch,
@@ -247,7 +247,7 @@ fn choose_by_validation(
         let (mode, fields, lines) = match choice.chosen {
             Candidate::Ogh => {
                 // The OGH curves are followed only where they reach most of the region's lines.
-                choice.ogh_coverage = choice::ogh_coverage(patch, &models, &prepared.targets, with_runs);
+                choice.ogh_coverage = line_change::ogh_coverage(patch, &models, &prepared.targets, with_runs);
                 if choice.ogh_coverage.is_some_and(|c| c >= choice::MIN_COVERAGE) {
                     break (TargetSource::Ogh, Vec::new(), Vec::new());
                 }
@@ -259,7 +259,7 @@ fn choose_by_validation(
             }
             Candidate::Field => {
                 let fields = field_targets(patch, lights, cancel)?;
-                let lines = choice::target_lines(patch, &models, &fields, lights);
+                let lines = line_change::target_lines(patch, &models, &fields, lights);
                 (TargetSource::Field, fields, lines)
             }
             Candidate::Fill { margin, anisotropic } => {
@@ -284,7 +284,7 @@ fn choose_by_validation(
                             cancel,
                         )? {
                             Some((fields, predicted)) => {
-                                (mode, fields, choice::surface_lines(patch, &predicted, lights, with))
+                                (mode, fields, line_change::surface_lines(patch, &predicted, lights, with))
                             }
                             None => return Ok(None),
                         }
@@ -295,7 +295,8 @@ fn choose_by_validation(
         // A source whose lines in the region mostly have no line of their index among the present ones (or
         // the other way round) draws lines the region does not have: its change cannot be measured on most
         // of them, so it cannot show that it improves the region. The next candidate is tried.
-        let measured = choice::source_change(patch, &models, &lines, lights, &mesh_lines, surface.mesh().triangles());
+        let measured =
+            line_change::source_change(patch, &models, &lines, lights, &mesh_lines, surface.mesh().triangles());
         let compared = measured.compared;
         if let Some(c) = compared.coverage.filter(|&c| c < choice::MIN_COVERAGE) {
             choice.uncomparable.push((choice.chosen, c));
@@ -316,7 +317,7 @@ fn choose_by_validation(
     if !comparable {
         choice.change = None;
     } else if choice.chosen == Candidate::Ogh {
-        choice.change = choice::ogh_change(patch, &models, &prepared.targets, lights);
+        choice.change = line_change::ogh_change(patch, &models, &prepared.targets, lights);
     }
     // A fold is a defect whatever the lines say: it is always undone.
     let folded = folded_triangles(patch, &patch.moving_triangles()).into_iter().any(|f| f);
