@@ -164,20 +164,40 @@ pub fn validate_candidates(
         return Ok(None);
     }
     let with_runs = arrays_with_runs(prepared, lights);
-    let mesh_lines: Vec<Option<MeshLines>> = lights.iter().map(|l| Some(MeshLines::lazy(surface, l))).collect();
-    let memo = FillMemo::default();
-    let validation = validation::validate(
+    let mesh_lines = whole_mesh_lines(surface, lights);
+    let validation =
+        validate_prepared(surface, prepared, lights, &with_runs, &mesh_lines, &FillMemo::default(), cancel)?;
+    Ok(validation.map(|v| v.choice))
+}
+
+/// The whole mesh's lines per array: where a line the patches lack runs, as the score finds it (drawn
+/// only if a patch lacks one).
+fn whole_mesh_lines<'a>(surface: &'a Surface, lights: &[LightArray]) -> Vec<Option<MeshLines<'a>>> {
+    lights.iter().map(|l| Some(MeshLines::lazy(surface, l))).collect()
+}
+
+/// [`validation::validate`] for the region and patch of `prepared`: the one call both the automatic
+/// choice and [`validate_candidates`] make, so that their scores agree.
+fn validate_prepared(
+    surface: &Surface,
+    prepared: &Prepared,
+    lights: &[LightArray],
+    with_runs: &[bool],
+    mesh_lines: &[Option<MeshLines>],
+    memo: &FillMemo,
+    cancel: &AtomicBool,
+) -> Result<Option<validation::Validation>, FairingError> {
+    validation::validate(
         surface,
         &prepared.region,
         &prepared.patch,
         lights,
-        &with_runs,
+        with_runs,
         prepared.mean_edge_length,
-        &mesh_lines,
-        &memo,
+        mesh_lines,
+        memo,
         cancel,
-    )?;
-    Ok(validation.map(|v| v.choice))
+    )
 }
 
 /// [`TargetSource::Auto`] by validation ([`choice`]): scores every candidate on the hidden band, builds the
@@ -193,21 +213,8 @@ fn choose_by_validation(
     cancel: &AtomicBool,
 ) -> Result<Option<TargetSource>, FairingError> {
     use choice::Candidate;
-    // The whole mesh's lines: where a line the patches lack runs, as the score finds it (drawn only if a
-    // patch lacks one).
-    let mesh_lines: Vec<Option<MeshLines>> = lights.iter().map(|l| Some(MeshLines::lazy(surface, l))).collect();
-    let Some(validation) = validation::validate(
-        surface,
-        &prepared.region,
-        &prepared.patch,
-        lights,
-        with_runs,
-        prepared.mean_edge_length,
-        &mesh_lines,
-        memo,
-        cancel,
-    )?
-    else {
+    let mesh_lines = whole_mesh_lines(surface, lights);
+    let Some(validation) = validate_prepared(surface, prepared, lights, with_runs, &mesh_lines, memo, cancel)? else {
         return Ok(None);
     };
     let mut choice = validation.choice;
