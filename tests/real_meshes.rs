@@ -280,12 +280,18 @@ fn fair_with_free_border(case: &Case) -> sheen::core::fairing::FairingOutcome {
 /// The app's preview of `case` with a free border and the automatic choice: what Fair will do.
 #[cfg(feature = "app")]
 fn free_border_preview(case: &Case) -> sheen::app::PreviewResult {
+    preview(case, Border::Free)
+}
+
+/// The app's preview of `case` with `border` and the automatic choice.
+#[cfg(feature = "app")]
+fn preview(case: &Case, border: Border) -> sheen::app::PreviewResult {
     let job = sheen::app::PreviewJob {
         surface: std::sync::Arc::new(Surface::new(case.dented.clone())),
         region: case.region.clone(),
         lights: vec![case.light],
         target_source: sheen::core::fairing::TargetSource::Auto,
-        border: Border::Free,
+        border,
         origin_world: glam::DVec3::ZERO,
         generation: 1,
     };
@@ -452,7 +458,7 @@ fn a_result_the_worst_case_cannot_show_is_not_kept_on_a_thin_blade() {
 /// than the node budget (2.88 million nodes, edges spanning thousands of levels next to the silhouette):
 /// the run left the region as it is ("lines unavailable"), 1.0 of the input where CGAL's fair, scored by
 /// `hleval.py`, reaches 0.0. The run now draws every line with the least fallback cut-off that fits
-/// (`iteration::GRAZING_FALLBACK_DEGREES`, here 1°), says so, and fairs the dent; scored here with the
+/// (`fairing::GRAZING_FALLBACK_DEGREES`, here 1°), says so, and fairs the dent; scored here with the
 /// same cut-off (the whole mesh's lines need it too), hleval.py gives 0.085 without one.
 #[test]
 fn lines_grazing_the_part_are_drawn_with_the_least_cut_off_that_fits() {
@@ -465,7 +471,7 @@ fn lines_grazing_the_part_are_drawn_with_the_least_cut_off_that_fits() {
     );
     // What `sheen inspect` draws without --grazing: the same least cut-off.
     let (model, drawn) = Surface::new(case.dented.clone())
-        .highlight_lines_within_budget(&case.light, &sheen::core::fairing::iteration::GRAZING_FALLBACK_DEGREES)
+        .highlight_lines_within_budget(&case.light, &sheen::core::fairing::GRAZING_FALLBACK_DEGREES)
         .expect("drawn with a cut-off");
     assert!((drawn.grazing_degrees() - 1.0).abs() < 1e-9 && !model.polylines.is_empty());
     for out in [fair_with_defaults(&case), fair_with_free_border(&case)] {
@@ -479,6 +485,22 @@ fn lines_grazing_the_part_are_drawn_with_the_least_cut_off_that_fits() {
         let ratio = ratio_to_input(&out.positions, &cut);
         assert!(ratio < 0.5, "{ratio}");
         assert_eq!(report.reversed_faces, 0);
+        // The app's preview draws the region's lines as Fair does (session 29: it had prepared them without
+        // the cut-off, and showed the node budget's error where Fair fairs): the same cut-off, the same
+        // choice, the same movable vertices.
+        #[cfg(feature = "app")]
+        {
+            let shown = preview(&case, report.params.border);
+            assert_eq!(shown.error, None);
+            assert_eq!(shown.grazing_cut_off, Some(1.0));
+            assert!(!shown.unvalidated);
+            assert_eq!(shown.target_source, Some(report.params.target_source));
+            let (shown_choice, choice) =
+                (shown.choice.expect("validated"), report.target_choice.as_ref().expect("validated"));
+            assert_eq!(shown_choice.chosen, choice.chosen);
+            assert_eq!(shown_choice.validation_error, choice.validation_error);
+            assert_eq!(shown.movable.expect("movable").len(), report.movable_vertices);
+        }
     }
 }
 

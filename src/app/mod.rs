@@ -33,10 +33,10 @@ pub use state::{Derived, DisplayState, Fairing, Inspection, RegionEdit, Scene, V
 pub use targets_display::TargetsDisplay;
 pub use tools::{LassoStroke, SelectMode, Tool};
 pub use workers::latest_worker::{LatestWorker, Waker};
+pub use workers::preview::{preview_region, PreviewJob, PreviewResult, SampledTarget};
 pub use workers::recovery::{Recovery, RecoveryRecord};
 pub use workers::scene_jobs::{
-    extract_highlights, heat_color, preview_region, FeatureOptions, HighlightJob, HighlightResult, HighlightScratch,
-    Irregularities, PreviewJob, PreviewResult, SampledTarget,
+    extract_highlights, heat_color, FeatureOptions, HighlightJob, HighlightResult, HighlightScratch, Irregularities,
 };
 
 /// The window's options: size, title, and the wgpu renderer.

@@ -5,7 +5,7 @@ use crate::core::fairing::quality::{boundary_kink_degrees, target_deviation, wil
 use crate::core::fairing::Region;
 use crate::core::{LightArray, Surface};
 
-use super::workers::scene_jobs::SampledTarget;
+use super::workers::preview::SampledTarget;
 
 /// Quality figures of one fairing.
 #[derive(Debug, Clone, Copy, Default, PartialEq, serde::Serialize)]

@@ -7,9 +7,9 @@ use clap::{Args, Subcommand};
 use glam::DVec3;
 
 use super::{fair::load_region, load_light, load_mesh, CliError};
-use crate::core::fairing::iteration::GRAZING_FALLBACK_DEGREES;
 use crate::core::fairing::quality::{line_deviation, Deviation};
 use crate::core::fairing::region::movable_vertices;
+use crate::core::fairing::GRAZING_FALLBACK_DEGREES;
 use crate::core::fairing::{fair, Border, FairingParams, Method, Region};
 use crate::core::highlight::{HighlightError, HighlightModel, NodeSite};
 use crate::core::io::{write_files_atomically, OutputFile};

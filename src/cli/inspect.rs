@@ -6,7 +6,7 @@ use std::path::{Path, PathBuf};
 use clap::Args;
 
 use super::{check_outputs, load_light, load_mesh, write_outputs, CliError};
-use crate::core::fairing::iteration::GRAZING_FALLBACK_DEGREES;
+use crate::core::fairing::GRAZING_FALLBACK_DEGREES;
 use crate::core::highlight::HighlightModel;
 use crate::core::io::OutputFile;
 use crate::core::irregularity::{

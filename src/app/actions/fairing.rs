@@ -6,7 +6,7 @@ use crate::app::quality_summary::QualitySummary;
 use crate::app::sheen_app::SheenApp;
 use crate::app::state::{Derived, RunningFair};
 use crate::app::workers::fairing_worker::{FairingEvent, FairingJob};
-use crate::app::workers::scene_jobs::{PreviewJob, PreviewResult, SampledTarget};
+use crate::app::workers::preview::{PreviewJob, PreviewResult, SampledTarget};
 use crate::render::LineData;
 use glam::DVec3;
 use std::sync::Arc;

@@ -5,7 +5,7 @@ use egui::Color32;
 
 use crate::app::state::RegionEdit;
 use crate::app::tools::Tool;
-use crate::app::workers::scene_jobs::PreviewResult;
+use crate::app::workers::preview::PreviewResult;
 use crate::core::fairing::TargetSource;
 
 /// What the Region panel asks the window to do.
@@ -65,6 +65,13 @@ pub(crate) fn region_ui(
                     }
                 }
                 ui.label(format!("{} crossing lines", p.crossing_runs));
+                if let Some(degrees) = p.grazing_cut_off {
+                    ui.label(format!("lines drawn with a {degrees}° grazing cut-off")).on_hover_text(
+                        "Without one, the lines around the region graze the surface so densely that they exceed \
+                         the node budget. Fair draws them with the same cut-off (the least that fits): lines that \
+                         graze cross few triangles each and carry nothing to follow.",
+                    );
+                }
                 if let Some(mode) = p.target_source {
                     ui.label(target_source_label(mode, p.prediction, p.choice.as_ref())).on_hover_text(
                         "The blue lines are the targets the fairing will use. Automatic: every target source \

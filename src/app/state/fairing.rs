@@ -6,7 +6,7 @@ use std::time::Instant;
 use super::super::quality_summary::QualitySummary;
 use super::super::workers::fairing_worker::FairingJob;
 use super::super::workers::latest_worker::{LatestWorker, Waker};
-use super::super::workers::scene_jobs::{preview_region, PreviewJob, PreviewResult};
+use super::super::workers::preview::{preview_region, PreviewJob, PreviewResult};
 use crate::core::fairing::{FairingParams, IterationFigures, Region};
 
 /// A fairing in progress.

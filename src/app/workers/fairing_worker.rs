@@ -8,7 +8,7 @@ use std::sync::Arc;
 use glam::DVec3;
 
 use super::latest_worker::{panic_message, Waker};
-use super::scene_jobs::SampledTarget;
+use super::preview::SampledTarget;
 use crate::app::quality_summary::QualitySummary;
 use crate::core::fairing::{self, FairingOutcome, FairingParams, IterationFigures, Region};
 use crate::core::{LightArray, Surface};

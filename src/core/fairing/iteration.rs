@@ -8,19 +8,20 @@ use std::time::Instant;
 
 use glam::DVec3;
 
+use super::budget::{prepare_within_budget, BudgetedPreparation};
 use super::choice::Candidate;
 use super::energy::{assemble, Evaluation, Objective, TargetSource};
 use super::params::{check_params, FairingParams, Method};
 use super::patch::Patch;
 use super::prepare::crease_edges;
-use super::prepare::{prepare, Prepared};
+use super::prepare::Prepared;
 use super::region::{Border, Region};
 use super::report::{
     FairingOutcome, FairingReport, FreeBorderRefusal, IterationFigures, Progress, UntargetedRunReport,
 };
 use super::resolve::resolve_targets;
 use super::{bilaplacian, choice, line_change, FairingError};
-use crate::core::highlight::{HighlightError, HighlightModel};
+use crate::core::highlight::HighlightModel;
 use crate::core::light::LightArray;
 use crate::core::mesh::normals::triangle_cross;
 use crate::core::mesh::surface::Surface;
@@ -134,66 +135,6 @@ pub fn fair(
     Ok(inner)
 }
 
-/// The grazing cut-offs (degrees) tried, least first, where the lines around a region cannot be drawn
-/// without one within the node budget; the least that fits is used. Not tuned on any case: a ladder from
-/// the least a near-silhouette needs up to the app's default view (15°, chosen by looking at real models:
-/// README), above which whole flanks of a part lose their lines.
-pub const GRAZING_FALLBACK_DEGREES: [f64; 5] = [1.0, 2.0, 5.0, 10.0, 15.0];
-
-/// A run's preparation with its lines drawn within the node budget ([`prepare_within_budget`]).
-struct Budgeted {
-    prepared: Prepared,
-    /// The arrays with the grazing cut-off the lines were drawn with, where one was needed.
-    cut_lights: Vec<LightArray>,
-    /// That cut-off (degrees), where one was needed.
-    grazing_cut_off: Option<f64>,
-    /// Why no lines could be drawn at all (the run then has none), where so.
-    lines_unavailable: Option<String>,
-}
-
-/// [`prepare`] for `params`' border. Lines that graze the surface around the region cannot be drawn
-/// within the node budget: near a silhouette an edge can span millions of levels. They are then drawn with
-/// the least grazing cut-off ([`GRAZING_FALLBACK_DEGREES`]) that fits the budget, for every line of the
-/// run alike; such lines cross few triangles each and carry nothing a fairing could follow. Where none
-/// fits, the baseline (which needs no lines) still runs, and the automatic choice, with nothing to
-/// validate a source on, leaves the region as it is and says why; an explicit source fails.
-fn prepare_within_budget(
-    surface: &Surface,
-    region: &Region,
-    lights: &[LightArray],
-    params: &FairingParams,
-) -> Result<Budgeted, FairingError> {
-    let (prepared, cut_lights, grazing_cut_off, lines_unavailable) =
-        match prepare(surface, region, lights, params.border) {
-            Ok(prepared) => (prepared, Vec::new(), None, None),
-            Err(FairingError::Highlight(e @ HighlightError::TooManyNodes { .. })) => {
-                let mut fitted = None;
-                for &degrees in
-                    GRAZING_FALLBACK_DEGREES.iter().filter(|&&d| lights.iter().all(|l| l.grazing_degrees() < d))
-                {
-                    let cut: Vec<LightArray> = lights.iter().filter_map(|l| l.with_grazing(degrees).ok()).collect();
-                    match prepare(surface, region, &cut, params.border) {
-                        Ok(prepared) => {
-                            fitted = Some((degrees, cut, prepared));
-                            break;
-                        }
-                        Err(FairingError::Highlight(HighlightError::TooManyNodes { .. })) => {}
-                        Err(other) => return Err(other),
-                    }
-                }
-                match fitted {
-                    Some((degrees, cut, prepared)) => (prepared, cut, Some(degrees), None),
-                    None if params.method == Method::Bilaplacian || params.target_source == TargetSource::Auto => {
-                        (prepare(surface, region, &[], params.border)?, Vec::new(), None, Some(e.to_string()))
-                    }
-                    None => return Err(e.into()),
-                }
-            }
-            Err(e) => return Err(e),
-        };
-    Ok(Budgeted { prepared, cut_lights, grazing_cut_off, lines_unavailable })
-}
-
 /// The automatic choice's validation of a run with `params` (its border fixed, from [`fair`]), prepared as
 /// that run would be ([`prepare_within_budget`]): the same scores its report would hold. `Ok(None)` where
 /// it has no lines to validate on.
@@ -205,13 +146,11 @@ fn fixed_rings_validation(
     cancel: &AtomicBool,
 ) -> Result<Option<choice::TargetChoice>, FairingError> {
     check_params(params)?;
-    let Budgeted { prepared, cut_lights, grazing_cut_off, lines_unavailable } =
-        prepare_within_budget(surface, region, lights, params)?;
-    if lines_unavailable.is_some() {
+    let budgeted = prepare_within_budget(surface, region, lights, params)?;
+    if budgeted.lines_unavailable.is_some() {
         return Ok(None);
     }
-    let lights = if grazing_cut_off.is_some() { &cut_lights[..] } else { lights };
-    super::resolve::validate_candidates(surface, &prepared, lights, cancel)
+    super::resolve::validate_candidates(surface, &budgeted.prepared, budgeted.lights(lights), cancel)
 }
 
 /// [`fair`] with the border `params` asks for, and no other.
@@ -228,7 +167,7 @@ fn fair_with_border(
         return Err(FairingError::NoLight);
     }
     let start = Instant::now();
-    let Budgeted { mut prepared, cut_lights, grazing_cut_off, lines_unavailable } =
+    let BudgetedPreparation { mut prepared, cut_lights, grazing_cut_off, lines_unavailable } =
         prepare_within_budget(surface, region, lights, params)?;
     let lights = if grazing_cut_off.is_some() { &cut_lights[..] } else { lights };
     let mut report = FairingReport {

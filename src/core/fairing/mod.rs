@@ -5,8 +5,9 @@
 //! baseline (what CGAL's `Polygon_mesh_processing::fair` computes) sits beside it in the same API.
 //!
 //! Reading order: [`params`] (what a run is asked to do), [`prepare`] (the region, its patch and the OGH
-//! targets), [`resolve`] (which target source a run uses: the rules in [`choice`], the validation in
-//! [`validation`], the measures of a source's change in [`line_change`]),
+//! targets; [`budget`] draws their lines within the node budget), [`resolve`] (which target source a run
+//! uses: the rules in [`choice`], the validation in [`validation`], the measures of a source's change in
+//! [`line_change`]),
 //! [`iteration`] (the run), [`report`] (what it says). The rest are the pieces they use: the region and
 //! its rings ([`region`], [`patch`]), the targets ([`targets`], [`predict`], [`anisotropy`],
 //! [`contours`]), the energies and their derivatives ([`energy`], [`derivatives`]), the fills
@@ -15,6 +16,7 @@
 
 pub mod anisotropy;
 mod bilaplacian;
+pub mod budget;
 pub mod choice;
 pub mod contours;
 pub mod derivatives;
@@ -36,6 +38,7 @@ pub mod resolve;
 pub mod targets;
 pub mod validation;
 
+pub use self::budget::{prepare_within_budget, BudgetedPreparation, GRAZING_FALLBACK_DEGREES};
 pub use self::energy::{FairMode, FieldTarget, Residual, TargetSource};
 pub use self::error::{FairingError, FAIRING_LENGTHS};
 pub use self::iteration::fair;

@@ -98,7 +98,7 @@ pub struct FairingReport {
     pub lines_unavailable: Option<String>,
     /// The grazing cut-off (degrees) the run drew every line with, where they could not be drawn without
     /// one within the node budget: the least of
-    /// [`GRAZING_FALLBACK_DEGREES`](super::iteration::GRAZING_FALLBACK_DEGREES) that fits. Nodes where the
+    /// [`GRAZING_FALLBACK_DEGREES`](super::budget::GRAZING_FALLBACK_DEGREES) that fits. Nodes where the
     /// normal lies closer to the light plane than that are left out, lines split there.
     pub grazing_cut_off: Option<f64>,
     /// [`TargetSource::Auto`] found no band of known lines around the region to validate a source on (the
