@@ -365,4 +365,52 @@ mod tests {
             summary.target_rms_after
         );
     }
+
+    /// Where the region's lines cannot be drawn within the node budget even with the least fallback
+    /// cut-off that would be tried (an array far denser than the triangles, facing the part, so that no
+    /// cut-off removes its nodes), Fair leaves the region as it is and says why; the preview says the same
+    /// before Fair, instead of the budget's bare error, and shows no targets.
+    #[test]
+    fn the_preview_says_fair_leaves_the_region_where_no_cut_off_fits_the_node_budget() {
+        let cases = crate::core::testing::builtin_cases().expect("cases");
+        let case = cases.iter().find(|c| c.name == "panel-gauss").expect("case");
+        let light = case.lights[0];
+        let dense =
+            LightArray::new(light.origin(), light.plane_normal(), light.direction(), light.spacing() / 2e4, None)
+                .expect("light");
+        let surface = Arc::new(Surface::new(case.dented.clone()));
+        let last = fairing::GRAZING_FALLBACK_DEGREES[fairing::GRAZING_FALLBACK_DEGREES.len() - 1];
+        assert!(
+            matches!(
+                surface.highlight_lines(&dense.with_grazing(last).expect("cut-off")),
+                Err(crate::core::highlight::HighlightError::TooManyNodes { .. })
+            ),
+            "the array must exceed the node budget even with the largest fallback cut-off"
+        );
+        let outcome = fairing::fair(
+            &surface,
+            &case.region,
+            &[dense],
+            &fairing::FairingParams::default(),
+            &mut |_| {},
+            &AtomicBool::new(false),
+        )
+        .expect("fair");
+        assert!(outcome.report.lines_unavailable.is_some() && outcome.report.left_as_is());
+        let job = PreviewJob {
+            surface,
+            region: case.region.clone(),
+            lights: vec![dense],
+            target_source: TargetSource::Auto,
+            border: crate::core::fairing::Border::Fixed,
+            origin_world: DVec3::ZERO,
+            generation: 1,
+        };
+        let result = preview_region(job, &AtomicBool::new(false));
+        assert!(result.unvalidated);
+        assert!(result.targets.is_empty() && result.target_source.is_none());
+        let error = result.error.expect("says why");
+        assert!(error.contains("Fair leaves the region as it is"), "{error}");
+        assert_eq!(result.movable.expect("movable").len(), outcome.report.movable_vertices);
+    }
 }
