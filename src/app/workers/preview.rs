@@ -87,14 +87,13 @@ const TARGET_SAMPLES: usize = 48;
 /// One border's preparation in the preview, as Fair would make it.
 struct Resolved {
     prepared: fairing::Prepared,
-    /// The target source and prediction resolved on it; `None` where its lines are unavailable.
-    resolved: Option<(fairing::TargetSource, Option<fairing::PredictionReport>)>,
+    /// The target source and prediction resolved on it, or why its lines could not be drawn within the
+    /// node budget (nothing resolved then).
+    outcome: Result<(fairing::TargetSource, Option<fairing::PredictionReport>), String>,
     /// The arrays its lines were drawn with (cut where a grazing cut-off was needed).
     lights: Vec<LightArray>,
     /// That cut-off (degrees), where one was needed.
     grazing_cut_off: Option<f64>,
-    /// Why no lines could be drawn within the node budget, where so.
-    lines_unavailable: Option<String>,
 }
 
 impl PreviewResult {
@@ -151,23 +150,23 @@ pub fn preview_region(job: PreviewJob, cancel: &AtomicBool) -> PreviewResult {
             target_source: job.target_source,
             ..fairing::FairingParams::default()
         };
-        let resolve = |border: region::Border| -> Result<Resolved, fairing::FairingError> {
-            let budgeted = fairing::prepare_within_budget(&job.surface, &job.region, &job.lights, &params_for(border))?;
+        let prepare_for = |border: region::Border| {
+            fairing::prepare_within_budget(&job.surface, &job.region, &job.lights, &params_for(border))
+        };
+        let resolve = |budgeted: fairing::BudgetedPreparation| -> Result<Resolved, fairing::FairingError> {
             if cancel.load(std::sync::atomic::Ordering::Relaxed) {
                 return Err(fairing::FairingError::Cancelled);
             }
             let lights = budgeted.lights(&job.lights).to_vec();
             let grazing_cut_off = budgeted.grazing_cut_off;
-            let lines_unavailable = budgeted.lines_unavailable;
             let mut prepared = budgeted.prepared;
-            let resolved = if lines_unavailable.is_some() {
-                None
-            } else {
-                Some(fairing::resolve_targets(&job.surface, &mut prepared, &lights, job.target_source, cancel)?)
+            let outcome = match budgeted.lines_unavailable {
+                Some(why) => Err(why),
+                None => Ok(fairing::resolve_targets(&job.surface, &mut prepared, &lights, job.target_source, cancel)?),
             };
-            Ok(Resolved { prepared, resolved, lights, grazing_cut_off, lines_unavailable })
+            Ok(Resolved { prepared, outcome, lights, grazing_cut_off })
         };
-        let mut prepared = resolve(job.border);
+        let mut prepared = prepare_for(job.border).and_then(resolve);
         let folded = |p: &fairing::Prepared| {
             fairing::iteration::folded_triangles(&p.patch, &p.patch.moving_triangles()).into_iter().any(|f| f)
         };
@@ -177,34 +176,43 @@ pub fn preview_region(job: PreviewJob, cancel: &AtomicBool) -> PreviewResult {
         // improvement with its error on the band next to the region (even a result on its lines), Fair
         // follows the fixed rings' targets or leaves the region as it is.
         if job.border == region::Border::Free && job.target_source == fairing::TargetSource::Auto {
-            if let Ok(Resolved { prepared: free, lines_unavailable: None, .. }) = prepared.as_ref() {
+            if let Ok(Resolved { prepared: free, outcome: Ok(_), .. }) = prepared.as_ref() {
                 let left = free.left_as_is();
                 // The free border's source on the band next to the region: the fixed rings' validation
                 // alone, as `fair` reads it. A result kept to undo a fold of the input is not judged again.
                 // The preview cannot know how close Fair's result will come to its targets, so it shows
                 // the refusal only where even a result on them could not show the improvement (Fair may
                 // refuse more: `TargetChoice::surely_improves_with` with the result's own distance).
+                let mut fixed_prepared = None;
                 let next = match free.choice.as_ref() {
-                    Some(c) if !left && !folded(free) => fairing::prepare_within_budget(
-                        &job.surface,
-                        &job.region,
-                        &job.lights,
-                        &params_for(region::Border::Fixed),
-                    )
-                    .ok()
-                    .filter(|fixed| fixed.lines_unavailable.is_none())
-                    .and_then(|fixed| {
-                        fairing::validate_candidates(&job.surface, &fixed.prepared, fixed.lights(&job.lights), cancel)
-                            .ok()
-                            .flatten()
-                    })
-                    .and_then(|f| f.error_of(c.chosen))
-                    .filter(|&e| c.change.is_some_and(|change| 2.0 * e >= change)),
+                    Some(c) if !left && !folded(free) => {
+                        fixed_prepared = prepare_for(region::Border::Fixed).ok();
+                        fixed_prepared
+                            .as_ref()
+                            .filter(|fixed| fixed.lines_unavailable.is_none())
+                            .and_then(|fixed| {
+                                fairing::validate_candidates(
+                                    &job.surface,
+                                    &fixed.prepared,
+                                    fixed.lights(&job.lights),
+                                    cancel,
+                                )
+                                .ok()
+                                .flatten()
+                            })
+                            .and_then(|f| f.error_of(c.chosen))
+                            .filter(|&e| c.change.is_some_and(|change| 2.0 * e >= change))
+                    }
                     _ => None,
                 };
-                // The fixed rings' targets are resolved only where Fair may follow them.
+                // The fixed rings' targets are resolved only where Fair may follow them (on the
+                // preparation the check above made, where it made one).
                 let fixed = if left || next.is_some() {
-                    resolve(region::Border::Fixed).ok().filter(|f| f.lines_unavailable.is_none())
+                    fixed_prepared
+                        .map_or_else(|| prepare_for(region::Border::Fixed), Ok)
+                        .and_then(resolve)
+                        .ok()
+                        .filter(|f| f.outcome.is_ok())
                 } else {
                     None
                 };
@@ -227,7 +235,7 @@ pub fn preview_region(job: PreviewJob, cancel: &AtomicBool) -> PreviewResult {
             }
         }
         match prepared {
-            Ok(Resolved { lines_unavailable: Some(why), grazing_cut_off, .. }) => {
+            Ok(Resolved { outcome: Err(why), grazing_cut_off, .. }) => {
                 result.grazing_cut_off = grazing_cut_off;
                 result.unvalidated = true;
                 result.error = Some(format!(
@@ -236,7 +244,7 @@ pub fn preview_region(job: PreviewJob, cancel: &AtomicBool) -> PreviewResult {
                     fairing::GRAZING_FALLBACK_DEGREES[fairing::GRAZING_FALLBACK_DEGREES.len() - 1]
                 ));
             }
-            Ok(Resolved { prepared, resolved: Some((mode, prediction)), lights, grazing_cut_off, .. }) => {
+            Ok(Resolved { prepared, outcome: Ok((mode, prediction)), lights, grazing_cut_off }) => {
                 result.grazing_cut_off = grazing_cut_off;
                 result.crossing_runs = prepared.targets.len() + prepared.untargeted.len();
                 result.target_source = Some(mode);
@@ -274,8 +282,6 @@ pub fn preview_region(job: PreviewJob, cancel: &AtomicBool) -> PreviewResult {
                     result.targets.push(t);
                 }
             }
-            // Lines available but no targets resolved: not made by `resolve`.
-            Ok(Resolved { resolved: None, .. }) => {}
             Err(e) => result.error = Some(e.to_string()),
         }
     }
