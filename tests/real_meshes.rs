@@ -648,6 +648,41 @@ fn a_deep_ripple_whose_loops_the_source_removes_is_faired() {
     check("shark-face-ripple", &case);
 }
 
+/// Regression (session 30): on a fresh draw's shark-hole case (`make_real_cases.py --fresh 13000`, a
+/// tune-half kind; kept in `tests/regressions/shark-hole-probes.json`) the band's validation left a small
+/// region (23 movable vertices) as it is: hiding the region with two rings more, it charged the baseline's
+/// fill with 0.38 spacings of error against a change of 0.23, while the fill improves the region to 0.36
+/// of the input (CGAL 0.43). Seven holes of the region's own depth cut out around it measure the fill's
+/// error at 0.025 spacings at worst, under half its change: the baseline's fill is followed on them
+/// (`TargetChoice::probes`), with either border, and the preview shows the same.
+#[test]
+fn a_region_the_band_misjudges_is_faired_where_holes_like_it_vouch_for_the_baseline() {
+    let Some(dir) = mesh_dir() else { return };
+    let case = kept_case(&dir, "shark-hole-probes");
+    let out = fair_with_defaults(&case);
+    let choice = out.report.target_choice.as_ref().expect("validated");
+    let probes =
+        choice.followed_probes().unwrap_or_else(|| panic!("not followed on holes like the region: {choice:?}"));
+    assert!(probes.errors.len() >= sheen::core::fairing::probe::MIN_PROBES, "{probes:?}");
+    let worst = probes.worst().expect("measured");
+    let change = choice.change.expect("the fill's change");
+    assert!(2.0 * worst < change, "worst hole {worst}, change {change}");
+    assert!(choice.chosen.is_baseline() && !choice.do_no_harm, "{:?}", choice.chosen);
+    let ratio = ratio_to_input(&out.positions, &case);
+    assert!(ratio < 0.5, "{ratio}");
+    // With a free border, Fair falls back to the fixed rings' run where its own leaves the region.
+    let free = fair_with_free_border(&case);
+    let free_ratio = ratio_to_input(&free.positions, &case);
+    assert!(free_ratio < 0.5, "{free_ratio}");
+    #[cfg(feature = "app")]
+    {
+        let p = preview(&case, Border::Fixed);
+        let shown = p.choice.as_ref().expect("the preview's choice");
+        assert!(shown.followed_probes().is_some() && !shown.do_no_harm, "{:?}", shown.probes);
+    }
+    check("shark-hole-probes", &case);
+}
+
 /// The sweep that decided session 15's rule for regions with nothing to validate on (BENCHMARKS.md, Real
 /// meshes, "Session 15"): 100 dents, 10 meshes × 5 seeded sites × 2 sizes, both borders (196 runs where the
 /// dent moves the lines). It is a study, run

@@ -234,6 +234,18 @@ pub fn run(args: FairArgs) -> Result<(), CliError> {
                 choice.chosen.name()
             );
         }
+        if let Some(probes) = choice.followed_probes() {
+            eprintln!(
+                "sheen: no target source could be shown to improve the region on the band around it, but the \
+                 baseline's fill can on {} holes of the region's depth ({} rings) cut out around it: it misplaces \
+                 their lines by at most {:.4} spacings, and moves the region's by {change:.4}, more than twice \
+                 that{}: the region was faired with the baseline",
+                probes.errors.len(),
+                probes.rings,
+                probes.worst().unwrap_or(f64::NAN),
+                if choice.unconfirmed.is_some_and(|u| u > 0.0) { " with its unconfirmed lines" } else { "" },
+            );
+        }
         // A line source that validated below the fill followed, but not by the margin it must show.
         if let Some(line) = choice.undercut_line_source() {
             eprintln!(

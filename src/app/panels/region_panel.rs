@@ -197,6 +197,20 @@ fn validation_ui(ui: &mut egui::Ui, choice: &crate::core::fairing::choice::Targe
                     line.name
                 ));
             }
+            if let Some(probes) = &choice.probes {
+                ui.label(format!(
+                    "{} holes of the region's depth ({} rings) around it: the baseline's fill misplaces their lines \
+                     by at most {:.4} s",
+                    probes.errors.len(),
+                    probes.rings,
+                    probes.worst().unwrap_or(f64::NAN)
+                ));
+                ui.label(if probes.followed {
+                    "its change is above 2 × that: the baseline's fill is followed"
+                } else {
+                    "its change is within 2 × that: it cannot tell the defect from its surroundings either"
+                });
+            }
             if let Some((tail, error)) = choice.tail {
                 ui.label(format!(
                     "the best fill from a margin moves the fixed rings' lines by {tail:.4} s (its validation {error:.4} s)"

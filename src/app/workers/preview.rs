@@ -162,7 +162,21 @@ pub fn preview_region(job: PreviewJob, cancel: &AtomicBool) -> PreviewResult {
             let mut prepared = budgeted.prepared;
             let outcome = match budgeted.lines_unavailable {
                 Some(why) => Err(why),
-                None => Ok(fairing::resolve_targets(&job.surface, &mut prepared, &lights, job.target_source, cancel)?),
+                None => {
+                    let (mut mode, prediction) =
+                        fairing::resolve_targets(&job.surface, &mut prepared, &lights, job.target_source, cancel)?;
+                    // Where the band leaves the region as it is, Fair asks holes like the region whether the
+                    // baseline's fill improves it (`fairing::probe::baseline_on_probes`); so does the preview.
+                    if let Some(mut choice) = prepared.choice.take() {
+                        if fairing::probe::baseline_on_probes(&job.surface, &prepared, &lights, &mut choice, cancel)?
+                            .is_some()
+                        {
+                            mode = fairing::TargetSource::Baseline;
+                        }
+                        prepared.choice = Some(choice);
+                    }
+                    Ok((mode, prediction))
+                }
             };
             Ok(Resolved { prepared, outcome, lights, grazing_cut_off })
         };

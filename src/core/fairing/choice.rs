@@ -24,12 +24,16 @@
 
 use serde::Serialize;
 
+pub use super::probe::ProbeCheck;
+
 #[cfg(doc)]
 use super::energy::TargetSource;
 #[cfg(doc)]
 use super::line_change::{lines_compared, ogh_coverage, source_change};
 #[cfg(doc)]
 use super::line_distance::Beyond;
+#[cfg(doc)]
+use super::probe::probe_baseline;
 #[cfg(doc)]
 use super::validation::{tail_of_baseline, validate, HIDDEN_RINGS, KEPT_RINGS};
 
@@ -157,6 +161,10 @@ pub struct TargetChoice {
     /// to that line on the rest of the mesh ([`Beyond`], [`TargetChoice::expected_error`]); `None` where not
     /// measured.
     pub unconfirmed: Option<f64>,
+    /// Where the band's validation left the region as it is: the baseline's fill measured on holes like
+    /// the region near it ([`probe_baseline`]); where it is followed on that measure, the chosen source is
+    /// the baseline's fill and its expected error the worst hole's ([`TargetChoice::expected_error`]).
+    pub probes: Option<ProbeCheck>,
 }
 
 impl TargetChoice {
@@ -189,6 +197,7 @@ impl TargetChoice {
             unfold_refused: None,
             fold_needs_larger_region: false,
             unconfirmed: None,
+            probes: None,
         }
     }
 
@@ -199,9 +208,20 @@ impl TargetChoice {
     /// the region is shown defective, its error: the test asks whether the present lines are farther from
     /// the source than the source's own error explains, and under that question the present lines' index
     /// set stands.
+    ///
+    /// Where the baseline's fill was followed on holes like the region ([`TargetChoice::probes`]), the worst
+    /// hole's error stands for the validation error: those holes have the region's size, the band's does
+    /// not.
     pub fn expected_error(&self) -> f64 {
         let u = self.unconfirmed.unwrap_or(0.0);
-        (self.validation_error * self.validation_error + u * u).sqrt()
+        let e = self.followed_probes().and_then(ProbeCheck::worst).unwrap_or(self.validation_error);
+        (e * e + u * u).sqrt()
+    }
+
+    /// The holes like the region the baseline's fill was followed on, where it was
+    /// ([`TargetChoice::probes`]).
+    pub fn followed_probes(&self) -> Option<&ProbeCheck> {
+        self.probes.as_ref().filter(|p| p.followed)
     }
 
     /// Whether the surface the run kept was shown to improve the region by its lines' distance to the

@@ -209,7 +209,19 @@ fn fair_with_border(
         Method::Highlight => {
             let local =
                 run_highlight(surface, &mut prepared, lights, params, &mut report, &movable_global, progress, cancel)?;
-            result_guard(&mut prepared, lights, local, &mut report, cancel)?
+            let guarded = result_guard(&mut prepared, lights, local, &mut report, cancel)?;
+            // Left as it is by the band: the baseline's fill, where holes like the region show it improves.
+            let probed = match report.target_choice.as_mut() {
+                Some(choice) => super::probe::baseline_on_probes(surface, &prepared, lights, choice, cancel)?,
+                None => None,
+            };
+            match probed {
+                Some(positions) => {
+                    report.params.target_source = TargetSource::Baseline;
+                    positions
+                }
+                None => guarded,
+            }
         }
     };
     // The result's folds, counted alike whichever way it was made (the highlight iterations, the baseline, a
@@ -622,7 +634,7 @@ fn result_guard(
 /// input is folded if its result has no fold left ([`folded_in`]), as CGAL's unfolds most; where a fold
 /// survives it (a folded triangle's cotangent weights can hold the fold in), the fill with non-negative
 /// weights, [`bilaplacian::solve_unfolding`].
-fn baseline_positions(patch: &Patch, cancel: &AtomicBool) -> Result<Vec<DVec3>, FairingError> {
+pub(super) fn baseline_positions(patch: &Patch, cancel: &AtomicBool) -> Result<Vec<DVec3>, FairingError> {
     let moving = patch.moving_triangles();
     let plain = bilaplacian::solve(patch, cancel)?;
     if !folded_triangles(patch, &moving).into_iter().any(|f| f) || folded_in(patch, &plain, &moving) == 0 {

@@ -7,7 +7,8 @@
 //! Reading order: [`params`] (what a run is asked to do), [`prepare`] (the region, its patch and the OGH
 //! targets; [`budget`] draws their lines within the node budget), [`resolve`] (which target source a run
 //! uses: the rules in [`choice`], the validation in [`validation`], the measures of a source's change in
-//! [`line_change`]),
+//! [`line_change`]; where the band leaves a region as it is, [`probe`] measures the baseline's fill on
+//! holes of the region's size around it),
 //! [`iteration`] (the run), [`report`] (what it says). The rest are the pieces they use: the region and
 //! its rings ([`region`], [`patch`]), the targets ([`targets`], [`predict`], [`anisotropy`],
 //! [`contours`]), the energies and their derivatives ([`energy`], [`derivatives`]), the fills
@@ -31,6 +32,7 @@ pub mod params;
 pub mod patch;
 pub mod predict;
 pub mod prepare;
+pub mod probe;
 pub mod quality;
 pub mod region;
 pub mod report;

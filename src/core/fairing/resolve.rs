@@ -142,7 +142,7 @@ pub fn resolve_targets(
 }
 
 /// The arrays of `lights` with runs through the region of `prepared` (with a target or not).
-fn arrays_with_runs(prepared: &Prepared, lights: &[LightArray]) -> Vec<bool> {
+pub(super) fn arrays_with_runs(prepared: &Prepared, lights: &[LightArray]) -> Vec<bool> {
     (0..lights.len())
         .map(|k| prepared.targets.iter().any(|t| t.light == k) || prepared.untargeted.iter().any(|u| u.light == k))
         .collect()
@@ -172,7 +172,7 @@ pub fn validate_candidates(
 
 /// The whole mesh's lines per array: where a line the patches lack runs, as the score finds it (drawn
 /// only if a patch lacks one).
-fn whole_mesh_lines<'a>(surface: &'a Surface, lights: &[LightArray]) -> Vec<Option<MeshLines<'a>>> {
+pub(super) fn whole_mesh_lines<'a>(surface: &'a Surface, lights: &[LightArray]) -> Vec<Option<MeshLines<'a>>> {
     lights.iter().map(|l| Some(MeshLines::lazy(surface, l))).collect()
 }
 
