@@ -683,6 +683,23 @@ fn a_region_the_band_misjudges_is_faired_where_holes_like_it_vouch_for_the_basel
     check("shark-hole-probes", &case);
 }
 
+/// Regression (session 30): on fresh 15000's wigley-side (a check-half kind; kept in
+/// `tests/regressions/wigley-side-probes-boundary.json`) the region reaches the hull's upper edge. Only
+/// two holes like it fitted off the boundary, they measured the baseline's fill at 0.13 spacings where the
+/// band put it at 4.8, and following them ended at 1.23 of the input. A region on the mesh's boundary is
+/// not like holes off it: the holes are not asked, and the region is left as it is.
+#[test]
+fn holes_off_the_boundary_do_not_vouch_for_a_region_on_it() {
+    let Some(dir) = mesh_dir() else { return };
+    let case = kept_case(&dir, "wigley-side-probes-boundary");
+    let out = fair_with_defaults(&case);
+    let choice = out.report.target_choice.as_ref().expect("validated");
+    assert!(choice.probes.is_none(), "{:?}", choice.probes);
+    let ratio = ratio_to_input(&out.positions, &case);
+    assert!(ratio <= 1.0 + 1e-9, "{ratio}");
+    check("wigley-side-probes-boundary", &case);
+}
+
 /// The sweep that decided session 15's rule for regions with nothing to validate on (BENCHMARKS.md, Real
 /// meshes, "Session 15"): 100 dents, 10 meshes × 5 seeded sites × 2 sizes, both borders (196 runs where the
 /// dent moves the lines). It is a study, run

@@ -165,12 +165,13 @@ pub fn probe_baseline(
 
 /// The baseline's fill where the automatic choice of a run with fixed rings left the region as it is
 /// (`choice` says do no harm; not for a folded input, whose own rules stand, nor where nothing could be
-/// validated): followed where it shows, on holes like the region around it ([`probe_baseline`]), that it
-/// improves the region even in the worst case, its change exceeding twice the worst hole's error and its
-/// unconfirmed claims together ([`choice::shown_to_improve`], the test the band's validation asks). Not
-/// where its lines cannot be compared with the region's (coverage below [`MIN_COVERAGE`]), nor where the
-/// defect reaches the fixed rings it rests on ([`tail_of_baseline`]). Where followed, `choice` names the
-/// baseline's fill with its own figures and the fill's patch positions are returned (the same fill as
+/// validated, nor for a region that reaches the mesh's boundary, unlike the holes): followed where it
+/// shows, on holes like the region around it ([`probe_baseline`]), that it improves the region even in
+/// the worst case, its change exceeding twice the worst hole's error and its unconfirmed claims together
+/// ([`choice::shown_to_improve`], the test the band's validation asks). Not where its lines cannot be
+/// compared with the region's (coverage below [`MIN_COVERAGE`]), nor where the defect reaches the fixed
+/// rings it rests on ([`tail_of_baseline`]). Where followed, `choice` names the baseline's fill with its
+/// own figures and the fill's patch positions are returned (the same fill as
 /// [`super::Method::Bilaplacian`] writes); where measured but not followed, `choice.probes` says so.
 /// [`super::fair`] asks this after its result guard, the app's preview after resolving the targets.
 pub fn baseline_on_probes(
@@ -185,6 +186,13 @@ pub fn baseline_on_probes(
     }
     let patch = &prepared.patch;
     if iteration::folded_triangles(patch, &patch.moving_triangles()).into_iter().any(|f| f) {
+        return Ok(None);
+    }
+    // The holes lie off the mesh's boundary; a region that reaches it is not like them (its fill has no
+    // data past the boundary). On a fresh draw's wigley-side the holes vouched for a fill that the band
+    // put at 4.8 spacings off, and it ended at 1.23 of the input.
+    let topology = surface.topology();
+    if prepared.region.vertices().iter().any(|&v| topology.is_boundary_vertex(v as usize)) {
         return Ok(None);
     }
     let baseline = Candidate::Fill { margin: 0, anisotropic: false };
