@@ -539,13 +539,8 @@ fn result_guard(
     let Some(change) = choice.change else { return Ok(result) };
     let patch = &prepared.patch;
     // The present lines the choice measured its change on (drawn again only if it kept none).
-    let drawn: Vec<HighlightModel>;
-    let models: &[HighlightModel] = if prepared.present_lines.len() == lights.len() {
-        &prepared.present_lines
-    } else {
-        drawn = lights.iter().map(|l| patch.surface.highlight_lines(l).unwrap_or_default()).collect();
-        &drawn
-    };
+    let present = prepared.present_lines_for(lights);
+    let models: &[HighlightModel] = &present;
     let error = choice.expected_error();
     // How far a result's lines land from the chosen source's, how far they moved from the present ones, and
     // the share of its and the source's nodes that have a line of their index in the other: below

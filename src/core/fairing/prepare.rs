@@ -64,6 +64,22 @@ impl Prepared {
     pub fn left_as_is(&self) -> bool {
         self.unvalidated || self.choice.as_ref().is_some_and(|c| c.do_no_harm)
     }
+
+    /// The patch's present lines per array of `lights`: those the validated choice measured its change on
+    /// ([`Prepared::present_lines`]), drawn afresh only where it kept none, so that later measures compare
+    /// with the same lines.
+    pub fn present_lines_for(
+        &self,
+        lights: &[LightArray],
+    ) -> std::borrow::Cow<'_, [crate::core::highlight::HighlightModel]> {
+        if self.present_lines.len() == lights.len() {
+            std::borrow::Cow::Borrowed(&self.present_lines)
+        } else {
+            std::borrow::Cow::Owned(
+                lights.iter().map(|l| self.patch.surface.highlight_lines(l).unwrap_or_default()).collect(),
+            )
+        }
+    }
 }
 
 /// Dihedral angle above which an edge counts as a crease.

@@ -197,13 +197,8 @@ pub fn baseline_on_probes(
     }
     let baseline = Candidate::Fill { margin: 0, anisotropic: false };
     let Some(band_error) = choice.error_of(baseline) else { return Ok(None) };
-    let drawn: Vec<HighlightModel>;
-    let models: &[HighlightModel] = if prepared.present_lines.len() == lights.len() {
-        &prepared.present_lines
-    } else {
-        drawn = lights.iter().map(|l| patch.surface.highlight_lines(l).unwrap_or_default()).collect();
-        &drawn
-    };
+    let present = prepared.present_lines_for(lights);
+    let models: &[HighlightModel] = &present;
     let with_runs = resolve::arrays_with_runs(prepared, lights);
     let tail = match choice.tail {
         Some(tail) => Some(tail),
