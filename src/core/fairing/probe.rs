@@ -62,8 +62,8 @@ impl ProbeCheck {
 /// Holes like `region` around it: balls of the region's depth in rings (every vertex fewer rings from its
 /// centre than the region's deepest vertex lies from outside it), centred as near the region as keeps
 /// them [`HIDDEN_RINGS`] rings clear of it (past the band the validation hides, where a defect's tail may
-/// still lie), each centre more than a depth from
-/// the others (the holes overlap by up to half), off the mesh boundary; at most [`MAX_PROBES`].
+/// still lie), each centre more than a depth from the others (the holes overlap by up to half), off the
+/// mesh boundary; at most [`MAX_PROBES`].
 /// Returns the depth and the holes; none where the region has no vertex three rings deep (then nothing of
 /// it moves).
 pub fn probe_holes(surface: &Surface, region: &Region) -> (u32, Vec<Region>) {
