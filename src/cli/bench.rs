@@ -381,6 +381,12 @@ pub fn case_from_dir(dir: &std::path::Path) -> Result<QualityCase, CliError> {
 /// Relative precision to which a goal's "at most" is checked (see [`print_half`]).
 const GOAL_TOLERANCE: f64 = 1e-6;
 
+/// Ratios below this are the same result: rounding in the lines' nodes, not a deviation. On a flat face
+/// of a CAD part (a fresh draw's fandisk-face) the free border's fill and CGAL's, equal to 5e-14 in every
+/// position, scored 1.1e-11 and 4.3e-12 of the input, and the independent scorer (`hleval.py compare`)
+/// put the free border's a hair below CGAL's.
+const GOAL_FLOOR: f64 = 1e-9;
+
 /// Prints one half's table; returns whether every goal was met. The goals (issue 13): the default at most
 /// the larger of CGAL's ratio and 1.1 × the oracle's (without CGAL: at most the restricted bi-Laplacian),
 /// the free border at most CGAL's, both at most the input.
@@ -409,8 +415,9 @@ fn print_half(split: &str, rows: &[&Result<QualityRow, (String, String)>], extra
         let o = ratio(&r.oracle, r);
         let b = ratio(&r.bilaplacian, r);
         // "At most" holds to the scores' precision: where the free border runs the same bi-Laplacian as
-        // CGAL (positions equal to 1e-13), the two ratios differ in the tenth digit and are the same result.
-        let at_most = |x: f64, bar: f64| x <= bar * (1.0 + GOAL_TOLERANCE) + 1e-12;
+        // CGAL (positions equal to 1e-13), the two ratios differ in the tenth digit and are the same result;
+        // and where both are below GOAL_FLOOR, both are exact.
+        let at_most = |x: f64, bar: f64| x <= bar * (1.0 + GOAL_TOLERANCE) + GOAL_FLOOR;
         let goal_default = at_most(d, 1.0) && at_most(d, c.map_or(b, |c| c.max(1.1 * o)));
         let goal_free = f.is_some_and(|f| at_most(f, 1.0) && c.is_none_or(|c| at_most(f, c)));
         met_default += usize::from(goal_default);
