@@ -381,6 +381,11 @@ pub fn case_from_dir(dir: &std::path::Path) -> Result<QualityCase, CliError> {
 /// Relative precision to which a goal's "at most" is checked (see [`print_half`]).
 const GOAL_TOLERANCE: f64 = 1e-6;
 
+/// Whether the ratio `x` is at most `bar` to the scores' precision ([`GOAL_TOLERANCE`], [`GOAL_FLOOR`]).
+fn at_most(x: f64, bar: f64) -> bool {
+    x <= bar * (1.0 + GOAL_TOLERANCE) + GOAL_FLOOR
+}
+
 /// Ratios below this are the same result: rounding in the lines' nodes, not a deviation. On a flat face
 /// of a CAD part (a fresh draw's fandisk-face) the free border's fill and CGAL's, equal to 5e-14 in every
 /// position, scored 1.1e-11 and 4.3e-12 of the input, and the independent scorer (`hleval.py compare`)
@@ -417,7 +422,6 @@ fn print_half(split: &str, rows: &[&Result<QualityRow, (String, String)>], extra
         // "At most" holds to the scores' precision: where the free border runs the same bi-Laplacian as
         // CGAL (positions equal to 1e-13), the two ratios differ in the tenth digit and are the same result;
         // and where both are below GOAL_FLOOR, both are exact.
-        let at_most = |x: f64, bar: f64| x <= bar * (1.0 + GOAL_TOLERANCE) + GOAL_FLOOR;
         let goal_default = at_most(d, 1.0) && at_most(d, c.map_or(b, |c| c.max(1.1 * o)));
         let goal_free = f.is_some_and(|f| at_most(f, 1.0) && c.is_none_or(|c| at_most(f, c)));
         met_default += usize::from(goal_default);
@@ -563,4 +567,21 @@ pub fn run(args: BenchArgs) -> Result<(), CliError> {
         eprintln!("sheen: warning: a goal was missed on some case (see the table)");
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn exact_results_on_a_flat_face_tie_with_cgal() {
+        // Fresh 16000's fandisk-face: the free border's fill and CGAL's, equal to 5e-14 in every position.
+        assert!(at_most(1.1032043383877096e-11, 4.2944094061442416e-12));
+        // The same result to the tenth digit.
+        assert!(at_most(0.4150000001, 0.415));
+        // A real difference is still one.
+        assert!(!at_most(0.0010, 0.0009));
+        assert!(!at_most(1.0001, 1.0));
+        assert!(!at_most(2e-9, 0.0));
+    }
 }
