@@ -47,6 +47,7 @@ blade.off|libcgal-demo|usr/share/doc/libcgal-dev/data.tar.gz::data/meshes/blade.
 mech-holes-shark.off|libcgal-demo|usr/share/doc/libcgal-dev/data.tar.gz::data/meshes/mech-holes-shark.off|2ad3d8fb970b319eb8a32040664c25d4e01370f20ad57f4fde5c63fef3b6cca9|mechanical part with holes, open, 10192 T
 bunny.off|libcgal-demo|usr/share/doc/libcgal-dev/data.tar.gz::data/meshes/bunny00.off|ab651cb04955c161efaeb079035a1e5e1f0e0d1f816a2df67beaea68f393ff2b|scanned, closed, 75408 T
 armadillo.off|libcgal-demo|usr/share/doc/libcgal-dev/data.tar.gz::data/meshes/armadillo.off|6f7f3ca1abc506569466b72f2f59d49493a284e7376d7a7e23c08115ec8cec4e|scanned, closed, 52000 T
+man.off|libcgal-demo|usr/share/doc/libcgal-dev/data.tar.gz::data/meshes/man.off|9f04482c1028de539f02319c476d6c95141e9fbc389e9d469041ab63096de5d4|human figure, scanned, closed, folded faces of its own, 34986 T
 dtc-hull.stl|openfoam-examples|usr/share/doc/openfoam-examples/examples/resources/geometry/DTC-scaled.stl.gz|887052c1ed7cc680e11f81f4e86ad7e6ce9d04ea62e8c2148deb5b98c599787c|container ship hull, ASCII STL soup, closed after weld, 116062 T
 wigley-hull.stl|openfoam-examples|usr/share/doc/openfoam-examples/examples/resources/geometry/wigley.stl.gz|17f7102a545697ea511ec7f3877ad8a22a24c49f72007e5ac16da891b4cf4e3f|Wigley hull, ASCII STL soup, open, 4 non-manifold edges, 12896 T
 bullet.stl|openfoam-examples|usr/share/doc/openfoam-examples/examples/resources/geometry/bullet.stl.gz|25f65425a6317c01ddc548e1cfcab461fd6ea82faa2267cbd37b540d42af8cf4|projectile, ASCII STL soup, closed after weld, 27752 T

@@ -750,3 +750,63 @@ fn sweep_of_dents_in_real_parts_breaks_no_more_guarantees_than_known() {
         broken.len()
     );
 }
+
+/// A region of the scanned `man.off` (libcgal-demo) under a light array whose lines lie densely over the
+/// figure, as `sheen inspect --suggest` proposed one there (session 32, a sweep of every mesh the fetched
+/// packages ship). The input is folded in the region, so the highlight iterations start from the
+/// baseline's fill; that fill turns the surface towards grazing the light plane and its lines need more
+/// nodes than the budget allows, where the input's fit. `sheen fair` stopped with the node budget's error
+/// (and the same held for a line-search step over budget). Now the iterations take no step from there, the
+/// report says why, and the result guard judges the fill as any result: here it leaves the region as it
+/// is. A fill whose lines cannot be drawn is no source either: every candidate's coverage is 0.
+#[test]
+fn a_start_whose_lines_exceed_the_node_budget_is_judged_not_an_error() {
+    let Some(dir) = mesh_dir() else { return };
+    let Ok(loaded) = load(&dir.join("man.off"), LoadOptions::default()) else {
+        eprintln!("real_meshes: man.off not fetched: skipped");
+        return;
+    };
+    let mesh = loaded.into_mesh();
+    let light = LightArray::new(
+        glam::DVec3::new(0.3381828724147028, 0.5636381206911714, 0.9130937555196976),
+        glam::DVec3::new(0.30058671670520054, 0.5009778611753343, 0.8115841351040415),
+        glam::DVec3::new(0.7573409120934996, -0.6426031543669964, 0.11617197969808442),
+        0.0375025301762724,
+        None,
+    )
+    .expect("light");
+    let surface = Surface::new(mesh.clone());
+    let cancel = AtomicBool::new(false);
+    let over_budget = Region::from_sphere(
+        mesh.positions(),
+        glam::DVec3::new(0.13322733333333334, -0.11601299999999999, 0.0171596),
+        0.10050171024869015,
+    )
+    .expect("region");
+    let out = fair(&surface, &over_budget, &[light], &FairingParams::default(), &mut |_| {}, &cancel)
+        .expect("a start over the node budget is no error");
+    let report = &out.report;
+    assert!(report.folded_input_faces > 0, "{report:?}");
+    let reason = report.start_over_budget.as_deref().expect("the report says why no step was taken");
+    assert!(reason.contains("nodes"), "{reason}");
+    assert!(report.iterations.len() <= 1 && !report.converged, "{report:?}");
+    assert!(out.positions == mesh.positions(), "the fill cannot be shown to improve the region: left as it is");
+    // A neighbouring region where the same holds for every fill: none is followed.
+    let undrawn = Region::from_sphere(
+        mesh.positions(),
+        glam::DVec3::new(0.13258033333333333, -0.09169603333333333, -0.020283466666666666),
+        0.10050171024869015,
+    )
+    .expect("region");
+    let out = fair(&surface, &undrawn, &[light], &FairingParams::default(), &mut |_| {}, &cancel).expect("fairs");
+    let choice = out.report.target_choice.as_ref().expect("validated");
+    assert!(!choice.uncomparable.is_empty(), "{choice:?}");
+    for (source, coverage) in &choice.uncomparable {
+        assert!(matches!(source, Candidate::Fill { .. }) && *coverage == 0.0, "{choice:?}");
+    }
+    assert!(choice.change.is_none() || choice.do_no_harm, "no fill followed on an unmeasured change: {choice:?}");
+    // Outside the region nothing moved, bit for bit.
+    for v in (0..mesh.vertex_count() as u32).filter(|&v| !undrawn.contains(v)) {
+        assert_eq!(out.positions[v as usize], mesh.positions()[v as usize]);
+    }
+}

@@ -267,6 +267,15 @@ pub fn run(args: FairArgs) -> Result<(), CliError> {
             );
         }
         for (source, coverage) in &choice.uncomparable {
+            if *coverage == 0.0 {
+                eprintln!(
+                    "sheen: warning: {} draws none of the region's lines (its lines would exceed the node budget, \
+                     or none has a line of its index among the region's), so it cannot show that it improves the \
+                     region: not followed",
+                    source.name()
+                );
+                continue;
+            }
             eprintln!(
                 "sheen: warning: {} draws lines the region does not have (only {:.0}% of its and the region's \
                  nodes have a line of their index in the other), so it cannot show that it improves the region: \
@@ -422,7 +431,12 @@ pub fn run(args: FairArgs) -> Result<(), CliError> {
             r.reversed_faces
         );
     }
-    if !r.converged {
+    if let Some(reason) = &r.start_over_budget {
+        eprintln!(
+            "sheen: warning: the highlight iterations could not start from the baseline's fill, which undoes the \
+             input's folds: {reason}; that fill was judged as the result"
+        );
+    } else if !r.converged {
         eprintln!(
             "sheen: warning: not converged after {} iterations (max|x|/ē = {:.3e} > ε = {}); result written",
             params.max_iterations,

@@ -148,7 +148,15 @@ impl SheenApp {
                 self.region_edit.history.push(Change::Geometry { label, vertices, before, after });
                 self.fairing.summary = Some(done.summary);
                 self.write_recovery();
-                if !report.converged {
+                if let Some(reason) = &report.start_over_budget {
+                    self.notify(
+                        format!(
+                            "the highlight iterations could not start from the baseline's fill that undoes the \
+                             input's folds ({reason}); that fill was judged as the result"
+                        ),
+                        false,
+                    );
+                } else if !report.converged {
                     self.notify(
                         format!("the fairing did not converge within {} iterations", report.params.max_iterations),
                         false,

@@ -21,7 +21,7 @@ use super::report::{
 };
 use super::resolve::resolve_targets;
 use super::{bilaplacian, choice, line_change, FairingError};
-use crate::core::highlight::HighlightModel;
+use crate::core::highlight::{HighlightError, HighlightModel};
 use crate::core::light::LightArray;
 use crate::core::mesh::normals::triangle_cross;
 use crate::core::mesh::surface::Surface;
@@ -191,6 +191,7 @@ fn fair_with_border(
         grazing_cut_off,
         unvalidated: false,
         free_border_refused: None,
+        start_over_budget: None,
     };
     let movable_global: Vec<u32> =
         prepared.patch.movable.iter().map(|&v| prepared.patch.global_of_local[v as usize]).collect();
@@ -367,7 +368,18 @@ fn run_highlight(
         reference
     };
     let t = Instant::now();
-    let mut eval = objective.evaluate(start_positions)?;
+    let mut eval = match objective.evaluate(start_positions.clone()) {
+        Ok(eval) => eval,
+        // A folded input starts from the baseline's fill, whose lines can exceed the node budget where the
+        // input's did not (the fill turns the surface towards grazing the light plane): no step can be
+        // measured from there, so the start is the result, which the result guard judges as any other.
+        Err(e @ HighlightError::TooManyNodes { .. }) => {
+            report.times.extraction += t.elapsed().as_secs_f64();
+            report.start_over_budget = Some(e.to_string());
+            return Ok(start_positions);
+        }
+        Err(e) => return Err(e.into()),
+    };
     report.times.extraction += t.elapsed().as_secs_f64();
     let matched = |e: &Evaluation| e.runs.iter().filter(|r| r.is_some()).count();
     report.iterations.push(IterationFigures {
@@ -450,10 +462,16 @@ fn run_highlight(
                 r.dot(now) > 0.0 && r.dot(after) <= 0.0
             });
             if !flips {
-                let candidate = objective.evaluate(trial)?;
-                if candidate.total <= eval.total {
-                    accepted = Some(candidate);
-                    break;
+                match objective.evaluate(trial) {
+                    Ok(candidate) if candidate.total <= eval.total => {
+                        accepted = Some(candidate);
+                        break;
+                    }
+                    Ok(_) => {}
+                    // A step whose lines exceed the node budget (it turns the surface towards grazing the
+                    // light plane) is refused like a step that flips a triangle: a shorter one is tried.
+                    Err(HighlightError::TooManyNodes { .. }) => {}
+                    Err(e) => return Err(e.into()),
                 }
             }
             factor *= 0.5;
@@ -546,10 +564,14 @@ fn result_guard(
     // the share of its and the source's nodes that have a line of their index in the other: below
     // MIN_COVERAGE it draws lines the source does not, and its distance says nothing of them.
     let distance_to_source = |positions: &[DVec3]| {
-        let lines: Vec<HighlightModel> = line_change::surface_lines(patch, positions, lights, |_| true)
-            .into_iter()
-            .map(Option::unwrap_or_default)
-            .collect();
+        let drawn = line_change::surface_lines(patch, positions, lights, |_| true);
+        // A surface whose lines cannot be drawn (they would exceed the node budget: it turns the surface
+        // towards grazing the light plane) shows nothing by them: it is compared with nothing, not kept
+        // for lacking a measure.
+        if drawn.iter().any(Option::is_none) {
+            return (None, None, Some(0.0));
+        }
+        let lines: Vec<HighlightModel> = drawn.into_iter().map(Option::unwrap_or_default).collect();
         let (distance, coverage) = match choice.chosen {
             Candidate::Ogh => (line_change::ogh_change(patch, &lines, &prepared.targets, lights), None),
             _ => {

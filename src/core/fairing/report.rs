@@ -113,6 +113,11 @@ pub struct FairingReport {
     /// surface a fixed one does. [`FairingReport::target_choice`] is then the fixed-border run's choice,
     /// and this the free border's (`None` where it found nothing to validate on).
     pub free_border_refused: Option<FreeBorderRefusal>,
+    /// Why the highlight iterations took no step, where their start's lines could not be drawn: a folded
+    /// input starts from the baseline's fill, whose lines can exceed the node budget where the input's did
+    /// not (the fill turns the surface towards grazing the light plane). That start is then the result,
+    /// judged by the result guard as any other; `converged` stays false.
+    pub start_over_budget: Option<String>,
 }
 
 /// What the free border's own run found where its verdict was not used and the fixed-border run's was

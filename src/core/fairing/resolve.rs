@@ -302,10 +302,15 @@ fn choose_by_validation(
         // A source whose lines in the region mostly have no line of their index among the present ones (or
         // the other way round) draws lines the region does not have: its change cannot be measured on most
         // of them, so it cannot show that it improves the region. The next candidate is tried.
+        // So does a fill whose lines cannot be drawn at all for an array with runs here (they would exceed
+        // the node budget: the fill turns the surface towards grazing the light plane): none can be compared.
+        let undrawn = matches!(choice.chosen, Candidate::Fill { .. })
+            && (0..lights.len()).any(|k| with(k) && lines.get(k).is_none_or(Option::is_none));
         let measured =
             line_change::source_change(patch, &models, &lines, lights, &mesh_lines, surface.mesh().triangles());
         let compared = measured.compared;
-        if let Some(c) = compared.coverage.filter(|&c| c < choice::MIN_COVERAGE) {
+        let coverage = if undrawn { Some(0.0) } else { compared.coverage };
+        if let Some(c) = coverage.filter(|&c| c < choice::MIN_COVERAGE) {
             choice.uncomparable.push((choice.chosen, c));
             excluded.push(choice.chosen);
             if !choice.choose_excluding(&excluded) {
