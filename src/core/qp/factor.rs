@@ -12,6 +12,7 @@ use faer::linalg::cholesky::llt::factor::LltRegularization;
 use faer::sparse::linalg::cholesky::{
     factorize_symbolic_cholesky, CholeskySymbolicParams, LltRef, SymbolicCholesky, SymmetricOrdering,
 };
+use faer::sparse::linalg::SupernodalThreshold;
 use faer::sparse::{SparseColMatRef, SymbolicSparseColMatRef};
 use faer::{Conj, MatMut, Par, Side};
 use std::sync::{Arc, Mutex};
@@ -51,9 +52,15 @@ impl Analysis {
         let col_ptr = pattern.col_ptr().to_vec();
         let row_idx = pattern.row_idx().to_vec();
         let sym = SymbolicSparseColMatRef::new_checked(n, n, &col_ptr, None, &row_idx);
-        let symbolic =
-            factorize_symbolic_cholesky(sym, Side::Upper, SymmetricOrdering::Amd, CholeskySymbolicParams::default())
-                .map_err(|e| QpError::Factorization(format!("symbolic Cholesky analysis failed: {e:?}")))?;
+        // Supernodal always: faer's automatic choice takes the simplicial factorization for the sparser
+        // patterns, which on the fairing's bi-Laplacian systems was the slower (a whole 1k-vertex fairing
+        // 15% slower in back-to-back runs, BENCHMARKS.md, Fairing speed, Session 32).
+        let params = CholeskySymbolicParams {
+            supernodal_flop_ratio_threshold: SupernodalThreshold::FORCE_SUPERNODAL,
+            ..CholeskySymbolicParams::default()
+        };
+        let symbolic = factorize_symbolic_cholesky(sym, Side::Upper, SymmetricOrdering::Amd, params)
+            .map_err(|e| QpError::Factorization(format!("symbolic Cholesky analysis failed: {e:?}")))?;
         Ok(Self { symbolic, col_ptr, row_idx })
     }
 
