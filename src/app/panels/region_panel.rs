@@ -222,6 +222,14 @@ fn validation_ui(ui: &mut egui::Ui, choice: &crate::core::fairing::choice::Targe
                 });
             }
             for (source, coverage) in &choice.uncomparable {
+                if *coverage == 0.0 {
+                    ui.label(format!(
+                        "{}: draws none of the region's lines (over the node budget, or no index in common): not \
+                         followed",
+                        source.name()
+                    ));
+                    continue;
+                }
                 ui.label(format!(
                     "{}: only {:.0}% of its and the region's nodes have a line of their index in the other: it \
                      draws lines the region does not have, not followed",
