@@ -36,10 +36,15 @@ fn bench(c: &mut Criterion) {
         let params = FairingParams::default();
         let once = fair(&surface, &region, &[light], &params, &mut |_| {}, &cancel).expect("fair");
         let r = &once.report;
+        // The source the run followed (and whether the guard kept the region as it is): a size whose run
+        // ends on the baseline or leaves the region measures the validation, not the iterations.
+        let left = r.target_choice.as_ref().is_some_and(|c| c.do_no_harm) || r.unvalidated;
         eprintln!(
-            "fairing {} movable: {} iterations, total {:.3} s = setup {:.3} + extraction {:.3} + targets {:.3} + assembly {:.3} + solve {:.3}",
+            "fairing {} movable: {} iterations, source {:?}{}, total {:.3} s = setup {:.3} + extraction {:.3} + targets {:.3} + assembly {:.3} + solve {:.3}",
             r.movable_vertices,
             r.iterations.len().saturating_sub(1),
+            r.params.target_source,
+            if left { " (region left as it is)" } else { "" },
             r.times.total,
             r.times.setup,
             r.times.extraction,
