@@ -547,6 +547,45 @@ fn a_design_crease_through_the_region_is_kept() {
     }
 }
 
+/// A free border beside a design crease (session 33): on a roof of two planar faces meeting at 62°, a
+/// shallow dent whose region ends three rings from the ridge is faired onto its face's plane, as CGAL's
+/// free fill does, and the free border is not refused. Its band, two rings further out than the fixed
+/// border's, reaches the ridge; the band is counted without crossing the crease (`validation::band_filter`,
+/// whose unit test pins that).
+#[test]
+fn a_free_border_beside_a_crease_ends_on_its_face_plane() {
+    use sheen::core::fairing::Border;
+    let roof = |x: f64, _y: f64| 0.6 * (1.0 - x.abs());
+    let centre = (0.32, 0.05);
+    let dent = move |x: f64, y: f64| {
+        roof(x, y) - 0.0015 * (-((x - centre.0).powi(2) + (y - centre.1).powi(2)) / 0.07f64.powi(2)).exp()
+    };
+    let dented = shapes::height_field(61, 61, (-1.0, 1.0), (-1.0, 1.0), 0.0, 1, dent).expect("mesh");
+    let c = DVec3::new(centre.0, centre.1, roof(centre.0, centre.1));
+    let region = Region::from_sphere(dented.positions(), c, 0.265).expect("region");
+    // The region ends three rings (of 1/30) short of the ridge at x = 0.
+    let nearest = region.vertices().into_iter().map(|v| dented.positions()[v as usize].x).fold(f64::MAX, f64::min);
+    assert!((nearest - 0.1).abs() < 0.02, "the region's nearest vertex to the ridge is at x = {nearest}");
+    let light =
+        LightArray::new(DVec3::new(0.3, 0.0, 2.0), DVec3::Z, DVec3::new(0.3, 1.0, 0.0), 0.03, None).expect("light");
+    let surface = Surface::new(dented.clone());
+    let params = FairingParams { border: Border::Free, ..FairingParams::default() };
+    let out = fair(&surface, &region, &[light], &params, &mut |_| {}, &AtomicBool::new(false)).expect("fair");
+    assert!(
+        out.report.free_border_refused.is_none(),
+        "the free border was refused: {:?}",
+        out.report.free_border_refused
+    );
+    let choice = out.report.target_choice.as_ref().expect("validated");
+    assert!(!choice.do_no_harm, "the region was left as it is: {choice:?}");
+    let mut worst: f64 = 0.0;
+    for v in region.vertices() {
+        let p = out.positions[v as usize];
+        worst = worst.max((p.z - roof(p.x, p.y)).abs());
+    }
+    assert!(worst < 1e-6, "the region ends {worst} off its face's plane (the dent is 1.5e-3 deep)");
+}
+
 /// A dent far smaller than the surface's own roughness: no source can tell it from its surroundings (its
 /// change stays within √2 times its validation error), so the region is left exactly as it is, and the
 /// report says so.

@@ -17,7 +17,7 @@ use super::line_distance::Beyond;
 use super::line_distance::{add_distances, add_judged_distances, LinesByIndex, MeshLines, Rms};
 use super::patch::{target_rings, Patch, PATCH_RINGS};
 use super::predict::{band_anisotropy, grow_rings_for, predicted_positions};
-use super::region::{distance_to_outside, movable_off_features, rings_from, Region};
+use super::region::{distance_to_outside, movable_off_features, rings_from_blocked, Region};
 use super::targets::{build_targets, match_run, node_places};
 use super::FairingError;
 use crate::core::highlight::{HighlightModel, NodeSite};
@@ -56,7 +56,7 @@ pub fn validate(
     let sharp = crate::core::features::design_creases_of(surface, region);
     let Ok(movable) = movable_off_features(&held, topology, &sharp) else { return Ok(None) };
     let Ok(vpatch) = Patch::new(mesh, topology, &held, &movable, PATCH_RINGS) else { return Ok(None) };
-    let in_band = band_filter(&vpatch, region);
+    let in_band = band_filter(&vpatch, region, &sharp);
     let models: Vec<Option<HighlightModel>> = lights
         .iter()
         .enumerate()
@@ -179,7 +179,8 @@ fn ogh_error(
     let topology = surface.topology();
     let rings = target_rings(mesh, topology, held);
     let tpatch = Patch::new(mesh, topology, held, movable, rings).ok()?;
-    let in_band = band_filter(&tpatch, region);
+    let sharp = crate::core::features::design_creases_of(surface, region);
+    let in_band = band_filter(&tpatch, region, &sharp);
     let mut rms = Rms::default();
     for (k, light) in lights.iter().enumerate() {
         if !with_runs.get(k).copied().unwrap_or(false) {
@@ -203,16 +204,37 @@ fn ogh_error(
 }
 
 /// A test for the nodes of `patch`'s lines that lie in the hidden band: on an edge (or at a vertex) whose
-/// ends are `1..=HIDDEN_RINGS` rings from `region` (full-mesh vertices) and trusted by the patch.
-fn band_filter<'a>(patch: &'a Patch, region: &Region) -> impl Fn(NodeSite) -> bool + 'a {
+/// ends are `1..=HIDDEN_RINGS` rings from `region` (full-mesh vertices) and trusted by the patch, counted
+/// without crossing a design crease (`sharp`, full-mesh vertices, [`design_creases_of`]) and off it.
+///
+/// Why off the creases: no candidate predicts across one (every fill keeps a crease fixed and is not
+/// asked to bend the surface there), and the region does not either; a band over a crease near the region
+/// scored the fills' failure to carry a design edge, not how they predict the region. On a fresh draw's
+/// shallow dent on a CAD face three rings from a crease, the free border's band crossed it: the baseline's
+/// fill validated at 0.059 spacings (against 0.0014 on the fixed border's band, inside the crease) and the
+/// region was refused the free fill that reproduces the face exactly.
+///
+/// [`design_creases_of`]: crate::core::features::design_creases_of
+fn band_filter<'a>(patch: &'a Patch, region: &Region, sharp: &[bool]) -> impl Fn(NodeSite) -> bool + 'a {
     let seeds: Vec<u32> = (0..patch.global_of_local.len() as u32)
         .filter(|&l| region.contains(patch.global_of_local[l as usize]))
         .collect();
-    let ring = rings_from(patch.surface.topology(), seeds, HIDDEN_RINGS + 1);
+    let crease: Vec<bool> = patch
+        .global_of_local
+        .iter()
+        .map(|&g| sharp.get(g as usize).copied().unwrap_or(false) && !region.contains(g))
+        .collect();
+    let ring = rings_from_blocked(patch.surface.topology(), seeds, HIDDEN_RINGS + 1, &crease);
     move |site| {
         let (a, b) = ends(patch, site);
         let (ra, rb) = (ring[a as usize], ring[b as usize]);
-        ra != 0 && rb != 0 && ra.min(rb) <= HIDDEN_RINGS && patch.trusted(a) && patch.trusted(b)
+        ra != 0
+            && rb != 0
+            && ra.min(rb) <= HIDDEN_RINGS
+            && !crease[a as usize]
+            && !crease[b as usize]
+            && patch.trusted(a)
+            && patch.trusted(b)
     }
 }
 
@@ -282,4 +304,53 @@ pub fn tail_of_baseline(
     let lines = surface_lines(patch, &predicted, lights, with);
     let fill = Candidate::Fill { margin, anisotropic };
     Ok(tail_change(patch, models, &lines, lights).map(|change| BaselineTail { change, error, fill, predicted, lines }))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::core::fairing::region::movable_vertices;
+    use crate::core::testing::shapes;
+
+    /// The band is counted from the region without crossing a design crease, and holds no edge on one:
+    /// on a roof whose ridge lies two rings past the region, no band node lies on the ridge or beyond it,
+    /// where the plain ring count (the band before session 33) reached over it.
+    #[test]
+    fn the_band_does_not_cross_a_crease_beside_the_region() {
+        let roof = |x: f64, _y: f64| 0.6 * (1.0 - x.abs());
+        let mesh = shapes::height_field(41, 41, (-1.0, 1.0), (-1.0, 1.0), 0.0, 1, roof).expect("mesh");
+        let surface = Surface::new(mesh);
+        let p = surface.mesh().positions();
+        // Every vertex with x ≥ 0.15 (the ridge, x = 0, is three columns of 0.05 away).
+        let inside: Vec<u32> = (0..p.len() as u32).filter(|&v| p[v as usize].x > 0.149).collect();
+        let region = Region::from_vertices(p.len(), &inside).expect("region");
+        let sharp = crate::core::features::design_creases_of(&surface, &region);
+        assert!(p.iter().zip(&sharp).all(|(q, &s)| s == (q.x.abs() < 1e-9)), "the ridge is the design crease");
+        let movable = movable_vertices(&region, surface.topology()).expect("movable");
+        let patch = Patch::new(surface.mesh(), surface.topology(), &region, &movable, PATCH_RINGS).expect("patch");
+        let in_band = band_filter(&patch, &region, &sharp);
+        let x_of = |l: u32| p[patch.global_of_local[l as usize] as usize].x;
+        let edges = patch.surface.topology().edges();
+        let banded: Vec<usize> = (0..edges.len()).filter(|&e| in_band(NodeSite::Edge(e as u32))).collect();
+        assert!(!banded.is_empty(), "the band holds edges");
+        for &e in &banded {
+            let [a, b] = edges[e];
+            assert!(
+                x_of(a) > 1e-9 && x_of(b) > 1e-9,
+                "band edge {e} at x = {}, {} reaches the ridge",
+                x_of(a),
+                x_of(b)
+            );
+            assert!(x_of(a).min(x_of(b)) >= 0.049, "band edge {e} lies more than two rings out");
+        }
+        // The plain ring count would have reached the ridge: the test's crease is within the band's reach.
+        let seeds: Vec<u32> = (0..patch.global_of_local.len() as u32)
+            .filter(|&l| region.contains(patch.global_of_local[l as usize]))
+            .collect();
+        let plain = crate::core::fairing::region::rings_from(patch.surface.topology(), seeds, HIDDEN_RINGS + 1);
+        assert!(
+            (0..plain.len() as u32).any(|l| plain[l as usize] <= HIDDEN_RINGS + 1 && x_of(l).abs() < 1e-9),
+            "the ridge lies within the band's reach"
+        );
+    }
 }
