@@ -508,29 +508,41 @@ fn lines_grazing_the_part_are_drawn_with_the_least_cut_off_that_fits() {
 /// 10000`, unseen by every rule; a shallow dent, the input 0.060 spacings from the truth) the free border's
 /// baseline fill validated at 0.176 spacings on its band, past the rings the free border moves, against a
 /// change of 0.436: it passed the worst case and ended at 8.7 times the input's deviation (CGAL's fair the
-/// same). The same fill predicts the band next to the region, the fixed rings' band, to 0.402; both bands
-/// are clean data it predicts, and with the larger error its result cannot be shown to improve the region
-/// (`TargetChoice::surely_improves_with`). The fixed rings' run leaves the region as it is too, so the free
-/// border does.
+/// same). The same fill predicts the band next to the region, the fixed rings' band, to 0.402; with the
+/// larger error its result cannot be shown to improve the region (`TargetChoice::surely_improves_with`,
+/// whose unit test keeps these figures), and from session 27 to 32 that refused it. Since session 33 the
+/// free border's own band is counted without crossing the design crease beside the region: the nodes on
+/// the thin strip past the crease, which every fill predicted almost exactly (it is held between the
+/// crease and the kept rings), no longer dilute the error, the baseline's fill validates at 1.43 against
+/// the same change, and the free border's own run leaves the region as it is. Either way the region is
+/// left as it is.
 #[test]
 fn free_border_result_must_hold_on_the_band_next_to_the_region() {
     let Some(dir) = mesh_dir() else { return };
     let case = kept_case(&dir, "fandisk-shallow-free-border-near-band");
     let out = fair_with_free_border(&case);
-    let refusal = out.report.free_border_refused.as_ref().expect("the free border's result was refused");
-    let free = refusal.choice.as_ref().expect("the free border validated a source");
-    let next = refusal.next_band_error.expect("refused by the nearer band");
-    assert!(!free.do_no_harm && free.surely_improves(), "{free:?}");
-    assert!(next > free.expected_error() && !free.surely_improves_with(next), "{next} {free:?}");
     assert!(out.report.left_as_is(), "{:?}", out.report.target_choice);
     assert_eq!(out.report.params.border, Border::Free);
+    match out.report.free_border_refused.as_ref() {
+        // Refused by the nearer band: the free border's result was kept by its worst case alone.
+        Some(refusal) => {
+            let free = refusal.choice.as_ref().expect("the free border validated a source");
+            let next = refusal.next_band_error.expect("refused by the nearer band");
+            assert!(!free.surely_improves_with(next), "{next} {free:?}");
+        }
+        // Left as it is by its own band.
+        None => {
+            let choice = out.report.target_choice.as_ref().expect("validated");
+            assert!(choice.do_no_harm, "{choice:?}");
+            assert!(choice.validation_error > 0.402, "the band off the crease: {choice:?}");
+        }
+    }
     let ratio = ratio_to_input(&out.positions, &case);
     assert!(ratio <= 1.0 + 1e-9, "{ratio}");
-    // The app's preview says so before Fair: the fixed rings' choice, which leaves the region as it is.
+    // The app's preview says so before Fair: a choice that leaves the region as it is.
     #[cfg(feature = "app")]
     {
         let preview = free_border_preview(&case);
-        assert!(preview.next_band_error.is_some_and(|e| (e - next).abs() < 1e-12), "{:?}", preview.next_band_error);
         assert!(!preview.fixed_border_fallback);
         assert!(preview.choice.is_some_and(|c| c.do_no_harm));
     }
@@ -612,7 +624,10 @@ fn a_fill_that_draws_lines_the_region_lacks_leaves_a_shallow_dent_as_it_is() {
 /// whose indices the known lines there have only beyond the validation patch; counted at the patch's
 /// border it validated at 0.40, the default followed it, and the result ended at 6.43 of the input's
 /// deviation. Found where they run on the rest of the mesh, those nodes put it at 1.96: the baseline's fill
-/// validates best, its change does not pass √2 times its error, and the region is left as it is.
+/// validated best, its change did not pass √2 times its error, and the region was left as it is. Since
+/// session 33 the band stops at the crease: those nodes lay past it, the baseline's fill and the 4-ring
+/// fill validate at 0.30 and 0.31, the tail test strikes the baseline, and the 4-ring fill's change (0.79)
+/// does not pass the worst case against its error: the region is still left as it is.
 #[test]
 fn a_band_node_without_its_line_in_the_patch_is_measured_where_that_line_runs() {
     let Some(dir) = mesh_dir() else { return };
@@ -620,9 +635,9 @@ fn a_band_node_without_its_line_in_the_patch_is_measured_where_that_line_runs() 
     let out = fair_with_defaults(&case);
     let choice = out.report.target_choice.as_ref().expect("validated");
     let four_ring = Candidate::Fill { margin: 4, anisotropic: false };
-    let error = choice.candidates.iter().find(|c| c.candidate == four_ring).and_then(|c| c.validation_error);
-    assert!(error.is_some_and(|e| e > 1.0), "the 4-ring fill validates at {error:?}");
-    assert_ne!(choice.chosen, four_ring);
+    // The 4-ring fill is never followed here: not chosen, or chosen and shown not to improve the region.
+    assert!(choice.chosen != four_ring || choice.do_no_harm, "{choice:?}");
+    assert!(out.report.left_as_is(), "{choice:?}");
     let ratio = ratio_to_input(&out.positions, &case);
     assert!(ratio <= 1.0 + 1e-9, "{ratio}");
     check("flange-crease-beyond", &case);
