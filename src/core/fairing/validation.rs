@@ -56,7 +56,6 @@ pub fn validate(
     let sharp = crate::core::features::design_creases_of(surface, region);
     let Ok(movable) = movable_off_features(&held, topology, &sharp) else { return Ok(None) };
     let Ok(vpatch) = Patch::new(mesh, topology, &held, &movable, PATCH_RINGS) else { return Ok(None) };
-    let in_band = band_filter(&vpatch, region, &sharp);
     let models: Vec<Option<HighlightModel>> = lights
         .iter()
         .enumerate()
@@ -65,7 +64,20 @@ pub fn validate(
             _ => None,
         })
         .collect();
-    let band_nodes: usize = models.iter().flatten().map(|m| m.nodes.iter().filter(|n| in_band(n.site)).count()).sum();
+    let count = |in_band: &dyn Fn(NodeSite) -> bool| -> usize {
+        models.iter().flatten().map(|m| m.nodes.iter().filter(|n| in_band(n.site)).count()).sum()
+    };
+    // The band stops at the design creases beside the region; where they leave it no line (a region
+    // closed in by creases: on a real anchor part's narrow face the band held none), it is counted over
+    // them, as before session 33, rather than leaving the region without a validation.
+    let mut band_sharp = sharp.clone();
+    let mut in_band = band_filter(&vpatch, region, &band_sharp);
+    let mut band_nodes = count(&in_band);
+    if band_nodes == 0 && band_sharp.iter().any(|&s| s) {
+        band_sharp.clear();
+        in_band = band_filter(&vpatch, region, &band_sharp);
+        band_nodes = count(&in_band);
+    }
     if band_nodes == 0 {
         return Ok(None);
     }
@@ -121,7 +133,7 @@ pub fn validate(
                 band_error(&target_lines(&vpatch, &known_models, &fields, lights))
             });
             // The OGH curves, built exactly as the fairing builds them, for the held region.
-            let ogh = ogh_error(surface, &held, &movable, region, lights, with_runs, mean_edge_length);
+            let ogh = ogh_error(surface, &held, &movable, region, &band_sharp, lights, with_runs, mean_edge_length);
             (field, ogh)
         },
     );
@@ -165,12 +177,15 @@ fn score(candidate: Candidate, error: Option<(f64, usize)>, total: usize) -> Can
 }
 
 /// RMS distance, in spacings, from the band nodes of every run through `held` to the run's OGH curve, built
-/// as the fairing builds it; `None` where no curve could be built.
+/// as the fairing builds it, on the band counted with the creases `band_sharp` ([`band_filter`]); `None`
+/// where no curve could be built.
+#[allow(clippy::too_many_arguments)]
 fn ogh_error(
     surface: &Surface,
     held: &Region,
     movable: &[u32],
     region: &Region,
+    band_sharp: &[bool],
     lights: &[LightArray],
     with_runs: &[bool],
     step: f64,
@@ -179,8 +194,7 @@ fn ogh_error(
     let topology = surface.topology();
     let rings = target_rings(mesh, topology, held);
     let tpatch = Patch::new(mesh, topology, held, movable, rings).ok()?;
-    let sharp = crate::core::features::design_creases_of(surface, region);
-    let in_band = band_filter(&tpatch, region, &sharp);
+    let in_band = band_filter(&tpatch, region, band_sharp);
     let mut rms = Rms::default();
     for (k, light) in lights.iter().enumerate() {
         if !with_runs.get(k).copied().unwrap_or(false) {
@@ -212,18 +226,19 @@ fn ogh_error(
 /// scored the fills' failure to carry a design edge, not how they predict the region. On a fresh draw's
 /// shallow dent on a CAD face three rings from a crease, the free border's band crossed it: the baseline's
 /// fill validated at 0.059 spacings (against 0.0014 on the fixed border's band, inside the crease) and the
-/// region was refused the free fill that reproduces the face exactly.
+/// region was refused the free fill that reproduces the face exactly. The ring count does not leave the
+/// crease's vertices inside the region either: a free border's working region ends on a crease two rings
+/// past the lasso, and counted from there its band lay wholly on the other face (another draw's fandisk
+/// face, refused CGAL's exact fill at 0.073). A region the crease runs through still has its band on
+/// both sides, counted from its other vertices.
 ///
 /// [`design_creases_of`]: crate::core::features::design_creases_of
 fn band_filter<'a>(patch: &'a Patch, region: &Region, sharp: &[bool]) -> impl Fn(NodeSite) -> bool + 'a {
     let seeds: Vec<u32> = (0..patch.global_of_local.len() as u32)
         .filter(|&l| region.contains(patch.global_of_local[l as usize]))
         .collect();
-    let crease: Vec<bool> = patch
-        .global_of_local
-        .iter()
-        .map(|&g| sharp.get(g as usize).copied().unwrap_or(false) && !region.contains(g))
-        .collect();
+    let crease: Vec<bool> =
+        patch.global_of_local.iter().map(|&g| sharp.get(g as usize).copied().unwrap_or(false)).collect();
     let ring = rings_from_blocked(patch.surface.topology(), seeds, HIDDEN_RINGS + 1, &crease);
     move |site| {
         let (a, b) = ends(patch, site);
@@ -352,5 +367,28 @@ mod tests {
             (0..plain.len() as u32).any(|l| plain[l as usize] <= HIDDEN_RINGS + 1 && x_of(l).abs() < 1e-9),
             "the ridge lies within the band's reach"
         );
+        // A region that ends on the ridge, as a free border's working region can (the ridge runs on past
+        // it): its band stays on its own face.
+        let on_ridge: Vec<u32> =
+            (0..p.len() as u32).filter(|&v| p[v as usize].x > -1e-9 && p[v as usize].y.abs() < 0.5).collect();
+        let region = Region::from_vertices(p.len(), &on_ridge).expect("region");
+        let sharp = crate::core::features::design_creases_of(&surface, &region);
+        assert!(p.iter().zip(&sharp).all(|(q, &s)| s == (q.x.abs() < 1e-9)), "the ridge is the design crease");
+        let movable = movable_vertices(&region, surface.topology()).expect("movable");
+        let patch = Patch::new(surface.mesh(), surface.topology(), &region, &movable, PATCH_RINGS).expect("patch");
+        let in_band = band_filter(&patch, &region, &sharp);
+        let x_of = |l: u32| p[patch.global_of_local[l as usize] as usize].x;
+        let edges = patch.surface.topology().edges();
+        let banded: Vec<usize> = (0..edges.len()).filter(|&e| in_band(NodeSite::Edge(e as u32))).collect();
+        assert!(!banded.is_empty(), "the band holds edges");
+        for &e in &banded {
+            let [a, b] = edges[e];
+            assert!(
+                x_of(a) > 1e-9 && x_of(b) > 1e-9,
+                "band edge {e} at x = {}, {} is on the other face",
+                x_of(a),
+                x_of(b)
+            );
+        }
     }
 }
