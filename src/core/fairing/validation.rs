@@ -327,9 +327,35 @@ mod tests {
     use crate::core::fairing::region::movable_vertices;
     use crate::core::testing::shapes;
 
+    /// The x coordinates of the ends of every band edge of `inside` (vertex ids of `surface`), with the
+    /// crease check that the roof's ridge (x = 0) is the design crease; and whether the plain ring count
+    /// (the band before session 33) reaches the ridge.
+    fn band_edges(surface: &Surface, inside: &[u32]) -> (Vec<(f64, f64)>, bool) {
+        let p = surface.mesh().positions();
+        let region = Region::from_vertices(p.len(), inside).expect("region");
+        let sharp = crate::core::features::design_creases_of(surface, &region);
+        assert!(p.iter().zip(&sharp).all(|(q, &s)| s == (q.x.abs() < 1e-9)), "the ridge is the design crease");
+        let movable = movable_vertices(&region, surface.topology()).expect("movable");
+        let patch = Patch::new(surface.mesh(), surface.topology(), &region, &movable, PATCH_RINGS).expect("patch");
+        let in_band = band_filter(&patch, &region, &sharp);
+        let x_of = |l: u32| p[patch.global_of_local[l as usize] as usize].x;
+        let edges = patch.surface.topology().edges();
+        let banded: Vec<(f64, f64)> = (0..edges.len())
+            .filter(|&e| in_band(NodeSite::Edge(e as u32)))
+            .map(|e| (x_of(edges[e][0]), x_of(edges[e][1])))
+            .collect();
+        let seeds: Vec<u32> = (0..patch.global_of_local.len() as u32)
+            .filter(|&l| region.contains(patch.global_of_local[l as usize]))
+            .collect();
+        let plain = crate::core::fairing::region::rings_from(patch.surface.topology(), seeds, HIDDEN_RINGS + 1);
+        let reaches = (0..plain.len() as u32).any(|l| plain[l as usize] <= HIDDEN_RINGS + 1 && x_of(l).abs() < 1e-9);
+        (banded, reaches)
+    }
+
     /// The band is counted from the region without crossing a design crease, and holds no edge on one:
     /// on a roof whose ridge lies two rings past the region, no band node lies on the ridge or beyond it,
-    /// where the plain ring count (the band before session 33) reached over it.
+    /// where the plain ring count (the band before session 33) reached over it; and a region that ends on
+    /// the ridge, as a free border's working region can, keeps its band on its own face.
     #[test]
     fn the_band_does_not_cross_a_crease_beside_the_region() {
         let roof = |x: f64, _y: f64| 0.6 * (1.0 - x.abs());
@@ -337,58 +363,21 @@ mod tests {
         let surface = Surface::new(mesh);
         let p = surface.mesh().positions();
         // Every vertex with x ≥ 0.15 (the ridge, x = 0, is three columns of 0.05 away).
-        let inside: Vec<u32> = (0..p.len() as u32).filter(|&v| p[v as usize].x > 0.149).collect();
-        let region = Region::from_vertices(p.len(), &inside).expect("region");
-        let sharp = crate::core::features::design_creases_of(&surface, &region);
-        assert!(p.iter().zip(&sharp).all(|(q, &s)| s == (q.x.abs() < 1e-9)), "the ridge is the design crease");
-        let movable = movable_vertices(&region, surface.topology()).expect("movable");
-        let patch = Patch::new(surface.mesh(), surface.topology(), &region, &movable, PATCH_RINGS).expect("patch");
-        let in_band = band_filter(&patch, &region, &sharp);
-        let x_of = |l: u32| p[patch.global_of_local[l as usize] as usize].x;
-        let edges = patch.surface.topology().edges();
-        let banded: Vec<usize> = (0..edges.len()).filter(|&e| in_band(NodeSite::Edge(e as u32))).collect();
+        let beside: Vec<u32> = (0..p.len() as u32).filter(|&v| p[v as usize].x > 0.149).collect();
+        let (banded, reaches) = band_edges(&surface, &beside);
+        assert!(reaches, "the ridge lies within the band's reach");
         assert!(!banded.is_empty(), "the band holds edges");
-        for &e in &banded {
-            let [a, b] = edges[e];
-            assert!(
-                x_of(a) > 1e-9 && x_of(b) > 1e-9,
-                "band edge {e} at x = {}, {} reaches the ridge",
-                x_of(a),
-                x_of(b)
-            );
-            assert!(x_of(a).min(x_of(b)) >= 0.049, "band edge {e} lies more than two rings out");
+        for &(a, b) in &banded {
+            assert!(a > 1e-9 && b > 1e-9, "a band edge at x = {a}, {b} reaches the ridge");
+            assert!(a.min(b) >= 0.049, "a band edge at x = {a}, {b} lies more than two rings out");
         }
-        // The plain ring count would have reached the ridge: the test's crease is within the band's reach.
-        let seeds: Vec<u32> = (0..patch.global_of_local.len() as u32)
-            .filter(|&l| region.contains(patch.global_of_local[l as usize]))
-            .collect();
-        let plain = crate::core::fairing::region::rings_from(patch.surface.topology(), seeds, HIDDEN_RINGS + 1);
-        assert!(
-            (0..plain.len() as u32).any(|l| plain[l as usize] <= HIDDEN_RINGS + 1 && x_of(l).abs() < 1e-9),
-            "the ridge lies within the band's reach"
-        );
-        // A region that ends on the ridge, as a free border's working region can (the ridge runs on past
-        // it): its band stays on its own face.
+        // Ending on the ridge, which runs on past the region.
         let on_ridge: Vec<u32> =
             (0..p.len() as u32).filter(|&v| p[v as usize].x > -1e-9 && p[v as usize].y.abs() < 0.5).collect();
-        let region = Region::from_vertices(p.len(), &on_ridge).expect("region");
-        let sharp = crate::core::features::design_creases_of(&surface, &region);
-        assert!(p.iter().zip(&sharp).all(|(q, &s)| s == (q.x.abs() < 1e-9)), "the ridge is the design crease");
-        let movable = movable_vertices(&region, surface.topology()).expect("movable");
-        let patch = Patch::new(surface.mesh(), surface.topology(), &region, &movable, PATCH_RINGS).expect("patch");
-        let in_band = band_filter(&patch, &region, &sharp);
-        let x_of = |l: u32| p[patch.global_of_local[l as usize] as usize].x;
-        let edges = patch.surface.topology().edges();
-        let banded: Vec<usize> = (0..edges.len()).filter(|&e| in_band(NodeSite::Edge(e as u32))).collect();
+        let (banded, _) = band_edges(&surface, &on_ridge);
         assert!(!banded.is_empty(), "the band holds edges");
-        for &e in &banded {
-            let [a, b] = edges[e];
-            assert!(
-                x_of(a) > 1e-9 && x_of(b) > 1e-9,
-                "band edge {e} at x = {}, {} is on the other face",
-                x_of(a),
-                x_of(b)
-            );
+        for &(a, b) in &banded {
+            assert!(a > 1e-9 && b > 1e-9, "a band edge at x = {a}, {b} is on the other face");
         }
     }
 }
