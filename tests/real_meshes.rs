@@ -698,6 +698,29 @@ fn a_region_the_band_misjudges_is_faired_where_holes_like_it_vouch_for_the_basel
     check("shark-hole-probes", &case);
 }
 
+/// Regression (session 34): on fresh 19000's bullet-scratch (kept in
+/// `tests/regressions/bullet-scratch-grazing-band.json`) the validation band crosses grazing bunches,
+/// edges carrying more than 10,000 lines, whose nodes no measure counts
+/// (`line_distance::MAX_MEASURED_NODES_PER_EDGE`). The band's total counted them all the same, so no
+/// candidate reached half of it, and the region was left as it is, unvalidated, although the scratch had
+/// folded a face. The total now counts what the measures count: the baseline's fill validates, and the
+/// fold is undone.
+#[test]
+fn a_grazing_bunch_in_the_band_does_not_leave_the_region_unvalidated() {
+    let Some(dir) = mesh_dir() else { return };
+    let case = kept_case(&dir, "bullet-scratch-grazing-band");
+    let out = fair_with_defaults(&case);
+    assert!(!out.report.unvalidated, "left unvalidated");
+    let choice = out.report.target_choice.as_ref().expect("validated");
+    let best = choice.candidates.iter().map(|c| c.samples).max().unwrap_or(0);
+    assert!(2 * best >= choice.band_nodes, "{} band nodes, {best} at most predicted", choice.band_nodes);
+    assert!(choice.validation_error.is_finite() && !choice.do_no_harm, "{choice:?}");
+    assert!(out.positions != case.dented.positions(), "left as it is");
+    let ratio = ratio_to_input(&out.positions, &case);
+    assert!(ratio < 1.0, "{ratio}");
+    check("bullet-scratch-grazing-band", &case);
+}
+
 /// Regression (session 30): on fresh 15000's wigley-side (a check-half kind; kept in
 /// `tests/regressions/wigley-side-probes-boundary.json`) the region reaches the hull's upper edge. Only
 /// two holes like it fitted off the boundary, they measured the baseline's fill at 0.13 spacings where the

@@ -14,7 +14,7 @@ use super::fill_memo::FillMemo;
 use super::line_change::{beyond_of, distance_to_polyline, sample_curve, surface_lines, tail_change, target_lines};
 #[cfg(doc)]
 use super::line_distance::Beyond;
-use super::line_distance::{add_distances, add_judged_distances, LinesByIndex, MeshLines, Rms};
+use super::line_distance::{add_distances, add_judged_distances, is_measured, LinesByIndex, MeshLines, Rms};
 use super::patch::{target_rings, Patch, PATCH_RINGS};
 use super::predict::{band_anisotropy, grow_rings_for, predicted_positions};
 use super::region::{distance_to_outside, movable_off_features, rings_from_blocked, Region};
@@ -64,8 +64,16 @@ pub fn validate(
             _ => None,
         })
         .collect();
+    // The band's nodes that a measure counts ([`is_measured`]): a grazing bunch's nodes are in no measure,
+    // so they are not in the total the candidates' coverage is judged against either (on a fresh draw's
+    // propeller face, one bunch of 30,840 nodes per edge made 80,000 of the band's 105,000 nodes, and every
+    // candidate then failed the coverage).
     let count = |in_band: &dyn Fn(NodeSite) -> bool| -> usize {
-        models.iter().flatten().map(|m| m.nodes.iter().filter(|n| in_band(n.site)).count()).sum()
+        models
+            .iter()
+            .flatten()
+            .map(|m| m.nodes.iter().enumerate().filter(|&(k, n)| in_band(n.site) && is_measured(m, k)).count())
+            .sum()
     };
     // The band stops at the design creases beside the region; where they leave it no line (a region
     // closed in by creases: on a real anchor part's narrow face the band held none), it is counted over
