@@ -721,6 +721,42 @@ fn a_grazing_bunch_in_the_band_does_not_leave_the_region_unvalidated() {
     check("bullet-scratch-grazing-band", &case);
 }
 
+/// Regression (session 34): on fresh 20000's blade-face (kept in
+/// `tests/regressions/blade-face-fold-nothing-comparable.json`) a deep dent on the thin blade folds six
+/// faces, and no candidate's lines can be compared with the region's. A folded input is not left as it is
+/// for that alone, but the result guard then kept the baseline's fill without asking what undoing the fold
+/// cost: it turned 100 faces against the input and ended at 2.8 of it. A surface kept for a fold alone
+/// must leave fewer faces wrong than the input has folded, whichever way it got there.
+#[test]
+fn a_fold_kept_with_nothing_comparable_must_mend_more_than_it_turns() {
+    let Some(dir) = mesh_dir() else { return };
+    let case = kept_case(&dir, "blade-face-fold-nothing-comparable");
+    let out = fair_with_defaults(&case);
+    let choice = out.report.target_choice.as_ref().expect("validated");
+    assert!(choice.nothing_comparable(), "{:?}", choice.uncomparable);
+    assert!(out.report.folded_input_faces > 0, "the input is folded");
+    let wrong = choice.unfold_refused.expect("the fold's price was asked");
+    assert!(wrong >= out.report.folded_input_faces && choice.do_no_harm, "{wrong}");
+    assert_eq!(out.report.reversed_faces, 0);
+    assert!(out.positions == case.dented.positions(), "the region was not left as it is");
+    check("blade-face-fold-nothing-comparable", &case);
+}
+
+/// Regression (session 34): on fresh 20000's anchor-thin-triangles (kept in
+/// `tests/regressions/anchor-thin-triangles-band.json`) the validation band, stopped at the design
+/// creases (session 33), held a single node of one line for the free border and none for the fixed
+/// rings: an RMS across lines on one line. A band the creases leave fewer than two lines is counted over
+/// them.
+#[test]
+fn a_band_the_creases_leave_one_line_is_counted_over_them() {
+    let Some(dir) = mesh_dir() else { return };
+    let case = kept_case(&dir, "anchor-thin-triangles-band");
+    for out in [fair_with_defaults(&case), fair_with_free_border(&case)] {
+        let choice = out.report.target_choice.as_ref().expect("validated");
+        assert!(choice.band_nodes > 100, "{} band nodes", choice.band_nodes);
+    }
+}
+
 /// Regression (session 30): on fresh 15000's wigley-side (a check-half kind; kept in
 /// `tests/regressions/wigley-side-probes-boundary.json`) the region reaches the hull's upper edge. Only
 /// two holes like it fitted off the boundary, they measured the baseline's fill at 0.13 spacings where the

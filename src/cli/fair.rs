@@ -284,7 +284,14 @@ pub fn run(args: FairArgs) -> Result<(), CliError> {
                 100.0 * coverage
             );
         }
-        if choice.do_no_harm && choice.nothing_comparable() {
+        if let (true, true, Some(wrong)) = (choice.do_no_harm, choice.nothing_comparable(), choice.unfold_refused) {
+            eprintln!(
+                "sheen: warning: the input has {} folded faces in the region, but no target source draws lines the \
+                 region's can be compared with, and undoing the fold with the baseline's fill would leave {wrong} \
+                 faces folded or turned against the input: the region was left as it is; try a larger region",
+                outcome.report.folded_input_faces
+            );
+        } else if choice.do_no_harm && choice.nothing_comparable() {
             eprintln!(
                 "sheen: warning: no target source draws lines the region's can be compared with: the region was \
                  left as it is; try --method bilaplacian or a larger region"

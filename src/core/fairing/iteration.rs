@@ -554,8 +554,29 @@ fn result_guard(
     if choice.do_no_harm {
         return Ok(result);
     }
-    let Some(change) = choice.change else { return Ok(result) };
     let patch = &prepared.patch;
+    let input_folds = report.folded_input_faces;
+    let moving = patch.moving_triangles();
+    let Some(change) = choice.change else {
+        // No source's lines could be compared with the region's (the resolution leaves such a region as it
+        // is unless the input is folded there): the result is kept for the fold alone, so it must mend more
+        // faces than it leaves wrong, as below. On a fresh draw's thin blade (six folded faces) the
+        // baseline's fill kept this way turned 100 faces against the input and ended at 2.8 of it.
+        if folded {
+            if choice.baseline_struck_by_tail() {
+                choice.fold_needs_larger_region = true;
+            } else {
+                let wrong = faces_left_wrong(patch, &result, &moving);
+                if wrong < input_folds {
+                    return Ok(result);
+                }
+                choice.unfold_refused = Some(wrong);
+            }
+            choice.do_no_harm = true;
+            return Ok(patch.surface.mesh().positions().to_vec());
+        }
+        return Ok(result);
+    };
     // The present lines the choice measured its change on (drawn again only if it kept none).
     let present = prepared.present_lines_for(lights);
     let models: &[HighlightModel] = &present;
@@ -611,8 +632,6 @@ fn result_guard(
     // Where the defect reaches the fixed rings, no surface they allow is kept for a fold alone: the
     // baseline's fill carries the defect's tail into the region, and a result that missed its source
     // cannot be shown to do better (on the real shark-face case it ended at 1.93 of the input).
-    let input_folds = report.folded_input_faces;
-    let moving = patch.moving_triangles();
     let mut unfold_cost = None;
     let mut fold_left = false;
     let mut unfolds = |positions: &[DVec3]| {
@@ -623,8 +642,7 @@ fn result_guard(
             fold_left = true;
             return false;
         }
-        let (_, turned) = orientation_against_input(patch, positions);
-        let wrong = turned + folded_in(patch, positions, &moving);
+        let wrong = faces_left_wrong(patch, positions, &moving);
         unfold_cost = Some(unfold_cost.map_or(wrong, |c: usize| c.min(wrong)));
         wrong < input_folds
     };
@@ -658,6 +676,13 @@ pub(super) fn baseline_positions(patch: &Patch, cancel: &AtomicBool) -> Result<V
         return Ok(plain);
     }
     bilaplacian::solve_unfolding(patch, cancel)
+}
+
+/// How many faces `positions` leave wrong: turned against the input's orientation, or folded among the
+/// patch's `moving` triangles. A surface kept for undoing a fold must leave fewer than the input has folded.
+fn faces_left_wrong(patch: &Patch, positions: &[DVec3], moving: &[usize]) -> usize {
+    let (_, turned) = orientation_against_input(patch, positions);
+    turned + folded_in(patch, positions, moving)
 }
 
 /// How many of `triangles` (of the patch) are folded with the patch's vertices at `positions`, by the test

@@ -75,13 +75,32 @@ pub fn validate(
             .map(|m| m.nodes.iter().enumerate().filter(|&(k, n)| in_band(n.site) && is_measured(m, k)).count())
             .sum()
     };
-    // The band stops at the design creases beside the region; where they leave it no line (a region
-    // closed in by creases: on a real anchor part's narrow face the band held none), it is counted over
-    // them, as before session 33, rather than leaving the region without a validation.
+    // The lines (array and index) with a node the measures count in the band.
+    let lines_in = |in_band: &dyn Fn(NodeSite) -> bool| -> usize {
+        let mut lines: Vec<(usize, i64)> = models
+            .iter()
+            .enumerate()
+            .filter_map(|(k, m)| m.as_ref().map(|m| (k, m)))
+            .flat_map(|(k, m)| {
+                m.nodes
+                    .iter()
+                    .enumerate()
+                    .filter(|&(i, n)| in_band(n.site) && is_measured(m, i))
+                    .map(move |(_, n)| (k, n.m))
+            })
+            .collect();
+        lines.sort_unstable();
+        lines.dedup();
+        lines.len()
+    };
+    // The band stops at the design creases beside the region; where they leave it fewer than two lines (a
+    // region closed in by creases: on a real anchor part's narrow faces the band held none, or one line's
+    // single node), it is counted over them, as before session 33, rather than leaving the region without
+    // a validation or resting it on one line: the band's error is an RMS across lines.
     let mut band_sharp = sharp.clone();
     let mut in_band = band_filter(&vpatch, region, &band_sharp);
     let mut band_nodes = count(&in_band);
-    if band_nodes == 0 && band_sharp.iter().any(|&s| s) {
+    if band_sharp.iter().any(|&s| s) && lines_in(&in_band) < 2 {
         band_sharp.clear();
         in_band = band_filter(&vpatch, region, &band_sharp);
         band_nodes = count(&in_band);
