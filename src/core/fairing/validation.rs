@@ -64,19 +64,11 @@ pub fn validate(
             _ => None,
         })
         .collect();
-    // The band's nodes that a measure counts ([`is_measured`]): a grazing bunch's nodes are in no measure,
-    // so they are not in the total the candidates' coverage is judged against either (on a fresh draw's
-    // propeller face, one bunch of 30,840 nodes per edge made 80,000 of the band's 105,000 nodes, and every
-    // candidate then failed the coverage).
-    let count = |in_band: &dyn Fn(NodeSite) -> bool| -> usize {
-        models
-            .iter()
-            .flatten()
-            .map(|m| m.nodes.iter().enumerate().filter(|&(k, n)| in_band(n.site) && is_measured(m, k)).count())
-            .sum()
-    };
-    // The lines (array and index) with a node the measures count in the band.
-    let lines_in = |in_band: &dyn Fn(NodeSite) -> bool| -> usize {
+    // The band's nodes that a measure counts ([`is_measured`]), and the lines (array and index) they lie on:
+    // a grazing bunch's nodes are in no measure, so they are not in the total the candidates' coverage is
+    // judged against either (on a fresh draw's propeller face, one bunch of 30,840 nodes per edge made
+    // 80,000 of the band's 105,000 nodes, and every candidate then failed the coverage).
+    let measured_in = |in_band: &dyn Fn(NodeSite) -> bool| -> (usize, usize) {
         let mut lines: Vec<(usize, i64)> = models
             .iter()
             .enumerate()
@@ -89,9 +81,10 @@ pub fn validate(
                     .map(move |(_, n)| (k, n.m))
             })
             .collect();
+        let nodes = lines.len();
         lines.sort_unstable();
         lines.dedup();
-        lines.len()
+        (nodes, lines.len())
     };
     // The band stops at the design creases beside the region; where they leave it fewer than two lines (a
     // region closed in by creases: on a real anchor part's narrow faces the band held none, or one line's
@@ -99,11 +92,11 @@ pub fn validate(
     // a validation or resting it on one line: the band's error is an RMS across lines.
     let mut band_sharp = sharp.clone();
     let mut in_band = band_filter(&vpatch, region, &band_sharp);
-    let mut band_nodes = count(&in_band);
-    if band_sharp.iter().any(|&s| s) && lines_in(&in_band) < 2 {
+    let (mut band_nodes, band_lines) = measured_in(&in_band);
+    if band_sharp.iter().any(|&s| s) && band_lines < 2 {
         band_sharp.clear();
         in_band = band_filter(&vpatch, region, &band_sharp);
-        band_nodes = count(&in_band);
+        band_nodes = measured_in(&in_band).0;
     }
     if band_nodes == 0 {
         return Ok(None);
