@@ -557,25 +557,40 @@ fn result_guard(
     let patch = &prepared.patch;
     let input_folds = report.folded_input_faces;
     let moving = patch.moving_triangles();
+    let tail_struck = choice.baseline_struck_by_tail();
+    // With a folded input the region is not left as it is, even where the lines cannot show that a
+    // candidate improves it, unless undoing the fold costs more than it mends: a candidate kept for the
+    // fold alone must leave fewer faces wrong (folded, or turned against the input) than the input has
+    // folded.
+    // Where the defect reaches the fixed rings, no surface they allow is kept for a fold alone: the
+    // baseline's fill carries the defect's tail into the region, and a result that missed its source
+    // cannot be shown to do better (on the real shark-face case it ended at 1.93 of the input).
+    let mut unfold_cost = None;
+    let mut fold_left = false;
+    let mut unfolds = |positions: &[DVec3]| {
+        if !folded {
+            return false;
+        }
+        if tail_struck {
+            fold_left = true;
+            return false;
+        }
+        let wrong = faces_left_wrong(patch, positions, &moving);
+        unfold_cost = Some(unfold_cost.map_or(wrong, |c: usize| c.min(wrong)));
+        wrong < input_folds
+    };
     let Some(change) = choice.change else {
         // No source's lines could be compared with the region's (the resolution leaves such a region as it
-        // is unless the input is folded there): the result is kept for the fold alone, so it must mend more
-        // faces than it leaves wrong, as below. On a fresh draw's thin blade (six folded faces) the
-        // baseline's fill kept this way turned 100 faces against the input and ended at 2.8 of it.
-        if folded {
-            if choice.baseline_struck_by_tail() {
-                choice.fold_needs_larger_region = true;
-            } else {
-                let wrong = faces_left_wrong(patch, &result, &moving);
-                if wrong < input_folds {
-                    return Ok(result);
-                }
-                choice.unfold_refused = Some(wrong);
-            }
-            choice.do_no_harm = true;
-            return Ok(patch.surface.mesh().positions().to_vec());
+        // is unless the input is folded there): the result is kept for the fold alone, at the fold's price.
+        // On a fresh draw's thin blade (six folded faces) the baseline's fill kept this way without it
+        // turned 100 faces against the input and ended at 2.8 of it.
+        if !folded || unfolds(&result) {
+            return Ok(result);
         }
-        return Ok(result);
+        choice.unfold_refused = unfold_cost;
+        choice.fold_needs_larger_region = fold_left;
+        choice.do_no_harm = true;
+        return Ok(patch.surface.mesh().positions().to_vec());
     };
     // The present lines the choice measured its change on (drawn again only if it kept none).
     let present = prepared.present_lines_for(lights);
@@ -612,8 +627,7 @@ fn result_guard(
     // one that lands closest to it, whichever of the two that is (a free border can leave the highlight
     // iterations short of a source that the plain fill of the region meets).
     // Where the defect reaches the fixed rings the baseline's fill rests on, it is no fallback, and no
-    // surface they allow is kept for a fold alone (below).
-    let tail_struck = choice.baseline_struck_by_tail();
+    // surface they allow is kept for a fold alone (above).
     let mut baseline = None;
     if report.params.target_source != TargetSource::Baseline && !tail_struck {
         let positions = baseline_positions(patch, cancel)?;
@@ -625,27 +639,6 @@ fn result_guard(
     let result_comparable = comparable(coverage);
     let passes = |d: Option<f64>| d.is_some_and(|d| choice::shown_to_improve(change, error, d));
     let closer = |b: Option<f64>| b.is_some_and(|b| !result_comparable || distance.is_none_or(|d| b < d));
-    // With a folded input the region is not left as it is, even where the lines cannot show that a
-    // candidate improves it, unless undoing the fold costs more than it mends: a candidate kept for the
-    // fold alone must leave fewer faces wrong (folded, or turned against the input) than the input has
-    // folded.
-    // Where the defect reaches the fixed rings, no surface they allow is kept for a fold alone: the
-    // baseline's fill carries the defect's tail into the region, and a result that missed its source
-    // cannot be shown to do better (on the real shark-face case it ended at 1.93 of the input).
-    let mut unfold_cost = None;
-    let mut fold_left = false;
-    let mut unfolds = |positions: &[DVec3]| {
-        if !folded {
-            return false;
-        }
-        if tail_struck {
-            fold_left = true;
-            return false;
-        }
-        let wrong = faces_left_wrong(patch, positions, &moving);
-        unfold_cost = Some(unfold_cost.map_or(wrong, |c: usize| c.min(wrong)));
-        wrong < input_folds
-    };
     match baseline {
         Some((positions, b, b_moved, b_comparable))
             if b_comparable && closer(b) && (passes(b) || unfolds(&positions)) =>
